@@ -1,0 +1,654 @@
+//! The case file: a TOML description of one scene (domain, mesh, fluid, applied field,
+//! particles, time stepping, output and solver options), parsed with serde and validated.
+//!
+//! The case file is the public interface of magsim. Every section is one struct, and every
+//! struct rejects unknown keys, so that a misspelt key is an error instead of a silently
+//! ignored setting. [`Case::from_file`] / [`Case::from_str`] read, parse and validate; every
+//! error is a [`CaseError`] naming the file, the dotted key (for example
+//! `particles[2].radius`, with 0-based particle indices) and a fix.
+//!
+//! Units are SI-consistent but free: lengths in the unit of the domain, times in the unit
+//! of `time.dt`, the field in the unit of `field.b0`. The model follows Kang et al. (2008):
+//! linear magnetisable particles (relative permeability `mu_r`) in a Stokes fluid.
+//!
+//! ```toml
+//! [domain]
+//! kind = "circle"            # or kind = "rectangle" with x = [x0, x1], y = [y0, y1]
+//! center = [0.5, 0.5]
+//! radius = 0.5
+//! [mesh]
+//! kind = "regular"           # or "fitted" (boundary-fitted reference, one particle)
+//! n = 120                    # circle: elements across the diameter; rectangle: nx, ny
+//! [field]
+//! kind = "rotating"          # or "uniform" (b0 = [bx, by]) or "wire" (position, current)
+//! b0 = 1.0
+//! omega = 1.0
+//! [[particles]]
+//! center = [0.1, 0.5]
+//! radius = 0.025
+//! mu_r = 2.0
+//! ```
+
+mod parse;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// One complete, validated scene as read from a case file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// `[domain]` (required): the fluid domain.
+    pub domain: Domain,
+    /// `[mesh]` (required): how the domain is meshed.
+    pub mesh: MeshSpec,
+    /// `[fluid]` (optional): fluid properties.
+    #[serde(default)]
+    pub fluid: Fluid,
+    /// `[field]` (required): the applied magnetic field.
+    pub field: Field,
+    /// `[[particles]]` (optional, any number): the suspended particles.
+    #[serde(default)]
+    pub particles: Vec<ParticleSpec>,
+    /// `[time]` (optional): time stepping.
+    #[serde(default)]
+    pub time: Time,
+    /// `[output]` (optional): where and how often results are written.
+    #[serde(default)]
+    pub output: Output,
+    /// `[solver]` (optional): PETSc options per problem.
+    #[serde(default)]
+    pub solver: Solver,
+}
+
+/// `[domain]`: the fluid domain, selected by `kind`. Lengths in domain units.
+///
+/// Deserialisation goes through a flat helper struct (see `parse.rs`) so that type errors
+/// carry the exact key position; unknown keys, and keys of the other kind, are rejected.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", try_from = "parse::DomainRaw")]
+pub enum Domain {
+    /// Axis-aligned rectangle `[x0, x1] x [y0, y1]`.
+    Rectangle {
+        /// `[x0, x1]`, x0 < x1.
+        x: [f64; 2],
+        /// `[y0, y1]`, y0 < y1.
+        y: [f64; 2],
+    },
+    /// Disk of `radius` around `center`.
+    Circle {
+        /// Centre `[cx, cy]`.
+        center: [f64; 2],
+        /// Radius R > 0.
+        radius: f64,
+    },
+}
+
+/// `mesh.kind`: structured regular mesh or boundary-fitted reference mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshKind {
+    /// Regular mesh that ignores the particles (fictitious-domain method). Default.
+    #[default]
+    Regular,
+    /// Boundary-fitted reference mesh (currently: exactly one particle).
+    Fitted,
+}
+
+/// `[mesh]`: element counts. A circle uses `n` (elements across the diameter, a multiple
+/// of 4 that is at least 8, for the O-grid); a rectangle uses `nx` and `ny`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    /// `mesh.kind`, default `"regular"`.
+    #[serde(default)]
+    pub kind: MeshKind,
+    /// Circle only: elements across the diameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub n: Option<usize>,
+    /// Rectangle only: elements along x.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nx: Option<usize>,
+    /// Rectangle only: elements along y.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ny: Option<usize>,
+}
+
+/// `[fluid]`: Newtonian fluid properties.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Fluid {
+    /// Dynamic viscosity eta > 0 (Pa s). Default 1.0.
+    pub viscosity: f64,
+    /// Magnetic permeability mu_0 of the fluid > 0 (H/m). Default 1.0.
+    pub permeability: f64,
+}
+
+impl Default for Fluid {
+    fn default() -> Self {
+        Fluid {
+            viscosity: 1.0,
+            permeability: 1.0,
+        }
+    }
+}
+
+/// `[field]`: the applied magnetic field, selected by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", try_from = "parse::FieldRaw")]
+pub enum Field {
+    /// Constant field `b0 = [bx, by]` (T).
+    Uniform {
+        /// Field vector (T).
+        b0: [f64; 2],
+    },
+    /// Field of magnitude `b0` (T) rotating counter-clockwise at `omega` (rad per time
+    /// unit): B(t) = b0 (cos omega t, sin omega t).
+    Rotating {
+        /// Magnitude |B0| >= 0 (T).
+        b0: f64,
+        /// Angular frequency (rad per time unit).
+        omega: f64,
+    },
+    /// Straight wire perpendicular to the plane at `position` carrying `current` (A):
+    /// vector potential A = -mu_0 I ln r / (2 pi). The wire must lie outside the domain.
+    Wire {
+        /// Wire position `[xw, yw]`, outside the domain.
+        position: [f64; 2],
+        /// Current I (A).
+        current: f64,
+    },
+}
+
+/// `[[particles]]`: one rigid circular particle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    /// Centre `[x, y]` at t = 0 (domain units).
+    #[serde(deserialize_with = "parse::pair")]
+    pub center: [f64; 2],
+    /// Radius > 0 (domain units).
+    pub radius: f64,
+    /// Permeability relative to the fluid, mu_p / mu_0 > 0 (paramagnetic: > 1).
+    pub mu_r: f64,
+}
+
+/// `[time]`: time stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Time {
+    /// Time step > 0 (time units). Default 0.02.
+    pub dt: f64,
+    /// End time >= 0 (time units); 0 means one solve at t = 0 and no motion. Default 0.
+    pub t_end: f64,
+}
+
+impl Default for Time {
+    fn default() -> Self {
+        Time {
+            dt: 0.02,
+            t_end: 0.0,
+        }
+    }
+}
+
+/// `[output]`: result files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Output {
+    /// Output directory, non-empty. Default `"out"`.
+    pub dir: String,
+    /// Write every `every`-th step, >= 1. Default 1.
+    pub every: usize,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            dir: "out".to_string(),
+            every: 1,
+        }
+    }
+}
+
+/// `[solver]`: PETSc options per problem (prefixed internally by the problem name).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Solver {
+    /// Options for the magnetostatic solve, e.g. `"-ksp_type cg -pc_type hypre"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnetic: Option<String>,
+}
+
+/// An error in a case file: which file, which dotted key, what is wrong and how to fix it.
+///
+/// Displayed as `"{file}: `{key}`: {message}. Fix: {fix}"`. For errors that concern the
+/// file as a whole (it cannot be read) the key is `(file)`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: `{key}`: {message}. Fix: {fix}", file.display())]
+pub struct CaseError {
+    /// The case file.
+    pub file: PathBuf,
+    /// Dotted key, e.g. `mesh.n` or `particles[2].radius` (0-based index).
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+    /// How to fix it.
+    pub fix: String,
+}
+
+impl CaseError {
+    /// Build an error for `file` at dotted `key`.
+    pub fn new(
+        file: &Path,
+        key: impl Into<String>,
+        message: impl Into<String>,
+        fix: impl Into<String>,
+    ) -> Self {
+        CaseError {
+            file: file.to_path_buf(),
+            key: key.into(),
+            message: message.into(),
+            fix: fix.into(),
+        }
+    }
+}
+
+impl Case {
+    /// Read, parse and validate the case file at `path`. `path` is used in every message.
+    pub fn from_file(path: &Path) -> Result<Case, CaseError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            CaseError::new(
+                path,
+                "(file)",
+                format!("cannot read the case file: {e}"),
+                "check the path and that the file is readable UTF-8 text",
+            )
+        })?;
+        Case::from_str(&text, path)
+    }
+
+    /// Parse and validate case-file `text`; `path` is only used in messages.
+    pub fn from_str(text: &str, path: &Path) -> Result<Case, CaseError> {
+        let case = parse::parse(text, path)?;
+        validate::validate(&case, path)?;
+        Ok(case)
+    }
+
+    /// Mesh element counts actually used: `(nx, ny)` for a rectangle, `(n, n)` for a
+    /// circle. A count that is absent (only possible for an unvalidated case) is 0.
+    pub fn mesh_counts(&self) -> (usize, usize) {
+        match self.domain {
+            Domain::Rectangle { .. } => (self.mesh.nx.unwrap_or(0), self.mesh.ny.unwrap_or(0)),
+            Domain::Circle { .. } => {
+                let n = self.mesh.n.unwrap_or(0);
+                (n, n)
+            }
+        }
+    }
+
+    /// Characteristic element size h in domain units: for a rectangle the larger of
+    /// width / nx and height / ny, for a circle 2R / n. Counts of 0 are treated as 1.
+    pub fn element_size(&self) -> f64 {
+        let (nx, ny) = self.mesh_counts();
+        let (nx, ny) = (nx.max(1) as f64, ny.max(1) as f64);
+        match self.domain {
+            Domain::Rectangle { x, y } => ((x[1] - x[0]) / nx).max((y[1] - y[0]) / ny),
+            Domain::Circle { radius, .. } => 2.0 * radius / nx,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FULL: &str = r#"
+[domain]
+kind = "circle"
+center = [0.5, 0.5]
+radius = 0.5
+[mesh]
+kind = "regular"
+n = 120
+[fluid]
+viscosity = 1.0
+permeability = 1.0
+[field]
+kind = "rotating"
+b0 = 1.0
+omega = 1.0
+[[particles]]
+center = [0.1, 0.5]
+radius = 0.025
+mu_r = 2.0
+[time]
+dt = 0.02
+t_end = 40.0
+[output]
+dir = "out/chain"
+every = 10
+[solver]
+magnetic = "-ksp_type cg -pc_type hypre"
+"#;
+
+    const MINIMAL: &str = "[domain]\nkind = \"rectangle\"\nx = [0.0, 2.0]\ny = [0.0, 1.0]\n\
+                           [mesh]\nnx = 40\nny = 20\n[field]\nkind = \"uniform\"\nb0 = [0.0, 1.0]\n";
+
+    fn parse(text: &str) -> Result<Case, CaseError> {
+        Case::from_str(text, Path::new("cases/test.toml"))
+    }
+
+    /// Parse `text`, expect an error at `key`, check the Display names the file.
+    fn bad(text: &str, key: &str) -> CaseError {
+        let e = match parse(text) {
+            Ok(c) => panic!("expected an error at `{key}`, parsed {c:?}"),
+            Err(e) => e,
+        };
+        assert_eq!(e.key, key, "{e}");
+        let shown = e.to_string();
+        assert!(shown.starts_with("cases/test.toml: `"), "{shown}");
+        assert!(shown.contains(". Fix: ") && !e.fix.is_empty(), "{shown}");
+        e
+    }
+
+    #[test]
+    fn full_case_parses_with_values() {
+        let c = parse(FULL).expect("valid case");
+        let domain = Domain::Circle {
+            center: [0.5, 0.5],
+            radius: 0.5,
+        };
+        assert_eq!(c.domain, domain);
+        assert_eq!(
+            c.mesh,
+            MeshSpec {
+                kind: MeshKind::Regular,
+                n: Some(120),
+                nx: None,
+                ny: None
+            }
+        );
+        assert_eq!(
+            c.fluid,
+            Fluid {
+                viscosity: 1.0,
+                permeability: 1.0
+            }
+        );
+        assert_eq!(
+            c.field,
+            Field::Rotating {
+                b0: 1.0,
+                omega: 1.0
+            }
+        );
+        assert_eq!(
+            c.particles,
+            vec![ParticleSpec {
+                center: [0.1, 0.5],
+                radius: 0.025,
+                mu_r: 2.0
+            }]
+        );
+        assert_eq!(
+            c.time,
+            Time {
+                dt: 0.02,
+                t_end: 40.0
+            }
+        );
+        assert_eq!(
+            c.output,
+            Output {
+                dir: "out/chain".into(),
+                every: 10
+            }
+        );
+        assert_eq!(
+            c.solver.magnetic.as_deref(),
+            Some("-ksp_type cg -pc_type hypre")
+        );
+        assert_eq!(c.mesh_counts(), (120, 120));
+        assert!((c.element_size() - 1.0 / 120.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn defaults_for_optional_sections() {
+        let c = parse(MINIMAL).expect("valid case");
+        assert_eq!(c.fluid, Fluid::default());
+        assert_eq!(
+            c.time,
+            Time {
+                dt: 0.02,
+                t_end: 0.0
+            }
+        );
+        assert_eq!(
+            c.output,
+            Output {
+                dir: "out".into(),
+                every: 1
+            }
+        );
+        assert_eq!(c.solver.magnetic, None);
+        assert!(c.particles.is_empty());
+        assert_eq!(c.mesh_counts(), (40, 20));
+        assert_eq!(c.element_size(), 0.05);
+        assert_eq!(c.field, Field::Uniform { b0: [0.0, 1.0] });
+    }
+
+    #[test]
+    fn serde_round_trip() {
+        let c = parse(FULL).expect("valid case");
+        let json = serde_json::to_string(&c).expect("serialise");
+        assert!(json.contains(r#""kind":"circle""#), "{json}");
+        let back: Case = serde_json::from_str(&json).expect("deserialise");
+        assert_eq!(back, c);
+        let toml_text = toml::to_string(&c).expect("toml");
+        assert_eq!(parse(&toml_text).expect("re-parse"), c);
+    }
+
+    #[test]
+    fn unknown_keys_rejected_everywhere() {
+        bad(&format!("colour = 1\n{MINIMAL}"), "colour");
+        let e = bad(
+            &MINIMAL.replace("y = [0.0, 1.0]", "y = [0.0, 1.0]\nz = [0, 1]"),
+            "domain.z",
+        );
+        assert!(e.message.contains("unknown field `z`"), "{e}");
+        assert!(e.fix.contains("`x`"), "{e}");
+        bad(
+            &MINIMAL.replace("b0 = [0.0, 1.0]", "b0 = [0.0, 1.0]\nphase = 0"),
+            "field.phase",
+        );
+        let p = "[[particles]]\ncenter = [1, 0.5]\nradius = 0.1\nmu_r = 2\n";
+        bad(
+            &format!("{MINIMAL}{p}{p}radiu = 0.1\n"),
+            "particles[1].radiu",
+        );
+        bad(
+            &format!("{MINIMAL}[time]\ndt = 0.1\nsteps = 3\n"),
+            "time.steps",
+        );
+        bad(
+            &format!("{MINIMAL}[solver]\nfluid = \"-ksp_type gmres\"\n"),
+            "solver.fluid",
+        );
+    }
+
+    #[test]
+    fn missing_section() {
+        let e = bad(
+            &MINIMAL.replace("[field]\nkind = \"uniform\"\nb0 = [0.0, 1.0]\n", ""),
+            "field",
+        );
+        assert!(e.message.contains("missing"), "{e}");
+        bad(
+            "[mesh]\nn = 8\n[field]\nkind = \"uniform\"\nb0 = [0, 1]\n",
+            "domain",
+        );
+        bad("", "domain");
+    }
+
+    #[test]
+    fn wrong_types() {
+        let e = bad(&MINIMAL.replace("nx = 40", "nx = \"abc\""), "mesh.nx");
+        assert!(e.message.contains("line 6, column 6"), "{e}");
+        bad(&FULL.replace("n = 120", "n = \"abc\""), "mesh.n");
+        bad(&FULL.replace("n = 120", "n = -4"), "mesh.n");
+        bad(&FULL.replace("n = 120", "n = 12.5"), "mesh.n");
+        bad(
+            &FULL.replace("radius = 0.5", "radius = \"big\""),
+            "domain.radius",
+        );
+        bad(
+            &FULL.replace("mu_r = 2.0", "mu_r = [2.0]"),
+            "particles[0].mu_r",
+        );
+        bad(
+            &FULL.replace("kind = \"regular\"", "kind = \"adaptive\""),
+            "mesh.kind",
+        );
+        bad(&FULL.replace("every = 10", "every = 10 10"), "output.every");
+    }
+
+    #[test]
+    fn invalid_values() {
+        let e = bad(
+            &FULL.replace("radius = 0.025", "radius = -0.025"),
+            "particles[0].radius",
+        );
+        assert!(e.message.contains("> 0"), "{e}");
+        bad(&FULL.replace("dt = 0.02", "dt = 0"), "time.dt");
+        bad(
+            &FULL.replace("viscosity = 1.0", "viscosity = nan"),
+            "fluid.viscosity",
+        );
+        bad(&FULL.replace("omega = 1.0", "omega = inf"), "field.omega");
+        bad(
+            &FULL.replace("center = [0.1, 0.5]", "center = [nan, 0.5]"),
+            "particles[0].center",
+        );
+        bad(
+            &MINIMAL.replace("x = [0.0, 2.0]", "x = [2.0, 0.0]"),
+            "domain.x",
+        );
+        bad(&FULL.replace("every = 10", "every = 0"), "output.every");
+    }
+
+    #[test]
+    fn wrong_mesh_keys_for_domain_kind() {
+        bad(&FULL.replace("n = 120", "nx = 120\nny = 120"), "mesh.nx");
+        bad(&MINIMAL.replace("nx = 40", "n = 40"), "mesh.n");
+        bad(&MINIMAL.replace("ny = 20\n", ""), "mesh.ny");
+        let e = bad(&FULL.replace("n = 120", "n = 122"), "mesh.n");
+        assert!(e.message.contains("multiple of 4"), "{e}");
+        assert!(e.fix.contains("124"), "{e}");
+    }
+
+    #[test]
+    fn particle_placement() {
+        let p2 = "[[particles]]\ncenter = [0.14, 0.5]\nradius = 0.025\nmu_r = 2.0\n";
+        let e = bad(&format!("{FULL}{p2}"), "particles[1].center");
+        assert!(e.message.contains("overlaps particle 0"), "{e}");
+        let out = FULL.replace("center = [0.1, 0.5]", "center = [0.01, 0.5]");
+        let e = bad(&out, "particles[0].center");
+        assert!(e.message.contains("not inside the domain"), "{e}");
+    }
+
+    #[test]
+    fn too_coarse_mesh_suggests_count() {
+        // R = 0.5, r = 0.03: n >= 4 R / r = 66.7 -> 67 -> multiple of 4: 68.
+        let text = FULL
+            .replace("n = 120", "n = 40")
+            .replace("radius = 0.025", "radius = 0.03");
+        let e = bad(&text, "mesh.n");
+        assert!(e.message.contains("particle diameter 0.06"), "{e}");
+        assert!(e.message.contains("spans 2.40 elements"), "{e}");
+        assert!(e.fix.contains("mesh.n >= 68 "), "{e}");
+        assert!(parse(&text.replace("n = 40", "n = 68")).is_ok());
+        assert!(parse(&text.replace("n = 40", "n = 64")).is_err());
+    }
+
+    #[test]
+    fn wire_and_fitted() {
+        let wire = "kind = \"wire\"\nposition = [0.5, 0.5]\ncurrent = 1.0";
+        let text = FULL.replace("kind = \"rotating\"\nb0 = 1.0\nomega = 1.0", wire);
+        bad(&text, "field.position");
+        let outside = text.replace("position = [0.5, 0.5]", "position = [2.0, 0.5]");
+        assert!(parse(&outside).is_ok());
+        let fitted = FULL.replace("kind = \"regular\"", "kind = \"fitted\"");
+        assert_eq!(
+            parse(&fitted).expect("fitted, one particle").mesh.kind,
+            MeshKind::Fitted
+        );
+        let p2 = "[[particles]]\ncenter = [0.5, 0.5]\nradius = 0.025\nmu_r = 2.0\n";
+        let e = bad(&format!("{fitted}{p2}"), "mesh.kind");
+        assert!(
+            e.message.contains("fitted mesh needs exactly one particle"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn from_file_names_the_file() {
+        let dir = std::env::temp_dir().join(format!("magsim-case-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let file = dir.join("c.toml");
+        std::fs::write(&file, FULL.replace("dt = 0.02", "dt = -1")).expect("write");
+        let e = Case::from_file(&file).expect_err("dt < 0");
+        assert_eq!(
+            (e.file.as_path(), e.key.as_str()),
+            (file.as_path(), "time.dt")
+        );
+        assert!(e
+            .to_string()
+            .starts_with(&format!("{}: `time.dt`: ", file.display())));
+        std::fs::write(&file, FULL).expect("write");
+        assert!(Case::from_file(&file).is_ok());
+        let e = Case::from_file(&dir.join("missing.toml")).expect_err("no file");
+        assert_eq!(e.key, "(file)");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn mutated_inputs_never_panic() {
+        let chars: Vec<(usize, char)> = FULL.char_indices().collect();
+        for &(i, c) in &chars {
+            let removed = format!("{}{}", &FULL[..i], &FULL[i + c.len_utf8()..]);
+            let _ = parse(&removed);
+            for ins in ["[", "]", "=", "\"", "\u{e9}", "\n", "-", "9e999"] {
+                let inserted = format!("{}{ins}{}", &FULL[..i], &FULL[i..]);
+                if let Err(e) = parse(&inserted) {
+                    assert!(!e.key.is_empty() && !e.message.is_empty(), "{e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn touching_chain_of_2000_validates_quickly() {
+        // r = 0.001, centres 2r apart along y = 0.005 in [0, 4] x [0, 0.01]: every particle
+        // touches its neighbours, the first and last touch the walls; h = r / 2 exactly.
+        let mut text = String::from(
+            "[domain]\nkind = \"rectangle\"\nx = [0.0, 4.0]\ny = [0.0, 0.01]\n\
+             [mesh]\nnx = 8000\nny = 20\n[field]\nkind = \"uniform\"\nb0 = [1.0, 0.0]\n",
+        );
+        for k in 0..2000 {
+            let x = 0.001 + 0.002 * k as f64;
+            text.push_str(&format!(
+                "[[particles]]\ncenter = [{x}, 0.005]\nradius = 0.001\nmu_r = 2\n"
+            ));
+        }
+        let start = std::time::Instant::now();
+        let case = parse(&text).expect("touching chain is valid");
+        assert!(start.elapsed().as_secs_f64() < 2.0, "{:?}", start.elapsed());
+        assert_eq!(case.particles.len(), 2000);
+        // Push the last particle slightly into its neighbour.
+        let squeezed = text.replace("center = [3.999, 0.005]", "center = [3.9979, 0.005]");
+        bad(&squeezed, "particles[1999].center");
+    }
+}

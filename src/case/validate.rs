@@ -1,0 +1,612 @@
+//! Validation of a parsed [`Case`]: positive sizes, finite numbers, the mesh keys that fit
+//! the domain kind, particles inside the domain and not overlapping (O(N) bin grid), and a
+//! mesh fine enough for the smallest particle. The first problem found is returned.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use super::{Case, CaseError, Domain, Field, MeshKind, ParticleSpec};
+
+/// Relative tolerance for "touching" (particle–particle and particle–wall contact).
+const CONTACT_TOL: f64 = 1e-12;
+/// Relative tolerance of the mesh-resolution criterion.
+const RESOLUTION_TOL: f64 = 1e-9;
+/// A particle diameter must span at least this many elements.
+const MIN_ELEMENTS_PER_DIAMETER: f64 = 4.0;
+
+/// A problem at a dotted key, before the file name is attached.
+#[derive(Debug)]
+struct Issue {
+    key: String,
+    message: String,
+    fix: String,
+}
+
+type Check = Result<(), Issue>;
+
+fn issue(key: impl Into<String>, message: impl Into<String>, fix: impl Into<String>) -> Issue {
+    Issue {
+        key: key.into(),
+        message: message.into(),
+        fix: fix.into(),
+    }
+}
+
+/// Validate `case`; errors name `path`.
+pub(super) fn validate(case: &Case, path: &Path) -> Result<(), CaseError> {
+    check_all(case).map_err(|i| CaseError::new(path, i.key, i.message, i.fix))
+}
+
+fn check_all(case: &Case) -> Check {
+    check_domain(&case.domain)?;
+    check_mesh(case)?;
+    positive(case.fluid.viscosity, "fluid.viscosity", "the viscosity")?;
+    positive(
+        case.fluid.permeability,
+        "fluid.permeability",
+        "the permeability",
+    )?;
+    check_field(case)?;
+    positive(case.time.dt, "time.dt", "the time step")?;
+    non_negative(case.time.t_end, "time.t_end", "the end time")?;
+    check_output(case)?;
+    for (i, p) in case.particles.iter().enumerate() {
+        check_particle(i, p, &case.domain)?;
+    }
+    check_overlaps(&case.particles)?;
+    check_resolution(case)?;
+    check_fitted(case)
+}
+
+/// `v` must be a finite number.
+fn finite(v: f64, key: &str) -> Check {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(issue(
+            key,
+            format!("{v} is not a finite number"),
+            format!("set `{key}` to a finite number (nan and inf are not allowed)"),
+        ))
+    }
+}
+
+/// Both components of `p` must be finite.
+fn finite_pair(p: [f64; 2], key: &str) -> Check {
+    finite(p[0], key)?;
+    finite(p[1], key)
+}
+
+/// `v` must be finite and > 0; `what` describes it in the message.
+fn positive(v: f64, key: &str, what: &str) -> Check {
+    finite(v, key)?;
+    if v > 0.0 {
+        return Ok(());
+    }
+    Err(issue(
+        key,
+        format!("{what} must be > 0, found {v}"),
+        format!("set `{key}` to a positive value"),
+    ))
+}
+
+/// `v` must be finite and >= 0.
+fn non_negative(v: f64, key: &str, what: &str) -> Check {
+    finite(v, key)?;
+    if v >= 0.0 {
+        return Ok(());
+    }
+    Err(issue(
+        key,
+        format!("{what} must be >= 0, found {v}"),
+        format!("set `{key}` to zero or a positive value"),
+    ))
+}
+
+/// Finite coordinates, x0 < x1, y0 < y1, radius > 0.
+fn check_domain(domain: &Domain) -> Check {
+    match *domain {
+        Domain::Rectangle { x, y } => {
+            for (v, key) in [(x, "domain.x"), (y, "domain.y")] {
+                finite_pair(v, key)?;
+                if v[0] >= v[1] {
+                    return Err(issue(
+                        key,
+                        format!(
+                            "the interval [{}, {}] is empty: need lower < upper",
+                            v[0], v[1]
+                        ),
+                        format!("set `{key}` = [lower, upper] with lower < upper"),
+                    ));
+                }
+            }
+            Ok(())
+        }
+        Domain::Circle { center, radius } => {
+            finite_pair(center, "domain.center")?;
+            positive(radius, "domain.radius", "the domain radius")
+        }
+    }
+}
+
+/// A mesh count that must be present and >= 1.
+fn count(value: Option<usize>, key: &str, domain_kind: &str) -> Result<usize, Issue> {
+    match value {
+        None => Err(issue(
+            key,
+            format!("missing: a {domain_kind} domain needs `{key}`"),
+            format!("add `{key}` = <number of elements> to [mesh]"),
+        )),
+        Some(0) => Err(issue(
+            key,
+            "the element count must be >= 1, found 0",
+            format!("set `{key}` to at least 1"),
+        )),
+        Some(n) => Ok(n),
+    }
+}
+
+/// A mesh key that this domain kind does not use.
+fn unused_key(present: bool, key: &str, domain_kind: &str, uses: &str) -> Check {
+    if !present {
+        return Ok(());
+    }
+    Err(issue(
+        key,
+        format!("a {domain_kind} domain does not use `{key}`; it uses {uses}"),
+        format!("remove `{key}` and set {uses}"),
+    ))
+}
+
+/// The right count keys for the domain kind; the circle O-grid needs n = 4k >= 8.
+fn check_mesh(case: &Case) -> Check {
+    let mesh = &case.mesh;
+    match case.domain {
+        Domain::Rectangle { .. } => {
+            unused_key(
+                mesh.n.is_some(),
+                "mesh.n",
+                "rectangle",
+                "`mesh.nx` and `mesh.ny`",
+            )?;
+            count(mesh.nx, "mesh.nx", "rectangle")?;
+            count(mesh.ny, "mesh.ny", "rectangle")?;
+        }
+        Domain::Circle { .. } => {
+            let uses = "`mesh.n` (elements across the diameter)";
+            unused_key(mesh.nx.is_some(), "mesh.nx", "circle", uses)?;
+            unused_key(mesh.ny.is_some(), "mesh.ny", "circle", uses)?;
+            let n = count(mesh.n, "mesh.n", "circle")?;
+            if n < 8 || n % 4 != 0 {
+                return Err(issue(
+                    "mesh.n",
+                    format!(
+                        "the circle O-grid needs n to be a multiple of 4 and at least 8, found {n}"
+                    ),
+                    format!("set `mesh.n` = {}", round_up_to_4(n.max(8))),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Uniform b0 finite; rotating |b0| >= 0 and omega finite; wire strictly outside the domain.
+fn check_field(case: &Case) -> Check {
+    match case.field {
+        Field::Uniform { b0 } => finite_pair(b0, "field.b0"),
+        Field::Rotating { b0, omega } => {
+            non_negative(b0, "field.b0", "the field magnitude |B0|")?;
+            finite(omega, "field.omega")
+        }
+        Field::Wire { position, current } => {
+            finite_pair(position, "field.position")?;
+            finite(current, "field.current")?;
+            if clearance(&case.domain, position) < 0.0 {
+                return Ok(());
+            }
+            Err(issue(
+                "field.position",
+                format!(
+                    "the wire at ({}, {}) lies inside or on the boundary of the domain, where \
+                     its potential A = -mu_0 I ln r / (2 pi) is singular",
+                    position[0], position[1]
+                ),
+                "move `field.position` outside the domain",
+            ))
+        }
+    }
+}
+
+/// Output every >= 1 and a non-empty directory.
+fn check_output(case: &Case) -> Check {
+    if case.output.every == 0 {
+        return Err(issue(
+            "output.every",
+            "the output interval must be >= 1 step, found 0",
+            "set `output.every` = 1 to write every step",
+        ));
+    }
+    if case.output.dir.trim().is_empty() {
+        return Err(issue(
+            "output.dir",
+            "the output directory is empty",
+            "set `output.dir` to a directory such as \"out\"",
+        ));
+    }
+    Ok(())
+}
+
+/// Signed distance from `p` to the domain boundary, positive inside (domain units).
+fn clearance(domain: &Domain, p: [f64; 2]) -> f64 {
+    match *domain {
+        Domain::Rectangle { x, y } => (p[0] - x[0])
+            .min(x[1] - p[0])
+            .min(p[1] - y[0])
+            .min(y[1] - p[1]),
+        Domain::Circle { center, radius } => radius - (p[0] - center[0]).hypot(p[1] - center[1]),
+    }
+}
+
+/// Finite centre, radius > 0, mu_r > 0, and the whole disk inside the domain.
+fn check_particle(i: usize, p: &ParticleSpec, domain: &Domain) -> Check {
+    let key = |k: &str| format!("particles[{i}].{k}");
+    finite_pair(p.center, &key("center"))?;
+    positive(p.radius, &key("radius"), "the particle radius")?;
+    let mu_r = key("mu_r");
+    finite(p.mu_r, &mu_r)?;
+    if p.mu_r <= 0.0 {
+        return Err(issue(
+            &mu_r,
+            format!("the relative permeability must be > 0, found {}", p.mu_r),
+            format!("set `{mu_r}` > 0 (paramagnetic particles have mu_r > 1)"),
+        ));
+    }
+    let gap = clearance(domain, p.center);
+    if gap >= p.radius * (1.0 - CONTACT_TOL) {
+        return Ok(());
+    }
+    let center = key("center");
+    Err(issue(
+        &center,
+        format!(
+            "particle {i} at ({}, {}) with radius {} is not inside the domain: the distance \
+             from its centre to the wall is {}",
+            p.center[0],
+            p.center[1],
+            p.radius,
+            num(gap)
+        ),
+        format!(
+            "move `{center}` at least {} away from the boundary, or reduce its radius",
+            p.radius
+        ),
+    ))
+}
+
+/// Whether particles `a` and `b` overlap; exactly touching disks do not.
+fn overlaps(a: &ParticleSpec, b: &ParticleSpec) -> bool {
+    let reach = (a.radius + b.radius) * (1.0 - CONTACT_TOL);
+    let (dx, dy) = (a.center[0] - b.center[0], a.center[1] - b.center[1]);
+    dx * dx + dy * dy < reach * reach
+}
+
+/// Bin of a point in a uniform grid of cell size `cell`.
+fn bin(p: [f64; 2], cell: f64) -> (i64, i64) {
+    // `as` saturates, so huge coordinates cannot overflow (they only share a bin).
+    ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64)
+}
+
+/// No two particles overlap. Uniform bins of size 2 max(r): overlapping particles lie in
+/// neighbouring bins, so each particle is compared with the (few) particles of 9 bins, O(N)
+/// for particles of similar size.
+fn check_overlaps(particles: &[ParticleSpec]) -> Check {
+    let max_r = particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+    if particles.len() < 2 || max_r <= 0.0 {
+        return Ok(());
+    }
+    let cell = 2.0 * max_r;
+    let mut bins: HashMap<(i64, i64), Vec<usize>> = HashMap::with_capacity(particles.len());
+    for (i, p) in particles.iter().enumerate() {
+        let (bx, by) = bin(p.center, cell);
+        let neighbours = (-1..=1).flat_map(|dx| (-1..=1).map(move |dy| (dx, dy)));
+        for (dx, dy) in neighbours {
+            let cell_key = (bx.saturating_add(dx), by.saturating_add(dy));
+            let others = bins.get(&cell_key).map_or(&[][..], |v| v.as_slice());
+            if let Some(&j) = others.iter().find(|&&j| overlaps(&particles[j], p)) {
+                return Err(overlap_issue(j, i, particles));
+            }
+        }
+        bins.entry((bx, by)).or_default().push(i);
+    }
+    Ok(())
+}
+
+fn overlap_issue(j: usize, i: usize, particles: &[ParticleSpec]) -> Issue {
+    let (a, b) = (&particles[j], &particles[i]);
+    let d = (a.center[0] - b.center[0]).hypot(a.center[1] - b.center[1]);
+    let key = format!("particles[{i}].center");
+    issue(
+        &key,
+        format!(
+            "particle {i} overlaps particle {j}: centre distance {} < sum of radii {}",
+            num(d),
+            num(a.radius + b.radius)
+        ),
+        format!("move `{key}` or reduce the radii so that the particles at most touch"),
+    )
+}
+
+/// `v` rounded to 7 significant digits for messages (0.010000000000000009 → "0.01").
+fn num(v: f64) -> String {
+    format!("{v:.6e}")
+        .parse::<f64>()
+        .map_or_else(|_| v.to_string(), |r| r.to_string())
+}
+
+/// Smallest `n >= x` (up to a relative tolerance), at least 1; saturates for huge `x`.
+fn count_at_least(x: f64) -> usize {
+    ((x * (1.0 - RESOLUTION_TOL)).ceil() as usize).max(1)
+}
+
+fn round_up_to_4(n: usize) -> usize {
+    n.div_ceil(4).saturating_mul(4)
+}
+
+/// The smallest particle's diameter must span at least 4 elements: 2 r / h >= 4.
+fn check_resolution(case: &Case) -> Check {
+    let Some((i, p)) = case
+        .particles
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.radius.total_cmp(&b.1.radius))
+    else {
+        return Ok(());
+    };
+    let h = case.element_size();
+    let spans = 2.0 * p.radius / h;
+    if spans >= MIN_ELEMENTS_PER_DIAMETER * (1.0 - RESOLUTION_TOL) {
+        return Ok(());
+    }
+    // Required element size: h <= 2 r / 4.
+    let h_max = 2.0 * p.radius / MIN_ELEMENTS_PER_DIAMETER;
+    let (key, fix) = match case.domain {
+        Domain::Circle { radius, .. } => {
+            let n = round_up_to_4(count_at_least(2.0 * radius / h_max).max(8));
+            (
+                "mesh.n".to_string(),
+                format!("set mesh.n >= {n} (a multiple of 4)"),
+            )
+        }
+        Domain::Rectangle { x, y } => rectangle_fix(case, x[1] - x[0], y[1] - y[0], h_max),
+    };
+    Err(issue(
+        key,
+        format!(
+            "particle diameter {} (particles[{i}]) spans {spans:.2} elements of size {} \
+             (need at least 4)",
+            num(2.0 * p.radius),
+            num(h)
+        ),
+        format!("{fix}, or use larger particles"),
+    ))
+}
+
+/// Key and fix for a too-coarse rectangle mesh: the counts along the failing directions.
+fn rectangle_fix(case: &Case, width: f64, height: f64, h_max: f64) -> (String, String) {
+    let (nx, ny) = case.mesh_counts();
+    let need = [
+        ("mesh.nx", nx, count_at_least(width / h_max)),
+        ("mesh.ny", ny, count_at_least(height / h_max)),
+    ];
+    let mut failing: Vec<_> = need.iter().filter(|(_, have, need)| have < need).collect();
+    if failing.is_empty() {
+        // Only reachable through rounding at the tolerance edge: ask for both.
+        failing = need.iter().collect();
+    }
+    let key = failing.first().map_or("mesh.nx", |f| f.0).to_string();
+    let parts: Vec<String> = failing
+        .iter()
+        .map(|(k, _, need)| format!("{k} >= {need}"))
+        .collect();
+    (key, format!("set {}", parts.join(" and ")))
+}
+
+/// A boundary-fitted reference mesh currently supports exactly one particle.
+fn check_fitted(case: &Case) -> Check {
+    let n = case.particles.len();
+    if case.mesh.kind != MeshKind::Fitted || n == 1 {
+        return Ok(());
+    }
+    Err(issue(
+        "mesh.kind",
+        format!("fitted mesh needs exactly one particle, found {n}"),
+        "give exactly one [[particles]] table, or set mesh.kind = \"regular\"",
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::{Fluid, MeshSpec, Output, Solver, Time};
+
+    fn particle(x: f64, y: f64, r: f64) -> ParticleSpec {
+        ParticleSpec {
+            center: [x, y],
+            radius: r,
+            mu_r: 2.0,
+        }
+    }
+
+    /// A rectangle [0, w] x [0, h] with an nx x ny mesh and a uniform field.
+    fn rect(w: f64, h: f64, nx: usize, ny: usize, particles: Vec<ParticleSpec>) -> Case {
+        Case {
+            domain: Domain::Rectangle {
+                x: [0.0, w],
+                y: [0.0, h],
+            },
+            mesh: MeshSpec {
+                kind: MeshKind::Regular,
+                n: None,
+                nx: Some(nx),
+                ny: Some(ny),
+            },
+            fluid: Fluid::default(),
+            field: Field::Uniform { b0: [1.0, 0.0] },
+            particles,
+            time: Time::default(),
+            output: Output::default(),
+            solver: Solver::default(),
+        }
+    }
+
+    fn key_of(case: &Case) -> Option<String> {
+        check_all(case).err().map(|i| i.key)
+    }
+
+    #[test]
+    fn touching_is_allowed_overlap_is_not() {
+        // Touching each other and the walls x = 0, y = 0, across a bin boundary.
+        let ok = rect(
+            1.0,
+            1.0,
+            40,
+            40,
+            vec![particle(0.1, 0.1, 0.1), particle(0.3, 0.1, 0.1)],
+        );
+        assert_eq!(key_of(&ok), None);
+        let diag = 0.2 / 2f64.sqrt();
+        let ok = rect(
+            1.0,
+            1.0,
+            40,
+            40,
+            vec![
+                particle(0.3, 0.3, 0.1),
+                particle(0.3 + diag, 0.3 + diag, 0.1),
+            ],
+        );
+        assert_eq!(key_of(&ok), None);
+        let bad = rect(
+            1.0,
+            1.0,
+            40,
+            40,
+            vec![particle(0.1, 0.1, 0.1), particle(0.2999, 0.1, 0.1)],
+        );
+        assert_eq!(key_of(&bad).as_deref(), Some("particles[1].center"));
+        // Mixed sizes: the big one decides the bin size.
+        let mixed = vec![
+            particle(0.5, 0.5, 0.2),
+            particle(0.5, 0.75, 0.06),
+            particle(0.9, 0.1, 0.05),
+        ];
+        assert_eq!(
+            key_of(&rect(1.0, 1.0, 100, 100, mixed)).as_deref(),
+            Some("particles[1].center")
+        );
+    }
+
+    #[test]
+    fn lattice_of_40000_is_linear() {
+        let n = 200;
+        let ps = (0..n * n)
+            .map(|k| particle(0.5 + (k % n) as f64, 0.5 + (k / n) as f64, 0.5))
+            .collect();
+        let case = rect(n as f64, n as f64, 4 * n, 4 * n, ps);
+        let start = std::time::Instant::now();
+        assert_eq!(key_of(&case), None);
+        assert!(start.elapsed().as_secs_f64() < 2.0, "{:?}", start.elapsed());
+    }
+
+    #[test]
+    fn rectangle_resolution_fix_names_failing_counts() {
+        // r = 0.05: h must be <= 0.025, so nx >= 2 / 0.025 = 80, ny >= 40.
+        let one = rect(2.0, 1.0, 40, 40, vec![particle(1.0, 0.5, 0.05)]);
+        let i = check_all(&one).expect_err("too coarse in x");
+        assert_eq!(i.key, "mesh.nx");
+        assert!(i.fix.starts_with("set mesh.nx >= 80,"), "{}", i.fix);
+        let both = rect(2.0, 1.0, 20, 20, vec![particle(1.0, 0.5, 0.05)]);
+        let i = check_all(&both).expect_err("too coarse");
+        assert!(
+            i.fix.starts_with("set mesh.nx >= 80 and mesh.ny >= 40,"),
+            "{}",
+            i.fix
+        );
+        assert_eq!(
+            key_of(&rect(2.0, 1.0, 80, 40, vec![particle(1.0, 0.5, 0.05)])),
+            None
+        );
+    }
+
+    #[test]
+    fn extreme_values_do_not_panic() {
+        let tiny = rect(1.0, 1.0, 8, 8, vec![particle(0.5, 0.5, 1e-300)]);
+        let i = check_all(&tiny).expect_err("too coarse");
+        assert_eq!(i.key, "mesh.nx");
+        let mut circle = tiny.clone();
+        circle.domain = Domain::Circle {
+            center: [0.5, 0.5],
+            radius: 0.5,
+        };
+        circle.mesh = MeshSpec {
+            kind: MeshKind::Regular,
+            n: Some(8),
+            nx: None,
+            ny: None,
+        };
+        assert_eq!(key_of(&circle).as_deref(), Some("mesh.n"));
+        let far = vec![
+            particle(1e307, 1e307, 1e-300),
+            particle(-1e307, 1e307, 1e-300),
+        ];
+        let mut huge = rect(1e308, 1e308, usize::MAX, usize::MAX, far);
+        huge.domain = Domain::Rectangle {
+            x: [-1e308, 1e308],
+            y: [-1e308, 1e308],
+        };
+        let _ = check_all(&huge);
+        assert_eq!(round_up_to_4(usize::MAX), usize::MAX);
+        assert_eq!(count_at_least(f64::INFINITY), usize::MAX);
+        assert_eq!(count_at_least(80.0 + 1e-12), 80);
+    }
+
+    #[test]
+    fn field_time_output_and_fitted_checks() {
+        let mut c = rect(1.0, 1.0, 40, 40, vec![particle(0.5, 0.5, 0.1)]);
+        c.field = Field::Wire {
+            position: [1.0, 0.5],
+            current: 1.0,
+        };
+        assert_eq!(
+            key_of(&c).as_deref(),
+            Some("field.position"),
+            "wire on the boundary"
+        );
+        c.field = Field::Wire {
+            position: [1.0 + 1e-9, 0.5],
+            current: 1.0,
+        };
+        assert_eq!(key_of(&c), None);
+        c.field = Field::Rotating {
+            b0: -1.0,
+            omega: 1.0,
+        };
+        assert_eq!(key_of(&c).as_deref(), Some("field.b0"));
+        c.field = Field::Uniform { b0: [0.0, 0.0] };
+        c.time.t_end = -1.0;
+        assert_eq!(key_of(&c).as_deref(), Some("time.t_end"));
+        c.time.t_end = 1.0;
+        c.output.dir = "  ".into();
+        assert_eq!(key_of(&c).as_deref(), Some("output.dir"));
+        c.output.dir = "out".into();
+        c.particles[0].mu_r = 0.5; // diamagnetic relative to the fluid: allowed
+        assert_eq!(key_of(&c), None);
+        c.mesh.kind = MeshKind::Fitted;
+        assert_eq!(key_of(&c), None);
+        c.particles.clear();
+        assert_eq!(key_of(&c).as_deref(), Some("mesh.kind"));
+        c.mesh.nx = Some(0);
+        assert_eq!(key_of(&c).as_deref(), Some("mesh.nx"));
+    }
+}

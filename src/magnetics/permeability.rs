@@ -1,0 +1,84 @@
+//! Relative permeability μ_r(x) from the signed distance to the particles (eqs. 6–7).
+use crate::particles::{Disk, DiskBins};
+
+/// Particles as the magnetic problem sees them.
+#[derive(Debug, Clone, Copy)]
+pub struct Permeability<'a> {
+    pub disks: &'a [Disk],
+    pub bins: &'a DiskBins,
+}
+
+impl Permeability<'_> {
+    /// μ_r at x: the particle's μ_r where φ(x) ≤ 0, 1 in the fluid (eq. 6).
+    pub fn mu_r(&self, x: [f64; 2]) -> f64 {
+        match self.bins.signed_distance(self.disks, x, 0.0) {
+            (phi, Some(i)) if phi <= 0.0 => self.disks[i].mu_r,
+            _ => 1.0,
+        }
+    }
+
+    /// Index of the disk containing x (φ ≤ 0), if any.
+    pub fn inside(&self, x: [f64; 2]) -> Option<usize> {
+        match self.bins.signed_distance(self.disks, x, 0.0) {
+            (phi, Some(i)) if phi <= 0.0 => Some(i),
+            _ => None,
+        }
+    }
+
+    /// True if some particle boundary passes within `reach` of `x` (a cell of circumradius
+    /// `reach` centred at x may be cut by it).
+    pub fn boundary_near(&self, x: [f64; 2], reach: f64) -> bool {
+        let mut near = false;
+        self.bins.for_each_near(x, reach, |i| {
+            near |= self.disks[i].signed_distance(x).abs() <= reach;
+        });
+        near
+    }
+
+    /// Quadrature sub-division for a cell with nodes `coords`: `sub` if a particle boundary
+    /// may cross it, 1 otherwise.
+    pub fn subdivisions(&self, coords: &[[f64; 2]; 9], sub: usize) -> usize {
+        let c = coords[8];
+        let reach = coords[..4]
+            .iter()
+            .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
+            .fold(0.0, f64::max)
+            * 1.05;
+        if self.boundary_near(c, reach) {
+            sub
+        } else {
+            1
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permeability_jumps_at_the_boundary() {
+        let disks = [
+            Disk {
+                center: [0.0, 0.0],
+                radius: 1.0,
+                mu_r: 3.0,
+            },
+            Disk {
+                center: [2.5, 0.0],
+                radius: 0.5,
+                mu_r: 5.0,
+            },
+        ];
+        let bins = DiskBins::new(&disks);
+        let m = Permeability {
+            disks: &disks,
+            bins: &bins,
+        };
+        assert_eq!(m.mu_r([0.99, 0.0]), 3.0);
+        assert_eq!(m.mu_r([1.01, 0.0]), 1.0);
+        assert_eq!(m.mu_r([2.9, 0.0]), 5.0);
+        assert_eq!(m.mu_r([0.0, 5.0]), 1.0);
+        assert!(m.boundary_near([1.05, 0.0], 0.1) && !m.boundary_near([0.0, 0.0], 0.5));
+    }
+}

@@ -1,0 +1,172 @@
+//! The magnetostatic problem of one time step (paper §2.2, §3.1): assemble eq. (31) with
+//! κ = 1/μ_r from the particles, A from eq. (15) or (38) on the wall, solve with CG + BoomerAMG
+//! (overridable with `-magnetic_*` options), and derive B, H and the Maxwell stress.
+use super::field::{all_sum, flux_density, for_each_local_point, maxwell_stress};
+use super::permeability::Permeability;
+use super::scalar::{Coefficients, ScalarSystem};
+use super::wall::WallPotential;
+use crate::fem::{Point, NN};
+use crate::mesh::{numbering::Distribution, Mesh};
+use crate::particles::{Disk, DiskBins};
+use crate::petsc::{Gather, KspDefaults, Petsc, Result, SolveStats, Vector};
+
+/// Quadrature sub-squares per direction in cells cut by a particle boundary. The paper samples
+/// μ_r at the Gauss points only; sub-dividing cut cells integrates the jump of eq. (6) more
+/// accurately at a cost limited to the O(perimeter/h) cut cells.
+pub const CUT_CELL_SUBDIVISIONS: usize = 4;
+
+/// Options prefix of the magnetic solver.
+pub const PREFIX: &str = "magnetic_";
+
+/// Solver defaults before `-magnetic_*` options apply: CG + hypre BoomerAMG, rtol 1e-10.
+pub fn defaults() -> KspDefaults {
+    KspDefaults {
+        ksp_type: "cg",
+        pc_type: "hypre",
+        rtol: 1e-10,
+        atol: 1e-50,
+        max_it: 10_000,
+    }
+}
+
+struct MagneticCoefficients<'a> {
+    perm: Permeability<'a>,
+    sub: usize,
+}
+
+impl Coefficients for MagneticCoefficients<'_> {
+    fn at(&self, p: &Point) -> (f64, f64) {
+        (1.0 / self.perm.mu_r(p.x), 0.0)
+    }
+    fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
+        self.perm.subdivisions(coords, self.sub)
+    }
+}
+
+/// Magnetostatics on a fixed distributed mesh.
+pub struct Magnetostatics<'p> {
+    system: ScalarSystem<'p>,
+    wall: WallPotential,
+    mu0: f64,
+    /// Sub-division of cut cells (1 reproduces the paper's plain Gauss sampling of μ_r).
+    pub cut_subdivisions: usize,
+}
+
+impl<'p> Magnetostatics<'p> {
+    /// Set up matrix pattern and solver; Dirichlet nodes are the wall nodes.
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        mesh: &Mesh,
+        dist: &Distribution,
+        wall: WallPotential,
+        mu0: f64,
+    ) -> Result<Self> {
+        let system =
+            ScalarSystem::new(petsc, mesh, dist, mesh.on_wall.clone(), PREFIX, &defaults())?;
+        Ok(Magnetostatics {
+            system,
+            wall,
+            mu0,
+            cut_subdivisions: CUT_CELL_SUBDIVISIONS,
+        })
+    }
+
+    /// Assemble eq. (31) for the particle configuration `disks` at time `t`.
+    pub fn assemble(
+        &mut self,
+        mesh: &Mesh,
+        dist: &Distribution,
+        disks: &[Disk],
+        bins: &DiskBins,
+        t: f64,
+    ) -> Result<()> {
+        let coef = MagneticCoefficients {
+            perm: Permeability { disks, bins },
+            sub: self.cut_subdivisions,
+        };
+        let wall = &self.wall;
+        self.system
+            .assemble(mesh, dist, &coef, |x| wall.value(x, t))
+    }
+
+    /// Solve the assembled system.
+    pub fn solve(&mut self) -> Result<SolveStats> {
+        self.system.solve()
+    }
+
+    /// The distributed A (PETSc order).
+    pub fn potential(&self) -> &Vector<'p> {
+        self.system.solution()
+    }
+
+    /// Mean B over each particle, ∫_P B dA / ∫_P dA, summed over ranks (collective).
+    pub fn mean_flux_density(
+        &self,
+        mesh: &Mesh,
+        dist: &Distribution,
+        disks: &[Disk],
+        bins: &DiskBins,
+        comm: &impl mpi::topology::Communicator,
+    ) -> Result<Vec<[f64; 2]>> {
+        let perm = Permeability { disks, bins };
+        let mut sums = vec![0.0; 3 * disks.len()];
+        self.system.local_values(|a| {
+            let sub = |c: &[[f64; 2]; NN]| perm.subdivisions(c, self.cut_subdivisions);
+            for_each_local_point(mesh, dist, a, sub, |p, vals| {
+                if let Some(i) = perm.inside(p.x) {
+                    let b = flux_density(p, vals);
+                    sums[3 * i] += p.wdet * b[0];
+                    sums[3 * i + 1] += p.wdet * b[1];
+                    sums[3 * i + 2] += p.wdet;
+                }
+            });
+        })?;
+        all_sum(comm, &mut sums);
+        Ok(sums.chunks(3).map(|s| [s[0] / s[2], s[1] / s[2]]).collect())
+    }
+
+    /// Maxwell stress at a quadrature point `p` of a cell with nodal potential `a` (eq. 16).
+    pub fn stress_at(&self, p: &Point, a: &[f64; NN], mu_r: f64) -> [[f64; 2]; 2] {
+        maxwell_stress(flux_density(p, a), self.mu0 * mu_r)
+    }
+
+    /// Values of A at `dist.local_nodes`.
+    pub fn local_potential<R>(&self, f: impl FnOnce(&[f64]) -> R) -> Result<R> {
+        self.system.local_values(f)
+    }
+}
+
+/// Gathers nodal fields to rank 0 in the mesh's natural order (for output).
+pub struct RootGather<'p> {
+    scalar: Gather<'p>,
+}
+
+impl<'p> RootGather<'p> {
+    /// Prepare a gather of a nodal vector with `bs` interleaved components per node laid out
+    /// like `like` (collective). The result holds node n's components at `bs*n..bs*n+bs`.
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        dist: &Distribution,
+        like: &Vector<'p>,
+        bs: usize,
+    ) -> Result<Self> {
+        let idx: Vec<i32> = if petsc.rank() == 0 {
+            let b = bs as i32;
+            dist.petsc_of
+                .iter()
+                .flat_map(|&p| (0..b).map(move |k| b * p + k))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Ok(RootGather {
+            scalar: Gather::new(petsc, like, &idx)?,
+        })
+    }
+
+    /// Values of `v` in natural node order on rank 0 (empty elsewhere). Collective.
+    pub fn gather(&mut self, v: &Vector<'p>) -> Result<Vec<f64>> {
+        self.scalar.update(v)?;
+        self.scalar.local.read(|x| x.to_vec())
+    }
+}

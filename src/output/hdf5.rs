@@ -1,0 +1,72 @@
+//! `fields.h5`: the mesh once, then one group per output step. Written by rank 0 from
+//! gathered fields (the files stay in the mesh's natural order whatever the rank count), and
+//! flushed after every step so a killed run leaves all earlier steps readable.
+use std::path::Path;
+
+/// Errors writing HDF5 output.
+pub type H5Result<T> = std::result::Result<T, hdf5::Error>;
+
+/// An open `fields.h5` on rank 0.
+pub struct FieldFile {
+    file: hdf5::File,
+}
+
+/// One nodal dataset of a step: name, values (row-major), components per node.
+pub struct NodalField<'a> {
+    pub name: &'a str,
+    pub values: &'a [f64],
+    pub components: usize,
+}
+
+impl FieldFile {
+    /// Create the file and write `/mesh/nodes` (N×2), `/mesh/cells` (E×9, Quadrilateral_9
+    /// order) and `/mesh/partition` (E, owning rank).
+    pub fn create(
+        path: &Path,
+        nodes: &[[f64; 2]],
+        cells: &[[usize; 9]],
+        partition: &[i32],
+    ) -> H5Result<FieldFile> {
+        let file = hdf5::File::create(path)?;
+        let mesh = file.create_group("mesh")?;
+        let flat_nodes: Vec<f64> = nodes.iter().flatten().copied().collect();
+        mesh.new_dataset::<f64>()
+            .shape([nodes.len(), 2])
+            .create("nodes")?
+            .write_raw(&flat_nodes)?;
+        let flat_cells: Vec<i64> = cells.iter().flatten().map(|&n| n as i64).collect();
+        mesh.new_dataset::<i64>()
+            .shape([cells.len(), 9])
+            .create("cells")?
+            .write_raw(&flat_cells)?;
+        mesh.new_dataset::<i32>()
+            .shape([partition.len()])
+            .create("partition")?
+            .write_raw(partition)?;
+        file.create_group("steps")?;
+        file.flush()?;
+        Ok(FieldFile { file })
+    }
+
+    /// Write `/steps/<step>` with attribute `time` and the given nodal fields, then flush.
+    pub fn write_step(&self, step: usize, time: f64, fields: &[NodalField]) -> H5Result<()> {
+        let group = self.file.group("steps")?.create_group(&step.to_string())?;
+        group
+            .new_attr::<f64>()
+            .create("time")?
+            .write_scalar(&time)?;
+        for f in fields {
+            let n = f.values.len() / f.components;
+            let ds = if f.components == 1 {
+                group.new_dataset::<f64>().shape([n]).create(f.name)?
+            } else {
+                group
+                    .new_dataset::<f64>()
+                    .shape([n, f.components])
+                    .create(f.name)?
+            };
+            ds.write_raw(f.values)?;
+        }
+        self.file.flush()
+    }
+}

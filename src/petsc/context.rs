@@ -1,0 +1,126 @@
+//! PETSc start-up and shutdown, encoded in lifetimes.
+//!
+//! Order (see NOTES): rsmpi initialise → `PETSC_COMM_WORLD` = world → `PetscInitialize` → …
+//! → every PETSc object dropped → `PetscFinalize` → MPI universe dropped. [`Petsc`] borrows the
+//! [`mpi::environment::Universe`], and every PETSc owner borrows the [`Petsc`], so the compiler
+//! enforces that order.
+use super::error::Result;
+use super::sys;
+use crate::petsc_call;
+use mpi::environment::Universe;
+use mpi::raw::AsRaw;
+use mpi::topology::{Communicator, SimpleCommunicator};
+use std::ffi::CString;
+use std::marker::PhantomData;
+
+/// An initialised PETSc on the world communicator; finalised on drop.
+pub struct Petsc<'u> {
+    world: SimpleCommunicator,
+    _universe: PhantomData<&'u Universe>,
+}
+
+impl<'u> Petsc<'u> {
+    /// Initialise PETSc on `universe`'s world. Options are inserted afterwards with
+    /// [`Petsc::insert_options`] so that case-file options come first and command-line last.
+    pub fn initialize(universe: &'u Universe) -> Result<Self> {
+        let world = universe.world();
+        let prog = CString::new("magsim-mpi").expect("static");
+        let mut argv_store = [
+            prog.as_ptr() as *mut std::os::raw::c_char,
+            std::ptr::null_mut(),
+        ];
+        let mut argc: std::os::raw::c_int = 1;
+        let mut argv = argv_store.as_mut_ptr();
+        // SAFETY: PETSC_COMM_WORLD must be set before PetscInitialize; argv outlives the call.
+        unsafe {
+            sys::PETSC_COMM_WORLD = world.as_raw();
+        }
+        petsc_call!(PetscInitialize(
+            &mut argc,
+            &mut argv,
+            std::ptr::null(),
+            std::ptr::null()
+        ))?;
+        // Return errors to the caller on every rank instead of PETSc's default handler (which
+        // makes non-zero ranks sleep and exit(0) on a parallel error).
+        petsc_call!(PetscPushErrorHandler(
+            Some(sys::PetscReturnErrorHandler),
+            std::ptr::null_mut()
+        ))?;
+        let _ = &mut argv_store;
+        Ok(Petsc {
+            world,
+            _universe: PhantomData,
+        })
+    }
+
+    /// The world communicator PETSc runs on.
+    pub fn world(&self) -> &SimpleCommunicator {
+        &self.world
+    }
+
+    /// This process's rank in the world.
+    pub fn rank(&self) -> i32 {
+        self.world.rank()
+    }
+
+    /// Number of ranks.
+    pub fn size(&self) -> i32 {
+        self.world.size()
+    }
+
+    /// Insert options into PETSc's database; a later insertion of the same option wins.
+    pub fn insert_options(&self, options: &str) -> Result<()> {
+        let c = CString::new(options).map_err(|_| super::PetscError::Nul("options"))?;
+        petsc_call!(PetscOptionsInsertString(std::ptr::null_mut(), c.as_ptr()))
+    }
+
+    /// PETSc's version string, e.g. "PETSc Release Version 3.18.5, ...".
+    pub fn version(&self) -> String {
+        let mut buf = vec![0 as std::os::raw::c_char; 256];
+        if petsc_call!(PetscGetVersion(buf.as_mut_ptr(), buf.len())).is_err() {
+            return "unknown".into();
+        }
+        // SAFETY: PetscGetVersion NUL-terminates within the buffer.
+        unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
+            .to_string_lossy()
+            .into_owned()
+    }
+}
+
+impl Drop for Petsc<'_> {
+    fn drop(&mut self) {
+        // SAFETY: all PETSc objects borrow `self` and are therefore already destroyed.
+        unsafe {
+            sys::PetscFinalize();
+        }
+    }
+}
+
+/// Prefix every option of a PETSc option string with `prefix`: `-ksp_type cg` with prefix
+/// `magnetic_` becomes `-magnetic_ksp_type cg`. Values (including negative numbers) are kept.
+pub fn prefix_options(options: &str, prefix: &str) -> String {
+    options
+        .split_whitespace()
+        .map(|tok| match tok.strip_prefix('-') {
+            Some(rest) if rest.starts_with(|c: char| c.is_ascii_alphabetic()) => {
+                format!("-{prefix}{rest}")
+            }
+            _ => tok.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::prefix_options;
+
+    #[test]
+    fn prefixes_options_but_not_values() {
+        assert_eq!(
+            prefix_options("-ksp_type cg  -ksp_rtol 1e-10 -x -1.5", "magnetic_"),
+            "-magnetic_ksp_type cg -magnetic_ksp_rtol 1e-10 -magnetic_x -1.5"
+        );
+    }
+}

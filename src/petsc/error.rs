@@ -1,0 +1,62 @@
+//! Every `PetscErrorCode` becomes a typed [`PetscError`].
+use super::sys;
+use std::ffi::CStr;
+
+/// A failed PETSc call, or a solve that did not converge.
+#[derive(Debug, thiserror::Error)]
+pub enum PetscError {
+    /// A PETSc routine returned a non-zero error code.
+    #[error("PETSc error {code} in {call}: {message}")]
+    Call {
+        code: i32,
+        call: &'static str,
+        message: String,
+    },
+    /// A Krylov solve stopped without converging (`KSPConvergedReason` < 0).
+    #[error("{prefix} solve diverged: {reason} (KSPConvergedReason {code}) after {iterations} iterations")]
+    Diverged {
+        prefix: String,
+        reason: String,
+        code: i32,
+        iterations: i32,
+    },
+    /// A string handed to PETSc contained an interior NUL byte.
+    #[error("invalid string for PETSc ({0}): contains a NUL byte")]
+    Nul(&'static str),
+}
+
+/// Result of a PETSc operation.
+pub type Result<T> = std::result::Result<T, PetscError>;
+
+/// Turn a PETSc return code into a `Result`, naming the routine that failed.
+pub fn check(code: sys::PetscErrorCode, call: &'static str) -> Result<()> {
+    if code == 0 {
+        return Ok(());
+    }
+    let mut text: *const std::os::raw::c_char = std::ptr::null();
+    // SAFETY: PetscErrorMessage writes a pointer to a static string for known codes.
+    let message = unsafe {
+        if sys::PetscErrorMessage(code, &mut text, std::ptr::null_mut()) == 0 && !text.is_null() {
+            CStr::from_ptr(text).to_string_lossy().into_owned()
+        } else {
+            "unknown error".to_string()
+        }
+    };
+    Err(PetscError::Call {
+        code,
+        call,
+        message,
+    })
+}
+
+/// Call a PETSc routine and convert its error code: `call!(KSPSolve(ksp, b, x))`.
+#[macro_export]
+macro_rules! petsc_call {
+    ($f:ident ( $($arg:expr),* $(,)? )) => {
+        $crate::petsc::error::check(
+            // SAFETY: arguments are live PETSc handles owned by the caller's wrappers.
+            unsafe { $crate::petsc::sys::$f($($arg),*) },
+            stringify!($f),
+        )
+    };
+}

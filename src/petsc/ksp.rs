@@ -1,0 +1,128 @@
+//! Owner of a PETSc `KSP`: defaults in code, then `KSPSetFromOptions` under a per-problem prefix.
+use super::context::Petsc;
+use super::error::{PetscError, Result};
+use super::matrix::Matrix;
+use super::sys;
+use super::vector::Vector;
+use crate::petsc_call;
+use mpi::raw::AsRaw;
+use std::ffi::{CStr, CString};
+use std::marker::PhantomData;
+
+/// Outcome of one Krylov solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct SolveStats {
+    /// Krylov iterations taken.
+    pub iterations: i32,
+    /// `KSPConvergedReason` (positive: converged).
+    pub reason: i32,
+}
+
+/// Defaults a problem sets before the options database is consulted.
+#[derive(Debug, Clone)]
+pub struct KspDefaults {
+    pub ksp_type: &'static str,
+    pub pc_type: &'static str,
+    pub rtol: f64,
+    pub atol: f64,
+    pub max_it: i32,
+}
+
+/// A linear solver; `KSPDestroy` on drop.
+pub struct Ksp<'p> {
+    raw: sys::KSP,
+    prefix: String,
+    _petsc: PhantomData<&'p ()>,
+}
+
+fn cstring(s: &str, what: &'static str) -> Result<CString> {
+    CString::new(s).map_err(|_| PetscError::Nul(what))
+}
+
+impl<'p> Ksp<'p> {
+    /// Create a solver with options prefix `prefix` (e.g. "magnetic_"), apply `defaults`, then
+    /// let the options database (case file, then command line) override anything.
+    pub fn new(petsc: &'p Petsc<'_>, prefix: &str, defaults: &KspDefaults) -> Result<Self> {
+        let mut raw = std::ptr::null_mut();
+        petsc_call!(KSPCreate(petsc.world().as_raw(), &mut raw))?;
+        let ksp = Ksp {
+            raw,
+            prefix: prefix.to_string(),
+            _petsc: PhantomData,
+        };
+        let p = cstring(prefix, "options prefix")?;
+        petsc_call!(KSPSetOptionsPrefix(ksp.raw, p.as_ptr()))?;
+        let t = cstring(defaults.ksp_type, "ksp type")?;
+        petsc_call!(KSPSetType(ksp.raw, t.as_ptr()))?;
+        let pc_type = cstring(defaults.pc_type, "pc type")?;
+        petsc_call!(PCSetType(ksp.pc()?, pc_type.as_ptr()))?;
+        petsc_call!(KSPSetTolerances(
+            ksp.raw,
+            defaults.rtol,
+            defaults.atol,
+            -2.0, // PETSC_DEFAULT divergence tolerance
+            defaults.max_it
+        ))?;
+        Ok(ksp)
+    }
+
+    fn pc(&self) -> Result<sys::PC> {
+        let mut pc = std::ptr::null_mut();
+        petsc_call!(KSPGetPC(self.raw, &mut pc))?;
+        Ok(pc)
+    }
+
+    /// Set the operator (also used to build the preconditioner), then read the options
+    /// database so that `-<prefix>ksp_*` / `-<prefix>pc_*` override the defaults.
+    pub fn set_operator(&self, a: &Matrix<'p>) -> Result<()> {
+        petsc_call!(KSPSetOperators(self.raw, a.raw, a.raw))?;
+        petsc_call!(KSPSetFromOptions(self.raw))
+    }
+
+    /// Use the incoming `x` as the initial guess (warm start).
+    pub fn set_initial_guess_nonzero(&self, yes: bool) -> Result<()> {
+        let flag = if yes {
+            sys::PetscBool_PETSC_TRUE
+        } else {
+            sys::PetscBool_PETSC_FALSE
+        };
+        petsc_call!(KSPSetInitialGuessNonzero(self.raw, flag))
+    }
+
+    /// Solve A x = b. A non-converged solve is an error carrying PETSc's reason.
+    pub fn solve(&self, b: &Vector<'p>, x: &mut Vector<'p>) -> Result<SolveStats> {
+        petsc_call!(KSPSolve(self.raw, b.raw, x.raw))?;
+        let mut reason = sys::KSPConvergedReason(0);
+        petsc_call!(KSPGetConvergedReason(self.raw, &mut reason))?;
+        let mut its = 0;
+        petsc_call!(KSPGetIterationNumber(self.raw, &mut its))?;
+        if reason.0 < 0 {
+            return Err(PetscError::Diverged {
+                prefix: self.prefix.trim_end_matches('_').to_string(),
+                reason: self.reason_string()?,
+                code: reason.0,
+                iterations: its,
+            });
+        }
+        Ok(SolveStats {
+            iterations: its,
+            reason: reason.0,
+        })
+    }
+
+    fn reason_string(&self) -> Result<String> {
+        let mut s: *const std::os::raw::c_char = std::ptr::null();
+        petsc_call!(KSPGetConvergedReasonString(self.raw, &mut s))?;
+        // SAFETY: PETSc returns a pointer to a static string.
+        Ok(unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned())
+    }
+}
+
+impl Drop for Ksp<'_> {
+    fn drop(&mut self) {
+        // SAFETY: `raw` is owned; PETSc outlives it by construction.
+        unsafe {
+            sys::KSPDestroy(&mut self.raw);
+        }
+    }
+}

@@ -1,0 +1,119 @@
+//! Owner of a PETSc `Mat` (MPI AIJ with exact preallocation).
+use super::context::Petsc;
+use super::error::Result;
+use super::sys;
+use super::vector::Vector;
+use crate::petsc_call;
+use mpi::raw::AsRaw;
+use std::marker::PhantomData;
+
+/// A distributed sparse matrix; `MatDestroy` on drop.
+pub struct Matrix<'p> {
+    pub(crate) raw: sys::Mat,
+    _petsc: PhantomData<&'p ()>,
+}
+
+impl<'p> Matrix<'p> {
+    /// Square MPIAIJ matrix with `local` rows on this rank and the exact number of non-zeros
+    /// per local row in the diagonal (`d_nnz`) and off-diagonal (`o_nnz`) blocks. Any insertion
+    /// outside that pattern is an error, so the preallocation is verified on every run.
+    pub fn aij(petsc: &'p Petsc<'_>, local: usize, d_nnz: &[i32], o_nnz: &[i32]) -> Result<Self> {
+        Self::aij_rect(petsc, local, local, d_nnz, o_nnz)
+    }
+
+    /// Rectangular MPIAIJ matrix: `rows` × `cols` local sizes.
+    pub fn aij_rect(
+        petsc: &'p Petsc<'_>,
+        rows: usize,
+        cols: usize,
+        d_nnz: &[i32],
+        o_nnz: &[i32],
+    ) -> Result<Self> {
+        assert_eq!(d_nnz.len(), rows);
+        assert_eq!(o_nnz.len(), rows);
+        let mut raw = std::ptr::null_mut();
+        petsc_call!(MatCreateAIJ(
+            petsc.world().as_raw(),
+            rows as sys::PetscInt,
+            cols as sys::PetscInt,
+            -1,
+            -1,
+            0,
+            d_nnz.as_ptr(),
+            0,
+            o_nnz.as_ptr(),
+            &mut raw
+        ))?;
+        let m = Matrix {
+            raw,
+            _petsc: PhantomData,
+        };
+        petsc_call!(MatSetOption(
+            m.raw,
+            sys::MatOption_MAT_NEW_NONZERO_ALLOCATION_ERR,
+            sys::PetscBool_PETSC_TRUE
+        ))?;
+        // Eliminated Dirichlet couplings arrive as exact zeros in element blocks; they are
+        // outside the preallocated pattern and must not be stored.
+        petsc_call!(MatSetOption(
+            m.raw,
+            sys::MatOption_MAT_IGNORE_ZERO_ENTRIES,
+            sys::PetscBool_PETSC_TRUE
+        ))?;
+        Ok(m)
+    }
+
+    /// Add a dense block `values` (row-major, rows × cols) at global `rows`, `cols`.
+    pub fn add_block(
+        &self,
+        rows: &[sys::PetscInt],
+        cols: &[sys::PetscInt],
+        values: &[f64],
+    ) -> Result<()> {
+        debug_assert_eq!(rows.len() * cols.len(), values.len());
+        petsc_call!(MatSetValues(
+            self.raw,
+            rows.len() as sys::PetscInt,
+            rows.as_ptr(),
+            cols.len() as sys::PetscInt,
+            cols.as_ptr(),
+            values.as_ptr(),
+            sys::InsertMode::ADD_VALUES
+        ))
+    }
+
+    /// Finish assembly (communicates off-rank contributions).
+    pub fn assemble(&self) -> Result<()> {
+        let f = sys::MatAssemblyType::MAT_FINAL_ASSEMBLY;
+        petsc_call!(MatAssemblyBegin(self.raw, f))?;
+        petsc_call!(MatAssemblyEnd(self.raw, f))
+    }
+
+    /// Mark the matrix symmetric (lets CG/ICC/AMG use it).
+    pub fn set_symmetric(&self) -> Result<()> {
+        petsc_call!(MatSetOption(
+            self.raw,
+            sys::MatOption_MAT_SYMMETRIC,
+            sys::PetscBool_PETSC_TRUE
+        ))
+    }
+
+    /// Zero all entries, keeping the pattern.
+    pub fn zero(&self) -> Result<()> {
+        petsc_call!(MatZeroEntries(self.raw))
+    }
+
+    /// y = A x.
+    pub fn mult(&self, x: &Vector<'p>, y: &mut Vector<'p>) -> Result<()> {
+        petsc_call!(MatMult(self.raw, x.raw, y.raw))
+    }
+}
+
+impl Drop for Matrix<'_> {
+    fn drop(&mut self) {
+        // SAFETY: `raw` is owned; PETSc outlives it by construction.
+        unsafe {
+            sys::MatDestroy(&mut self.raw);
+        }
+    }
+}

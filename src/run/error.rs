@@ -1,0 +1,51 @@
+//! Run errors and the exit codes they map to: 0 success, 2 bad input (case file, command line,
+//! PETSc options), 3 numerical failure (divergence, NaN), 1 anything else.
+use crate::case::CaseError;
+use crate::output::OutputError;
+use crate::petsc::PetscError;
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Case(#[from] CaseError),
+    /// Bad command line or PETSc options.
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error("{source} at step {step} (t = {time}); last good state kept in the output directory")]
+    Numerical {
+        step: usize,
+        time: f64,
+        source: PetscError,
+    },
+    #[error(transparent)]
+    Petsc(#[from] PetscError),
+    #[error(transparent)]
+    Partition(#[from] crate::mesh::partition::PartitionError),
+}
+
+impl RunError {
+    /// Process exit code for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            RunError::Case(_) | RunError::Input(_) => 2,
+            RunError::Output(OutputError::NotEmpty(_)) => 2,
+            RunError::Numerical { .. } => 3,
+            _ => 1,
+        }
+    }
+
+    /// Wrap a solver failure at `step`: divergence becomes a numerical failure (exit 3).
+    pub fn at_step(e: PetscError, step: usize, time: f64) -> RunError {
+        match e {
+            PetscError::Diverged { .. } => RunError::Numerical {
+                step,
+                time,
+                source: e,
+            },
+            other => RunError::Petsc(other),
+        }
+    }
+}
