@@ -1,1 +1,116 @@
-fn main() {}
+//! Q2 convergence of the distributed scalar solver (the magnetostatic operator of eq. 31):
+//! manufactured solution with a smooth variable coefficient on the square and on the circular
+//! O-grid, and the wire potential A = -C ln r (eq. 38) with no particle. L2 errors must fall at
+//! rate ≥ 2.8 over three refinements. One MPI initialisation per process: `harness = false`.
+use magsim::fem::{geometry::Point, NN};
+use magsim::magnetics::field::{all_sum, for_each_local_point};
+use magsim::magnetics::scalar::{Coefficients, ScalarSystem};
+use magsim::magnetics::WallPotential;
+use magsim::mesh::{self, numbering::Distribution, partition::partition_cells, Mesh};
+use magsim::petsc::{KspDefaults, Petsc};
+
+type Exact = fn([f64; 2]) -> f64;
+
+/// u = e^x sin 2y with κ = 2 + sin(x + y): f = -∇·(κ∇u) = 3κu - cos(x+y) e^x (sin 2y + 2 cos 2y).
+fn manufactured(x: [f64; 2]) -> f64 {
+    x[0].exp() * (2.0 * x[1]).sin()
+}
+
+struct Smooth;
+impl Coefficients for Smooth {
+    fn at(&self, p: &Point) -> (f64, f64) {
+        let [x, y] = p.x;
+        let kappa = 2.0 + (x + y).sin();
+        let u = manufactured(p.x);
+        let f = 3.0 * kappa * u - (x + y).cos() * x.exp() * ((2.0 * y).sin() + 2.0 * (2.0 * y).cos());
+        (kappa, f)
+    }
+}
+
+struct Laplace;
+impl Coefficients for Laplace {
+    fn at(&self, _: &Point) -> (f64, f64) {
+        (1.0, 0.0)
+    }
+}
+
+fn wire_exact(x: [f64; 2]) -> f64 {
+    WIRE.value(x, 0.0)
+}
+const WIRE: WallPotential = WallPotential::Wire {
+    position: [2.5, 0.3],
+    c: 15.0,
+};
+
+/// Solve on `mesh` and return the L2 error against `exact`.
+fn l2_error(petsc: &Petsc, mesh: &Mesh, coef: &impl Coefficients, exact: Exact) -> f64 {
+    let part = partition_cells(mesh, petsc.size() as usize).unwrap();
+    let dist = Distribution::new(mesh, part, petsc.rank(), petsc.size());
+    let defaults = KspDefaults {
+        ksp_type: "cg",
+        pc_type: "hypre",
+        rtol: 1e-12,
+        atol: 1e-50,
+        max_it: 1000,
+    };
+    let mut sys =
+        ScalarSystem::new(petsc, mesh, &dist, mesh.on_wall.clone(), "test_", &defaults).unwrap();
+    sys.assemble(mesh, &dist, coef, exact).unwrap();
+    sys.solve().unwrap();
+    let mut e2 = [0.0];
+    sys.local_values(|u| {
+        for_each_local_point(mesh, &dist, u, |_| 2, |p: &Point, v: &[f64; NN]| {
+            let uh: f64 = (0..NN).map(|a| p.n[a] * v[a]).sum();
+            e2[0] += p.wdet * (uh - exact(p.x)).powi(2);
+        })
+    })
+    .unwrap();
+    all_sum(petsc.world(), &mut e2);
+    e2[0].sqrt()
+}
+
+fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
+    let mut ok = true;
+    for w in errors.windows(2) {
+        let rate = (w[0].1 / w[1].1).ln() / (w[1].0 as f64 / w[0].0 as f64).ln();
+        if rank == 0 {
+            println!("{name}: n = {:4} L2 error {:.3e}  rate {rate:.3}", w[1].0, w[1].1);
+        }
+        ok &= rate >= 2.8;
+    }
+    assert!(ok, "{name}: L2 rate below 2.8: {errors:?}");
+}
+
+fn main() {
+    let universe = mpi::initialize().expect("MPI");
+    let petsc = Petsc::initialize(&universe).expect("PETSc");
+    let rank = petsc.rank();
+    let ns = [8usize, 16, 32, 64];
+    let square: Vec<_> = ns
+        .iter()
+        .map(|&n| {
+            let m = mesh::rectangle([0.0, 1.0], [0.0, 1.0], n, n);
+            (n, l2_error(&petsc, &m, &Smooth, manufactured))
+        })
+        .collect();
+    check_rates("manufactured, square", rank, &square);
+    let circle: Vec<_> = ns
+        .iter()
+        .map(|&n| {
+            let m = mesh::circle([0.2, -0.1], 1.0, n);
+            (n, l2_error(&petsc, &m, &Smooth, manufactured))
+        })
+        .collect();
+    check_rates("manufactured, O-grid", rank, &circle);
+    let wire: Vec<_> = ns
+        .iter()
+        .map(|&n| {
+            let m = mesh::rectangle([-1.0, 1.0], [-1.0, 1.0], n, n);
+            (n, l2_error(&petsc, &m, &Laplace, wire_exact))
+        })
+        .collect();
+    check_rates("wire A = -C ln r, square", rank, &wire);
+    if rank == 0 {
+        println!("poisson_convergence: all rates >= 2.8");
+    }
+}

@@ -114,6 +114,14 @@ pub struct MeshSpec {
     /// Rectangle only: elements along y.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ny: Option<usize>,
+    /// Quadrature sub-squares per direction in cells cut by a particle boundary, where μ_r
+    /// jumps (1..=16, default 4; 1 samples μ_r at the 3×3 Gauss points only, as the paper).
+    #[serde(default = "default_cut_subdivisions")]
+    pub cut_subdivisions: usize,
+}
+
+fn default_cut_subdivisions() -> usize {
+    4
 }
 
 /// `[fluid]`: Newtonian fluid properties.
@@ -368,7 +376,8 @@ magnetic = "-ksp_type cg -pc_type hypre"
                 kind: MeshKind::Regular,
                 n: Some(120),
                 nx: None,
-                ny: None
+                ny: None,
+                cut_subdivisions: 4,
             }
         );
         assert_eq!(

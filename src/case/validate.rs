@@ -188,6 +188,14 @@ fn check_mesh(case: &Case) -> Check {
             }
         }
     }
+    if !(1..=16).contains(&mesh.cut_subdivisions) {
+        return Err(issue(
+            "mesh.cut_subdivisions",
+            format!("must be between 1 and 16, found {}", mesh.cut_subdivisions),
+            "set `mesh.cut_subdivisions` = 4 (the default) or 1 (the paper's plain Gauss rule)"
+                .to_string(),
+        ));
+    }
     Ok(())
 }
 
@@ -450,6 +458,7 @@ mod tests {
                 n: None,
                 nx: Some(nx),
                 ny: Some(ny),
+                cut_subdivisions: 4,
             },
             fluid: Fluid::default(),
             field: Field::Uniform { b0: [1.0, 0.0] },
@@ -554,6 +563,7 @@ mod tests {
             n: Some(8),
             nx: None,
             ny: None,
+            cut_subdivisions: 4,
         };
         assert_eq!(key_of(&circle).as_deref(), Some("mesh.n"));
         let far = vec![

@@ -131,6 +131,7 @@ fn simulate(
     let wall = WallPotential::from_field(&case.field, case.fluid.permeability);
     let time_dependent = wall.is_time_dependent();
     let mut magnetics = Magnetostatics::new(petsc, &mesh, &dist, wall, case.fluid.permeability)?;
+    magnetics.cut_subdivisions = case.mesh.cut_subdivisions;
     let disks = disks(case);
     let bins = DiskBins::new(&disks);
     let steps = step_count(case);
