@@ -22,7 +22,8 @@ impl Coefficients for Smooth {
         let [x, y] = p.x;
         let kappa = 2.0 + (x + y).sin();
         let u = manufactured(p.x);
-        let f = 3.0 * kappa * u - (x + y).cos() * x.exp() * ((2.0 * y).sin() + 2.0 * (2.0 * y).cos());
+        let f =
+            3.0 * kappa * u - (x + y).cos() * x.exp() * ((2.0 * y).sin() + 2.0 * (2.0 * y).cos());
         (kappa, f)
     }
 }
@@ -59,10 +60,16 @@ fn l2_error(petsc: &Petsc, mesh: &Mesh, coef: &impl Coefficients, exact: Exact) 
     sys.solve().unwrap();
     let mut e2 = [0.0];
     sys.local_values(|u| {
-        for_each_local_point(mesh, &dist, u, |_| 2, |p: &Point, v: &[f64; NN]| {
-            let uh: f64 = (0..NN).map(|a| p.n[a] * v[a]).sum();
-            e2[0] += p.wdet * (uh - exact(p.x)).powi(2);
-        })
+        for_each_local_point(
+            mesh,
+            &dist,
+            u,
+            |_| 2,
+            |p: &Point, v: &[f64; NN]| {
+                let uh: f64 = (0..NN).map(|a| p.n[a] * v[a]).sum();
+                e2[0] += p.wdet * (uh - exact(p.x)).powi(2);
+            },
+        )
     })
     .unwrap();
     all_sum(petsc.world(), &mut e2);
@@ -74,7 +81,10 @@ fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
     for w in errors.windows(2) {
         let rate = (w[0].1 / w[1].1).ln() / (w[1].0 as f64 / w[0].0 as f64).ln();
         if rank == 0 {
-            println!("{name}: n = {:4} L2 error {:.3e}  rate {rate:.3}", w[1].0, w[1].1);
+            println!(
+                "{name}: n = {:4} L2 error {:.3e}  rate {rate:.3}",
+                w[1].0, w[1].1
+            );
         }
         ok &= rate >= 2.8;
     }
@@ -83,7 +93,7 @@ fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
 
 fn main() {
     let universe = mpi::initialize().expect("MPI");
-    let petsc = Petsc::initialize(&universe).expect("PETSc");
+    let petsc = Petsc::initialize(&universe, &[]).expect("PETSc");
     let rank = petsc.rank();
     let ns = [8usize, 16, 32, 64];
     let square: Vec<_> = ns

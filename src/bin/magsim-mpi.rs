@@ -57,7 +57,7 @@ fn run_mpi(cli: Cli) -> i32 {
             mpi::ffi::MPI_Abort(mpi::ffi::RSMPI_COMM_WORLD, 101);
         }
     }));
-    let petsc = match Petsc::initialize(&universe) {
+    let petsc = match Petsc::initialize(&universe, &cli.petsc) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("magsim-mpi: {e}");

@@ -20,17 +20,23 @@ pub struct Petsc<'u> {
 }
 
 impl<'u> Petsc<'u> {
-    /// Initialise PETSc on `universe`'s world. Options are inserted afterwards with
-    /// [`Petsc::insert_options`] so that case-file options come first and command-line last.
-    pub fn initialize(universe: &'u Universe) -> Result<Self> {
+    /// Initialise PETSc on `universe`'s world with command-line options `args` (so options
+    /// read only at start-up, such as `-log_view`, work). Case-file options are inserted
+    /// afterwards with [`Petsc::insert_options`], followed again by `args`, so the command
+    /// line wins.
+    pub fn initialize(universe: &'u Universe, args: &[String]) -> Result<Self> {
         let world = universe.world();
-        let prog = CString::new("magsim-mpi").expect("static");
-        let mut argv_store = [
-            prog.as_ptr() as *mut std::os::raw::c_char,
-            std::ptr::null_mut(),
-        ];
-        let mut argc: std::os::raw::c_int = 1;
-        let mut argv = argv_store.as_mut_ptr();
+        let owned: Vec<CString> = std::iter::once("magsim-mpi".to_string())
+            .chain(args.iter().cloned())
+            .map(|a| CString::new(a).map_err(|_| super::PetscError::Nul("argument")))
+            .collect::<Result<_>>()?;
+        let mut ptrs: Vec<*mut std::os::raw::c_char> = owned
+            .iter()
+            .map(|c| c.as_ptr() as *mut std::os::raw::c_char)
+            .chain(std::iter::once(std::ptr::null_mut()))
+            .collect();
+        let mut argc = owned.len() as std::os::raw::c_int;
+        let mut argv = ptrs.as_mut_ptr();
         // SAFETY: PETSC_COMM_WORLD must be set before PetscInitialize; argv outlives the call.
         unsafe {
             sys::PETSC_COMM_WORLD = world.as_raw();
@@ -47,7 +53,6 @@ impl<'u> Petsc<'u> {
             Some(sys::PetscReturnErrorHandler),
             std::ptr::null_mut()
         ))?;
-        let _ = &mut argv_store;
         Ok(Petsc {
             world,
             _universe: PhantomData,

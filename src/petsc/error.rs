@@ -20,6 +20,13 @@ pub enum PetscError {
         code: i32,
         iterations: i32,
     },
+    /// The options database held an option PETSc rejected while configuring a solver.
+    #[error("invalid PETSc options for the {prefix} solver (-{prefix}_*): {message} (error {code}); fix: check `solver.{prefix}` in the case file and the options after `--`")]
+    Options {
+        prefix: String,
+        code: i32,
+        message: String,
+    },
     /// A string handed to PETSc contained an interior NUL byte.
     #[error("invalid string for PETSc ({0}): contains a NUL byte")]
     Nul(&'static str),

@@ -76,7 +76,19 @@ impl<'p> Ksp<'p> {
     /// database so that `-<prefix>ksp_*` / `-<prefix>pc_*` override the defaults.
     pub fn set_operator(&self, a: &Matrix<'p>) -> Result<()> {
         petsc_call!(KSPSetOperators(self.raw, a.raw, a.raw))?;
-        petsc_call!(KSPSetFromOptions(self.raw))
+        // An unknown -<prefix>ksp_type / pc_type is rejected here: report it as bad input.
+        petsc_call!(KSPSetFromOptions(self.raw)).map_err(|e| self.options_error(e))
+    }
+
+    fn options_error(&self, e: PetscError) -> PetscError {
+        match e {
+            PetscError::Call { code, message, .. } => PetscError::Options {
+                prefix: self.prefix.trim_end_matches('_').to_string(),
+                code,
+                message,
+            },
+            other => other,
+        }
     }
 
     /// Use the incoming `x` as the initial guess (warm start).

@@ -32,6 +32,7 @@ impl RunError {
         match self {
             RunError::Case(_) | RunError::Input(_) => 2,
             RunError::Output(OutputError::NotEmpty(_)) => 2,
+            RunError::Petsc(PetscError::Options { .. }) => 2,
             RunError::Numerical { .. } => 3,
             _ => 1,
         }

@@ -1,0 +1,105 @@
+//! Helpers for tests that run the real `magsim-mpi` binary, under `mpirun` when ranks > 1.
+#![allow(dead_code)]
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Path of the built binary.
+pub fn binary() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_magsim-mpi"))
+}
+
+/// A command running `magsim-mpi` on `ranks` ranks (no mpirun for one rank: singleton MPI).
+pub fn magsim(ranks: usize) -> Command {
+    let mut cmd = if ranks == 1 {
+        Command::new(binary())
+    } else {
+        let mut c = Command::new("mpirun");
+        c.args([
+            "-n",
+            &ranks.to_string(),
+            "--oversubscribe",
+            "--bind-to",
+            "none",
+        ])
+        .args(["--mca", "mpi_yield_when_idle", "1"])
+        .arg(binary());
+        c
+    };
+    cmd.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMP_NUM_THREADS", "1");
+    cmd
+}
+
+/// Run `magsim-mpi case --output out --force [-- petsc...]` on `ranks` ranks.
+pub fn run_case(ranks: usize, case: &Path, out: &Path, petsc: &[&str]) -> Output {
+    let mut cmd = magsim(ranks);
+    cmd.arg(case).arg("--output").arg(out).arg("--force");
+    if !petsc.is_empty() {
+        cmd.arg("--").args(petsc);
+    }
+    cmd.output().expect("spawn magsim-mpi")
+}
+
+/// Like [`run_case`] but panics with the output unless the run succeeded.
+pub fn run_ok(ranks: usize, case: &Path, out: &Path, petsc: &[&str]) {
+    let o = run_case(ranks, case, out, petsc);
+    assert!(
+        o.status.success(),
+        "magsim-mpi failed on {ranks} ranks: {}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Write `text` as `name` in `dir`, returning the path.
+pub fn write_case(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write case");
+    p
+}
+
+/// `run.json` of an output directory.
+pub fn run_json(out: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out.join("run.json")).expect("run.json");
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+/// A 1-D dataset of `fields.h5`.
+pub fn read_dataset(out: &Path, name: &str) -> Vec<f64> {
+    let f = hdf5::File::open(out.join("fields.h5")).expect("open fields.h5");
+    f.dataset(name)
+        .expect(name)
+        .read_raw::<f64>()
+        .expect("read")
+}
+
+/// The permeable-cylinder scene: circle R = 20, particle a = 1, mu_r = 2, uniform B0 = (1, 0).
+pub fn cylinder_case(n: usize) -> String {
+    format!(
+        r#"
+[domain]
+kind = "circle"
+center = [0.0, 0.0]
+radius = 20.0
+[mesh]
+n = {n}
+[field]
+kind = "uniform"
+b0 = [1.0, 0.0]
+[[particles]]
+center = [0.0, 0.0]
+radius = 1.0
+mu_r = 2.0
+"#
+    )
+}
+
+/// A 1-D integer dataset of `fields.h5`.
+pub fn read_dataset_i32(out: &Path, name: &str) -> Vec<i32> {
+    let f = hdf5::File::open(out.join("fields.h5")).expect("open fields.h5");
+    f.dataset(name)
+        .expect(name)
+        .read_raw::<i32>()
+        .expect("read")
+}
