@@ -18,3 +18,4 @@ pub mod output;
 pub mod particles;
 pub mod petsc;
 pub mod run;
+pub mod stokes;

@@ -41,6 +41,7 @@ fn wire_exact(x: [f64; 2]) -> f64 {
 const WIRE: WallPotential = WallPotential::Wire {
     position: [2.5, 0.3],
     c: 15.0,
+    images: None,
 };
 
 /// Solve on `mesh` and return the L2 error against `exact`.
@@ -53,6 +54,7 @@ fn l2_error(petsc: &Petsc, mesh: &Mesh, coef: &impl Coefficients, exact: Exact) 
         rtol: 1e-12,
         atol: 1e-50,
         max_it: 1000,
+        factor_solver: None,
     };
     let mut sys =
         ScalarSystem::new(petsc, mesh, &dist, mesh.on_wall.clone(), "test_", &defaults).unwrap();

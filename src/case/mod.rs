@@ -61,6 +61,8 @@ pub struct Case {
     /// `[solver]` (optional): PETSc options per problem.
     #[serde(default)]
     pub solver: Solver,
+    /// `[stokes]`: rigid-ring discretisation (optional).
+    pub stokes: StokesSpec,
 }
 
 /// `[domain]`: the fluid domain, selected by `kind`. Lengths in domain units.
@@ -167,6 +169,10 @@ pub enum Field {
         position: [f64; 2],
         /// Current I (A).
         current: f64,
+        /// Add the image currents of a cylinder centred at the first particle (the exact
+        /// free-space field of a wire outside a permeable cylinder; see `magnetics::wall`).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        images: bool,
     },
 }
 
@@ -181,6 +187,43 @@ pub struct ParticleSpec {
     pub radius: f64,
     /// Permeability relative to the fluid, mu_p / mu_0 > 0 (paramagnetic: > 1).
     pub mu_r: f64,
+    /// Prescribed external force on the particle `[fx, fy]` (force per unit length), added to
+    /// its force balance (eq. 29). Default zero: the paper's particles are driven only by the
+    /// Maxwell stress.
+    #[serde(default, deserialize_with = "parse::pair", skip_serializing_if = "is_zero_pair")]
+    pub force: [f64; 2],
+    /// Prescribed external torque (per unit length), added to the torque balance (eq. 30).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub torque: f64,
+}
+
+fn is_zero_pair(v: &[f64; 2]) -> bool {
+    v[0] == 0.0 && v[1] == 0.0
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// `[stokes]`: the rigid-ring discretisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StokesSpec {
+    /// Collocation points per element length crossed by a particle boundary (> 0; the
+    /// paper's choice, §4.2, is 2). Default 2.
+    pub collocation_density: f64,
+    /// A fixed number of collocation points per particle (≥ 3), overriding the density.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collocation_points: Option<usize>,
+}
+
+impl Default for StokesSpec {
+    fn default() -> Self {
+        StokesSpec {
+            collocation_density: 2.0,
+            collocation_points: None,
+        }
+    }
 }
 
 /// `[time]`: time stepping.
@@ -228,6 +271,9 @@ pub struct Solver {
     /// Options for the magnetostatic solve, e.g. `"-ksp_type cg -pc_type hypre"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub magnetic: Option<String>,
+    /// Options for the coupled Stokes solve, e.g. `"-ksp_type fgmres -pc_type fieldsplit"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stokes: Option<String>,
 }
 
 /// An error in a case file: which file, which dotted key, what is wrong and how to fix it.
@@ -399,7 +445,9 @@ magnetic = "-ksp_type cg -pc_type hypre"
             vec![ParticleSpec {
                 center: [0.1, 0.5],
                 radius: 0.025,
-                mu_r: 2.0
+                mu_r: 2.0,
+                force: [0.0, 0.0],
+                torque: 0.0,
             }]
         );
         assert_eq!(

@@ -16,7 +16,10 @@ use std::path::Path;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 
-use super::{Case, CaseError, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, Time};
+use super::{
+    Case, CaseError, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, StokesSpec,
+    Time,
+};
 
 /// The whole file as parsed, before the required sections are checked for presence.
 #[derive(Deserialize)]
@@ -35,6 +38,8 @@ struct RawCase {
     output: Output,
     #[serde(default)]
     solver: Solver,
+    #[serde(default)]
+    stokes: StokesSpec,
 }
 
 /// Parse `text` (no validation beyond types and key names). `path` is used in messages.
@@ -75,6 +80,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
         time: raw.time,
         output: raw.output,
         solver: raw.solver,
+        stokes: raw.stokes,
     })
 }
 
@@ -244,6 +250,7 @@ pub(super) struct FieldRaw {
     omega: Option<f64>,
     position: Option<Pair>,
     current: Option<f64>,
+    images: Option<bool>,
 }
 
 impl TryFrom<FieldRaw> for Field {
@@ -252,6 +259,7 @@ impl TryFrom<FieldRaw> for Field {
     fn try_from(r: FieldRaw) -> Result<Self, String> {
         let (omega, position, current) =
             (r.omega.is_some(), r.position.is_some(), r.current.is_some());
+        let images = r.images.is_some();
         match r.kind {
             FieldKind::Uniform => {
                 let k = "uniform";
@@ -261,6 +269,7 @@ impl TryFrom<FieldRaw> for Field {
                         ("omega", omega),
                         ("position", position),
                         ("current", current),
+                        ("images", images),
                     ],
                     "`b0`",
                 )?;
@@ -275,7 +284,11 @@ impl TryFrom<FieldRaw> for Field {
                 let k = "rotating";
                 foreign(
                     k,
-                    &[("position", position), ("current", current)],
+                    &[
+                        ("position", position),
+                        ("current", current),
+                        ("images", images),
+                    ],
                     "`b0` and `omega`",
                 )?;
                 let b0 = match required(r.b0, "b0", k)? {
@@ -303,6 +316,7 @@ impl TryFrom<FieldRaw> for Field {
                 Ok(Field::Wire {
                     position: required(r.position, "position", k)?.0,
                     current: required(r.current, "current", k)?,
+                    images: r.images.unwrap_or(false),
                 })
             }
         }

@@ -55,7 +55,32 @@ fn check_all(case: &Case) -> Check {
     }
     check_overlaps(&case.particles)?;
     check_resolution(case)?;
+    check_stokes(case)?;
     check_fitted(case)
+}
+
+/// `[stokes]` and the particles' external loads.
+fn check_stokes(case: &Case) -> Check {
+    let s = &case.stokes;
+    positive(
+        s.collocation_density,
+        "stokes.collocation_density",
+        "the number of collocation points per element length",
+    )?;
+    if let Some(n) = s.collocation_points {
+        if n < 3 {
+            return Err(issue(
+                "stokes.collocation_points",
+                format!("a rigid ring needs at least 3 points, found {n}"),
+                "set `stokes.collocation_points` ≥ 3, or remove it to use the density",
+            ));
+        }
+    }
+    for (i, p) in case.particles.iter().enumerate() {
+        finite_pair(p.force, &format!("particles[{i}].force"))?;
+        finite(p.torque, &format!("particles[{i}].torque"))?;
+    }
+    Ok(())
 }
 
 /// `v` must be a finite number.
@@ -207,7 +232,9 @@ fn check_field(case: &Case) -> Check {
             non_negative(b0, "field.b0", "the field magnitude |B0|")?;
             finite(omega, "field.omega")
         }
-        Field::Wire { position, current } => {
+        Field::Wire {
+            position, current, ..
+        } => {
             finite_pair(position, "field.position")?;
             finite(current, "field.current")?;
             if clearance(&case.domain, position) < 0.0 {
@@ -443,6 +470,8 @@ mod tests {
             center: [x, y],
             radius: r,
             mu_r: 2.0,
+            force: [0.0, 0.0],
+            torque: 0.0,
         }
     }
 
@@ -466,6 +495,7 @@ mod tests {
             time: Time::default(),
             output: Output::default(),
             solver: Solver::default(),
+            stokes: crate::case::StokesSpec::default(),
         }
     }
 
@@ -585,6 +615,7 @@ mod tests {
     fn field_time_output_and_fitted_checks() {
         let mut c = rect(1.0, 1.0, 40, 40, vec![particle(0.5, 0.5, 0.1)]);
         c.field = Field::Wire {
+            images: false,
             position: [1.0, 0.5],
             current: 1.0,
         };
@@ -594,6 +625,7 @@ mod tests {
             "wire on the boundary"
         );
         c.field = Field::Wire {
+            images: false,
             position: [1.0 + 1e-9, 0.5],
             current: 1.0,
         };

@@ -6,6 +6,8 @@ use super::quadrature::gauss3x3;
 /// Everything a kernel needs at one quadrature point of one element.
 #[derive(Debug, Clone, Copy)]
 pub struct Point {
+    /// Reference coordinates ξ.
+    pub xi: [f64; 2],
     /// Physical coordinates x(ξ) [length].
     pub x: [f64; 2],
     /// Quadrature weight times |det J| [length²].
@@ -42,6 +44,7 @@ pub fn map_point(coords: &[[f64; 2]; NN], xi: [f64; 2], w: f64) -> Point {
         }
     }
     Point {
+        xi,
         x,
         wdet: w * det.abs(),
         n,

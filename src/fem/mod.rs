@@ -4,6 +4,7 @@ pub mod geometry;
 pub mod poisson;
 pub mod q2;
 pub mod quadrature;
+pub mod stokes;
 
 pub use geometry::{map_point, Point};
 pub use q2::NN;

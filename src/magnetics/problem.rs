@@ -26,6 +26,7 @@ pub fn defaults() -> KspDefaults {
         rtol: 1e-10,
         atol: 1e-50,
         max_it: 10_000,
+        factor_solver: None,
     }
 }
 

@@ -1,5 +1,5 @@
 //! Dirichlet data for the vector potential A on the cavity wall Γ_w.
-use crate::case::Field;
+use crate::case::{Case, Field};
 
 /// The applied field, evaluated on the wall.
 #[derive(Debug, Clone, PartialEq)]
@@ -7,12 +7,60 @@ pub enum WallPotential {
     /// Uniform or rotating field: A = A1 x + A2 y with A1 = -B0y, A2 = B0x (eq. 15, A0 = 0);
     /// a rotating field has B0(t) = |B0| (cos ωt, sin ωt) (eq. 43).
     Uniform { b0: [f64; 2], omega: f64 },
-    /// Line current I at `position`: A = -μ0 I ln r / 2π (eq. 38, A0 = 0).
-    Wire { position: [f64; 2], c: f64 },
+    /// Line current I at `position`: A = -μ0 I ln r / 2π (eq. 38, A0 = 0), optionally with
+    /// the images that make it the exact field outside a permeable cylinder.
+    Wire {
+        position: [f64; 2],
+        c: f64,
+        images: Option<CylinderImages>,
+    },
+}
+
+/// Image currents of a line current I outside a cylinder of radius a and relative
+/// permeability μ_r centred at X0: β I at the inverse point X0 + a² (w - X0)/|w - X0|² and
+/// -β I at X0, β = (μ_r - 1)/(μ_r + 1). With them on the wall the field around the cylinder is
+/// the exact free-space one, which gives the closed-form force of the coupled benchmark.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CylinderImages {
+    pub center: [f64; 2],
+    pub inverse: [f64; 2],
+    pub beta: f64,
+}
+
+impl CylinderImages {
+    /// Images of a wire at `wire` for the cylinder (`center`, `radius`, `mu_r`).
+    pub fn new(wire: [f64; 2], center: [f64; 2], radius: f64, mu_r: f64) -> Self {
+        let d = [wire[0] - center[0], wire[1] - center[1]];
+        let s = radius * radius / (d[0] * d[0] + d[1] * d[1]);
+        CylinderImages {
+            center,
+            inverse: [center[0] + s * d[0], center[1] + s * d[1]],
+            beta: (mu_r - 1.0) / (mu_r + 1.0),
+        }
+    }
+}
+
+fn ln_dist(x: [f64; 2], p: [f64; 2]) -> f64 {
+    (x[0] - p[0]).hypot(x[1] - p[1]).ln()
 }
 
 impl WallPotential {
-    /// From the case's `[field]`, with μ0 = `permeability` of the fluid.
+    /// From a case: its `[field]`, μ0 = the fluid's permeability, and for a wire with
+    /// `images = true` the first particle as the imaged cylinder.
+    pub fn from_case(case: &Case) -> WallPotential {
+        let mut w = Self::from_field(&case.field, case.fluid.permeability);
+        if let (Field::Wire { images: true, .. }, WallPotential::Wire { position, images, .. }) =
+            (&case.field, &mut w)
+        {
+            *images = case
+                .particles
+                .first()
+                .map(|p| CylinderImages::new(*position, p.center, p.radius, p.mu_r));
+        }
+        w
+    }
+
+    /// From a `[field]` alone, with μ0 = `permeability` (no images).
     pub fn from_field(field: &Field, permeability: f64) -> WallPotential {
         match *field {
             Field::Uniform { b0 } => WallPotential::Uniform { b0, omega: 0.0 },
@@ -20,9 +68,12 @@ impl WallPotential {
                 b0: [b0, 0.0],
                 omega,
             },
-            Field::Wire { position, current } => WallPotential::Wire {
+            Field::Wire {
+                position, current, ..
+            } => WallPotential::Wire {
                 position,
                 c: permeability * current / (2.0 * std::f64::consts::PI),
+                images: None,
             },
         }
     }
@@ -50,9 +101,15 @@ impl WallPotential {
                 let b = self.applied_b(t).unwrap_or([0.0; 2]);
                 -b[1] * x[0] + b[0] * x[1]
             }
-            WallPotential::Wire { position, c } => {
-                let r = (x[0] - position[0]).hypot(x[1] - position[1]);
-                -c * r.ln()
+            WallPotential::Wire {
+                position,
+                c,
+                images,
+            } => {
+                let image = images.map_or(0.0, |m| {
+                    m.beta * (ln_dist(x, m.inverse) - ln_dist(x, m.center))
+                });
+                -c * (ln_dist(x, position) + image)
             }
         }
     }
@@ -97,6 +154,7 @@ mod tests {
             &Field::Wire {
                 position: [1.0, -1.0],
                 current: i,
+                images: false,
             },
             mu0,
         );

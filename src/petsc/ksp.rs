@@ -26,11 +26,14 @@ pub struct KspDefaults {
     pub rtol: f64,
     pub atol: f64,
     pub max_it: i32,
+    /// Factorisation package for direct solves (e.g. "mumps"), if any.
+    pub factor_solver: Option<&'static str>,
 }
 
 /// A linear solver; `KSPDestroy` on drop.
 pub struct Ksp<'p> {
     raw: sys::KSP,
+    comm: sys::MPI_Comm,
     prefix: String,
     _petsc: PhantomData<&'p ()>,
 }
@@ -47,6 +50,7 @@ impl<'p> Ksp<'p> {
         petsc_call!(KSPCreate(petsc.world().as_raw(), &mut raw))?;
         let ksp = Ksp {
             raw,
+            comm: petsc.world().as_raw(),
             prefix: prefix.to_string(),
             _petsc: PhantomData,
         };
@@ -63,6 +67,10 @@ impl<'p> Ksp<'p> {
             -2.0, // PETSC_DEFAULT divergence tolerance
             defaults.max_it
         ))?;
+        if let Some(package) = defaults.factor_solver {
+            let p = cstring(package, "factor package")?;
+            petsc_call!(PCFactorSetMatSolverType(ksp.pc()?, p.as_ptr()))?;
+        }
         Ok(ksp)
     }
 
@@ -75,9 +83,37 @@ impl<'p> Ksp<'p> {
     /// Set the operator (also used to build the preconditioner), then read the options
     /// database so that `-<prefix>ksp_*` / `-<prefix>pc_*` override the defaults.
     pub fn set_operator(&self, a: &Matrix<'p>) -> Result<()> {
-        petsc_call!(KSPSetOperators(self.raw, a.raw, a.raw))?;
-        // An unknown -<prefix>ksp_type / pc_type is rejected here: report it as bad input.
+        self.replace_operator(a)?;
+        self.configure()
+    }
+
+    /// Set a new operator without re-reading the options (later time steps).
+    pub fn replace_operator(&self, a: &Matrix<'p>) -> Result<()> {
+        petsc_call!(KSPSetOperators(self.raw, a.raw, a.raw))
+    }
+
+    /// Read the options database (`KSPSetFromOptions`). An unknown -<prefix>ksp_type or
+    /// pc_type is rejected here and reported as bad input.
+    pub fn configure(&self) -> Result<()> {
         petsc_call!(KSPSetFromOptions(self.raw)).map_err(|e| self.options_error(e))
+    }
+
+    /// Define the fields of a PCFIELDSPLIT by index sets of global rows (no effect unless
+    /// the preconditioner is a fieldsplit). Call after `configure`, before the first solve.
+    pub fn set_fields(&self, fields: &[(&str, &[i32])]) -> Result<()> {
+        let pc = self.pc()?;
+        for (name, rows) in fields {
+            let n = cstring(name, "field name")?;
+            let mut is = std::ptr::null_mut();
+            let world = self.comm;
+            let copy = sys::PetscCopyMode::PETSC_COPY_VALUES;
+            let len = rows.len() as sys::PetscInt;
+            petsc_call!(ISCreateGeneral(world, len, rows.as_ptr(), copy, &mut is))?;
+            let r = petsc_call!(PCFieldSplitSetIS(pc, n.as_ptr(), is));
+            petsc_call!(ISDestroy(&mut is))?;
+            r?;
+        }
+        Ok(())
     }
 
     fn options_error(&self, e: PetscError) -> PetscError {

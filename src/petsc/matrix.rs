@@ -103,6 +103,28 @@ impl<'p> Matrix<'p> {
         petsc_call!(MatZeroEntries(self.raw))
     }
 
+    /// Visit this rank's rows: `f(global row, global columns, values)`.
+    pub fn for_each_row(&self, mut f: impl FnMut(usize, &[i32], &[f64])) -> Result<()> {
+        let (mut lo, mut hi) = (0, 0);
+        petsc_call!(MatGetOwnershipRange(self.raw, &mut lo, &mut hi))?;
+        for row in lo..hi {
+            let mut n = 0;
+            let mut cols: *const sys::PetscInt = std::ptr::null();
+            let mut vals: *const f64 = std::ptr::null();
+            petsc_call!(MatGetRow(self.raw, row, &mut n, &mut cols, &mut vals))?;
+            // SAFETY: PETSc returns `n` valid entries until MatRestoreRow.
+            let (c, v) = unsafe {
+                (
+                    std::slice::from_raw_parts(cols, n as usize),
+                    std::slice::from_raw_parts(vals, n as usize),
+                )
+            };
+            f(row as usize, c, v);
+            petsc_call!(MatRestoreRow(self.raw, row, &mut n, &mut cols, &mut vals))?;
+        }
+        Ok(())
+    }
+
     /// y = A x.
     pub fn mult(&self, x: &Vector<'p>, y: &mut Vector<'p>) -> Result<()> {
         petsc_call!(MatMult(self.raw, x.raw, y.raw))

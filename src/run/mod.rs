@@ -128,7 +128,7 @@ fn simulate(
     let mesh = phases.time("mesh", || build_mesh(case));
     let part = phases.time("partition", || partition(petsc, &mesh))?;
     let dist = Distribution::new(&mesh, part, petsc.rank(), petsc.size());
-    let wall = WallPotential::from_field(&case.field, case.fluid.permeability);
+    let wall = WallPotential::from_case(case);
     let time_dependent = wall.is_time_dependent();
     let mut magnetics = Magnetostatics::new(petsc, &mesh, &dist, wall, case.fluid.permeability)?;
     magnetics.cut_subdivisions = case.mesh.cut_subdivisions;

@@ -1,0 +1,108 @@
+//! The rigid-ring description (Hwang et al., paper §2.3): each particle boundary carries N_cp
+//! collocation points x_k, and point collocation of eq. (35) imposes
+//! u(x_k) = U_i + ω_i × (x_k - X_i) through a multiplier λ_k. This module places the points
+//! and evaluates the Q2 basis of the cell containing each one.
+use super::Disk;
+use crate::fem::geometry::map_point;
+use crate::mesh::{locate::CellLocator, Mesh};
+
+/// One collocation point, located in the mesh.
+#[derive(Debug, Clone, Copy)]
+pub struct RingPoint {
+    /// Owning particle i and point index k on its ring.
+    pub particle: usize,
+    pub k: usize,
+    /// Cell containing x_k and the Q2 shape values N_a(x_k) there.
+    pub cell: usize,
+    pub n: [f64; 9],
+    /// Lever arm r = x_k - X_i [length].
+    pub r: [f64; 2],
+}
+
+/// A collocation point fell outside the mesh (the particle left the domain).
+#[derive(Debug, thiserror::Error)]
+#[error("collocation point {k} of particle {particle} at ({x:.6}, {y:.6}) lies outside the mesh")]
+pub struct OutsideMesh {
+    pub particle: usize,
+    pub k: usize,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// Number of collocation points on a particle of `radius` for element size `h`: `density`
+/// points per element length crossed by the boundary (the paper's choice is 2, §4.2), at
+/// least 8.
+pub fn collocation_count(radius: f64, h: f64, density: f64) -> usize {
+    ((density * 2.0 * std::f64::consts::PI * radius / h).round() as usize).max(8)
+}
+
+/// The rigid-ring constraints of eq. (35) for all particles: N_cp[i] points evenly spaced on
+/// particle i's boundary, starting at its rotation angle θ_i so the ring turns with the
+/// particle. Deterministic and identical on every rank.
+pub fn rigid_ring_constraints(
+    mesh: &Mesh,
+    locator: &CellLocator,
+    disks: &[Disk],
+    theta: &[f64],
+    counts: &[usize],
+) -> Result<Vec<RingPoint>, OutsideMesh> {
+    let mut points = Vec::with_capacity(counts.iter().sum());
+    for (i, d) in disks.iter().enumerate() {
+        for k in 0..counts[i] {
+            let phi = theta[i] + 2.0 * std::f64::consts::PI * k as f64 / counts[i] as f64;
+            let r = [d.radius * phi.cos(), d.radius * phi.sin()];
+            let x = [d.center[0] + r[0], d.center[1] + r[1]];
+            let (cell, xi) = locator.locate(mesh, x).ok_or(OutsideMesh {
+                particle: i,
+                k,
+                x: x[0],
+                y: x[1],
+            })?;
+            let coords = mesh.cells[cell].map(|n| mesh.nodes[n]);
+            let n = map_point(&coords, xi, 1.0).n;
+            points.push(RingPoint {
+                particle: i,
+                k,
+                cell,
+                n,
+                r,
+            });
+        }
+    }
+    Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_interpolate_their_own_position() {
+        let mesh = crate::mesh::rectangle([-1.0, 1.0], [-1.0, 1.0], 20, 20);
+        let loc = CellLocator::new(&mesh);
+        let disks = [Disk {
+            center: [0.1, -0.2],
+            radius: 0.3,
+            mu_r: 2.0,
+        }];
+        let n = collocation_count(0.3, mesh.h, 2.0);
+        assert_eq!(n, 38); // 2 · 2π · 0.3 / 0.1 = 37.7
+        let pts = rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &[n]).unwrap();
+        for p in &pts {
+            // Σ N_a x_a reproduces x_k (affine cells).
+            let cell = mesh.cells[p.cell];
+            let x: [f64; 2] = std::array::from_fn(|c| {
+                (0..9).map(|a| p.n[a] * mesh.nodes[cell[a]][c]).sum()
+            });
+            let want = [0.1 + p.r[0], -0.2 + p.r[1]];
+            assert!((x[0] - want[0]).abs() < 1e-12 && (x[1] - want[1]).abs() < 1e-12);
+            assert!((p.r[0].hypot(p.r[1]) - 0.3).abs() < 1e-14);
+        }
+        let far = [Disk {
+            center: [0.95, 0.0],
+            radius: 0.1,
+            mu_r: 2.0,
+        }];
+        assert!(rigid_ring_constraints(&mesh, &loc, &far, &[0.0], &[8]).is_err());
+    }
+}

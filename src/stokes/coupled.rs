@@ -1,0 +1,210 @@
+//! The coupled system of one time step (eqs. 33–35): the fixed fluid blocks plus the
+//! rigid-ring rows and columns of the particles' current positions,
+//!
+//! ```text
+//! [ A   Bᵀ  Cᵀ  0  ] [u]   [-∫T:D(v)]
+//! [ B   0   0   0  ] [p] = [   0    ]
+//! [ C   0   0  -G  ] [λ]   [   0    ]
+//! [ 0   0  -Gᵀ  0  ] [W]   [ -F_ext ]
+//! ```
+//!
+//! with C the Q2 point evaluation at the collocation points and G the rigid motion
+//! W = (U_i, ω_i) ↦ U_i + ω_i × (x_k - X_i). The W rows are the force and torque balance
+//! Σ_k λ_k = F_ext, Σ_k r_k × λ_k = T_ext (eqs. 29–30 through the combined weak form; the
+//! magnetic force acts on the fluid through -∫T:D(v), so F_ext is zero in the paper's
+//! problems). The matrix is rebuilt each step by copying the fluid rows and adding the ring.
+use super::dofs::StokesDofs;
+use super::fluid::FluidBlocks;
+use crate::particles::rigid_ring::RingPoint;
+use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
+
+/// Options prefix of the Stokes solver.
+pub const PREFIX: &str = "stokes_";
+
+/// Default: MUMPS LU on the whole system (the direct baseline).
+pub fn defaults() -> KspDefaults {
+    KspDefaults {
+        ksp_type: "preonly",
+        pc_type: "lu",
+        rtol: 1e-10,
+        atol: 1e-50,
+        max_it: 10_000,
+        factor_solver: Some("mumps"),
+    }
+}
+
+/// Matrix, vectors and solver of the coupled Stokes system.
+pub struct StokesSystem<'p> {
+    fluid: FluidBlocks<'p>,
+    /// Stored non-zeros of each owned fluid row of [A Bᵀ; B 0] (diagonal, off-diagonal).
+    fluid_nnz: (Vec<i32>, Vec<i32>),
+    matrix: Option<Matrix<'p>>,
+    pub rhs: Vector<'p>,
+    pub solution: Vector<'p>,
+    ksp: Ksp<'p>,
+    configured: bool,
+}
+
+impl<'p> StokesSystem<'p> {
+    /// Assemble the fixed blocks and create the solver.
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        mesh: &crate::mesh::Mesh,
+        dist: &crate::mesh::numbering::Distribution,
+        dofs: &StokesDofs,
+        eta: f64,
+    ) -> Result<Self> {
+        let fluid = FluidBlocks::assemble(petsc, mesh, dist, dofs, eta)?;
+        let (lo, hi) = dofs.my_range();
+        let (flo, fhi) = dofs.my_fluid_range();
+        let mut d = vec![0i32; fhi - flo];
+        let mut o = vec![0i32; fhi - flo];
+        fluid.operator.for_each_row(|row, cols, _| {
+            let nd = cols.iter().filter(|&&c| (lo..hi).contains(&(c as usize))).count();
+            d[row - flo] = nd as i32;
+            o[row - flo] = (cols.len() - nd) as i32;
+        })?;
+        let rhs = Vector::mpi(petsc, hi - lo)?;
+        let solution = rhs.duplicate()?;
+        Ok(StokesSystem {
+            fluid,
+            fluid_nnz: (d, o),
+            matrix: None,
+            rhs,
+            solution,
+            ksp: Ksp::new(petsc, PREFIX, &defaults())?,
+            configured: false,
+        })
+    }
+
+    /// Exact non-zeros per owned row of the coupled matrix for the ring `points`.
+    fn sparsity(&self, dofs: &StokesDofs, mesh: &crate::mesh::Mesh, points: &[RingPoint]) -> (Vec<i32>, Vec<i32>) {
+        let (lo, hi) = dofs.my_range();
+        let last = dofs.rank + 1 == dofs.size;
+        let mut d = self.fluid_nnz.0.clone();
+        let mut o = self.fluid_nnz.1.clone();
+        d.resize(hi - lo, 0);
+        o.resize(hi - lo, 0);
+        for p in points {
+            let cell = mesh.cells[p.cell];
+            let free: Vec<usize> = cell.iter().copied().filter(|&n| !dofs.wall[n]).collect();
+            for &n in &free {
+                for c in 0..2 {
+                    let row = dofs.vel[n][c] as usize;
+                    if (lo..hi).contains(&row) {
+                        // Cᵀ: one multiplier column, on the last rank.
+                        if last { d[row - lo] += 1 } else { o[row - lo] += 1 }
+                    }
+                }
+            }
+            if last {
+                let in_mine = free.iter().filter(|&&n| dofs.is_mine(dofs.vel[n][0] as usize)).count();
+                for m in dofs.multiplier(p.particle, p.k) {
+                    d[m as usize - lo] += in_mine as i32 + 2;
+                    o[m as usize - lo] += (free.len() - in_mine) as i32;
+                }
+            }
+        }
+        if last {
+            for i in 0..dofs.particle_offsets.len() - 1 {
+                let ncp = ((dofs.particle_offsets[i + 1] - dofs.particle_offsets[i] - 3) / 2) as i32;
+                let w = dofs.rigid(i);
+                d[w[0] as usize - lo] += ncp;
+                d[w[1] as usize - lo] += ncp;
+                d[w[2] as usize - lo] += 2 * ncp;
+            }
+        }
+        (d, o)
+    }
+}
+
+impl<'p> StokesSystem<'p> {
+    /// Build this step's matrix: the fluid rows copied, then the ring rows and columns.
+    pub fn assemble(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        dofs: &StokesDofs,
+        mesh: &crate::mesh::Mesh,
+        points: &[RingPoint],
+    ) -> Result<()> {
+        let (lo, hi) = dofs.my_range();
+        let (d, o) = self.sparsity(dofs, mesh, points);
+        self.matrix = None; // free last step's matrix first
+        let m = Matrix::aij(petsc, hi - lo, &d, &o)?;
+        let mut copy = Ok(());
+        self.fluid.operator.for_each_row(|row, cols, vals| {
+            if copy.is_ok() {
+                copy = m.add_block(&[row as i32], cols, vals);
+            }
+        })?;
+        copy?;
+        self.add_ring(&m, dofs, mesh, points)?;
+        m.assemble()?;
+        self.ksp.replace_operator(&m)?;
+        if !self.configured {
+            self.ksp.configure()?;
+            let fields = field_rows(dofs);
+            let refs: Vec<(&str, &[i32])> = fields.iter().map(|(n, r)| (*n, &r[..])).collect();
+            self.ksp.set_fields(&refs)?;
+            self.configured = true;
+        }
+        self.matrix = Some(m);
+        Ok(())
+    }
+
+    /// Cᵀ in this rank's velocity rows; on the last rank also the C rows and the force and
+    /// torque balance rows (-Gᵀ).
+    fn add_ring(&self, m: &Matrix<'p>, dofs: &StokesDofs, mesh: &crate::mesh::Mesh, points: &[RingPoint]) -> Result<()> {
+        let last = dofs.rank + 1 == dofs.size;
+        for p in points {
+            let cell = mesh.cells[p.cell];
+            let lam = dofs.multiplier(p.particle, p.k);
+            let w = dofs.rigid(p.particle);
+            for c in 0..2 {
+                let mut cols = Vec::with_capacity(11);
+                let mut vals = Vec::with_capacity(11);
+                for (a, &n) in cell.iter().enumerate() {
+                    if dofs.wall[n] {
+                        continue;
+                    }
+                    let row = dofs.vel[n][c];
+                    if dofs.is_mine(row as usize) {
+                        m.add_block(&[row], &[lam[c]], &[p.n[a]])?;
+                    }
+                    cols.push(row);
+                    vals.push(p.n[a]);
+                }
+                if !last {
+                    continue;
+                }
+                // λ rows: u_c(x_k) - (U_c + (ω × r)_c) = 0, (ω × r) = (-ω r_y, ω r_x).
+                let lever = if c == 0 { p.r[1] } else { -p.r[0] };
+                cols.extend([w[c], w[2]]);
+                vals.extend([-1.0, lever]);
+                m.add_block(&[lam[c]], &cols, &vals)?;
+                // W rows: -Σ λ_c and -Σ (r × λ): the transpose of the two G entries.
+                m.add_block(&[w[c]], &[lam[c]], &[-1.0])?;
+                m.add_block(&[w[2]], &[lam[c]], &[lever])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Solve; a failed factorisation or diverged iteration is an error carrying the reason.
+    pub fn solve(&mut self) -> Result<SolveStats> {
+        self.ksp.solve(&self.rhs, &mut self.solution)
+    }
+}
+
+/// Rows of the three natural fields for PCFIELDSPLIT: velocity "u", pressure "p", and the
+/// rigid-ring unknowns "ring" (multipliers and particle velocities), this rank's rows only.
+fn field_rows(dofs: &StokesDofs) -> Vec<(&'static str, Vec<i32>)> {
+    let (flo, fhi) = dofs.my_fluid_range();
+    let (_, hi) = dofs.my_range();
+    let (mut u, mut p) = (Vec::new(), Vec::new());
+    for g in flo..fhi {
+        if dofs.is_pressure(g) { p.push(g as i32) } else { u.push(g as i32) }
+    }
+    let ring: Vec<i32> = (fhi..hi).map(|g| g as i32).collect();
+    vec![("u", u), ("p", p), ("ring", ring)]
+}

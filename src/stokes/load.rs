@@ -1,0 +1,54 @@
+//! Right-hand side of the coupled system: the magnetic load -∫ T:D(v) (eq. 33) with the
+//! Maxwell stress evaluated from the magnetostatic solution at the same quadrature points
+//! (cut cells sub-divided exactly as in the magnetic assembly), and prescribed external
+//! forces and torques on the particles' rigid-body rows.
+use super::dofs::StokesDofs;
+use crate::fem::geometry::for_each_point;
+use crate::fem::stokes::{add_maxwell_load, NU};
+use crate::magnetics::permeability::Permeability;
+use crate::magnetics::Magnetostatics;
+use crate::mesh::{numbering::Distribution, Mesh};
+use crate::petsc::{Result, Vector};
+
+/// Add -∫ T:D(v) over this rank's cells to `rhs`.
+pub fn add_magnetic_load(
+    rhs: &Vector,
+    mesh: &Mesh,
+    dist: &Distribution,
+    dofs: &StokesDofs,
+    magnetics: &Magnetostatics,
+    perm: &Permeability,
+) -> Result<()> {
+    let sub = magnetics.cut_subdivisions;
+    magnetics.local_potential(|a_local| -> Result<()> {
+        let mut idx = [0i32; NU];
+        for (lc, &c) in dist.my_cells.iter().enumerate() {
+            let cell = mesh.cells[c];
+            let coords = cell.map(|n| mesh.nodes[n]);
+            let a = dist.local_cells[lc].map(|l| a_local[l as usize]);
+            let mut f = [0.0; NU];
+            for_each_point(&coords, perm.subdivisions(&coords, sub), |p| {
+                let t = magnetics.stress_at(p, &a, perm.mu_r(p.x));
+                add_maxwell_load(&mut f, p, &t);
+            });
+            for (k, &n) in cell.iter().enumerate() {
+                for comp in 0..2 {
+                    idx[2 * k + comp] = if dofs.wall[n] { -1 } else { dofs.vel[n][comp] };
+                }
+            }
+            rhs.add_values(&idx, &f)?;
+        }
+        Ok(())
+    })?
+}
+
+/// Put -F_ext and -T_ext of each particle on its rigid-body rows (last rank).
+pub fn add_external_loads(rhs: &Vector, dofs: &StokesDofs, loads: &[[f64; 3]]) -> Result<()> {
+    if dofs.rank + 1 != dofs.size {
+        return Ok(());
+    }
+    for (i, l) in loads.iter().enumerate() {
+        rhs.add_values(&dofs.rigid(i), &[-l[0], -l[1], -l[2]])?;
+    }
+    Ok(())
+}
