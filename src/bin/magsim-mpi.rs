@@ -25,6 +25,9 @@ struct Cli {
     /// Write into an existing non-empty output directory.
     #[arg(long)]
     force: bool,
+    /// Stop after N time steps (overrides `time.t_end`).
+    #[arg(long, value_name = "N")]
+    steps: Option<usize>,
     /// PETSc options, after `--` (e.g. -magnetic_ksp_monitor -log_view).
     #[arg(last = true, allow_hyphen_values = true)]
     petsc: Vec<String>,
@@ -70,6 +73,7 @@ fn run_mpi(cli: Cli) -> i32 {
         output: cli.output,
         force: cli.force,
         petsc_args: cli.petsc,
+        steps: cli.steps,
     };
     let code = match run(&petsc, &opts) {
         Ok(info) => {

@@ -190,7 +190,11 @@ pub struct ParticleSpec {
     /// Prescribed external force on the particle `[fx, fy]` (force per unit length), added to
     /// its force balance (eq. 29). Default zero: the paper's particles are driven only by the
     /// Maxwell stress.
-    #[serde(default, deserialize_with = "parse::pair", skip_serializing_if = "is_zero_pair")]
+    #[serde(
+        default,
+        deserialize_with = "parse::pair",
+        skip_serializing_if = "is_zero_pair"
+    )]
     pub force: [f64; 2],
     /// Prescribed external torque (per unit length), added to the torque balance (eq. 30).
     #[serde(default, skip_serializing_if = "is_zero")]

@@ -17,8 +17,7 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 
 use super::{
-    Case, CaseError, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, StokesSpec,
-    Time,
+    Case, CaseError, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, StokesSpec, Time,
 };
 
 /// The whole file as parsed, before the required sections are checked for presence.

@@ -2,6 +2,7 @@
 //! elements, μ_r from the signed distance to the particles (eqs. 6–7), Dirichlet A on the wall
 //! (eq. 15 or 38); B = curl A, H = B/μ and the Maxwell stress (eq. 16).
 pub mod field;
+pub mod force;
 pub mod nodal;
 pub mod permeability;
 pub mod problem;

@@ -131,6 +131,11 @@ impl<'p> Magnetostatics<'p> {
         maxwell_stress(flux_density(p, a), self.mu0 * mu_r)
     }
 
+    /// Permeability μ0 of the fluid.
+    pub fn mu0(&self) -> f64 {
+        self.mu0
+    }
+
     /// Values of A at `dist.local_nodes`.
     pub fn local_potential<R>(&self, f: impl FnOnce(&[f64]) -> R) -> Result<R> {
         self.system.local_values(f)
@@ -162,6 +167,14 @@ impl<'p> RootGather<'p> {
         };
         Ok(RootGather {
             scalar: Gather::new(petsc, like, &idx)?,
+        })
+    }
+
+    /// Gather the entries `indices` (given on rank 0 only; empty elsewhere) of vectors laid
+    /// out like `like` (collective).
+    pub fn with_indices(petsc: &'p Petsc<'_>, like: &Vector<'p>, indices: &[i32]) -> Result<Self> {
+        Ok(RootGather {
+            scalar: Gather::new(petsc, like, indices)?,
         })
     }
 

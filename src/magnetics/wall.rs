@@ -49,8 +49,12 @@ impl WallPotential {
     /// `images = true` the first particle as the imaged cylinder.
     pub fn from_case(case: &Case) -> WallPotential {
         let mut w = Self::from_field(&case.field, case.fluid.permeability);
-        if let (Field::Wire { images: true, .. }, WallPotential::Wire { position, images, .. }) =
-            (&case.field, &mut w)
+        if let (
+            Field::Wire { images: true, .. },
+            WallPotential::Wire {
+                position, images, ..
+            },
+        ) = (&case.field, &mut w)
         {
             *images = case
                 .particles

@@ -48,6 +48,26 @@ impl FieldFile {
         Ok(FieldFile { file })
     }
 
+    /// Replace the 2-D table `/name` (rows × columns) and flush.
+    pub fn write_table<const C: usize>(&self, name: &str, rows: &[[f64; C]]) -> H5Result<()> {
+        if self.file.link_exists(name) {
+            self.file.unlink(name)?;
+        }
+        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+        let ds = self
+            .file
+            .new_dataset::<f64>()
+            .shape([rows.len(), C])
+            .create(name)?;
+        ds.write_raw(&flat)?;
+        let cols: hdf5::types::VarLenUnicode =
+            crate::run::PARTICLE_COLUMNS.parse().expect("ASCII header");
+        ds.new_attr::<hdf5::types::VarLenUnicode>()
+            .create("columns")?
+            .write_scalar(&cols)?;
+        self.file.flush()
+    }
+
     /// Write `/steps/<step>` with attribute `time` and the given nodal fields, then flush.
     pub fn write_step(&self, step: usize, time: f64, fields: &[NodalField]) -> H5Result<()> {
         let group = self.file.group("steps")?.create_group(&step.to_string())?;

@@ -118,6 +118,14 @@ impl TimeSeries {
         })
     }
 
+    /// Replace `/particles` (rows × 12, columns of `particles.csv`) and flush.
+    pub fn write_particles(&self, rows: &[[f64; 12]]) -> Result<(), OutputError> {
+        let path = self.dir.join("fields.h5");
+        self.h5
+            .write_table("particles", rows)
+            .map_err(|source| OutputError::Hdf5 { path, source })
+    }
+
     /// Append one step and rewrite `fields.xdmf`.
     pub fn write_step(
         &mut self,

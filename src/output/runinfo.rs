@@ -36,4 +36,10 @@ pub struct ParticleSummary {
     pub id: usize,
     /// ∫_P B dA / |P| at the last step.
     pub mean_b: [f64; 2],
+    /// Centre at the last step.
+    pub center: [f64; 2],
+    /// Rigid velocity (U_x, U_y, ω) of the last solve.
+    pub velocity: [f64; 3],
+    /// Magnetic force and torque (F_x, F_y, τ) of the last solve.
+    pub magnetic_force: [f64; 3],
 }

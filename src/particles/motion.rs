@@ -19,13 +19,7 @@ impl Kinematics {
 
     /// Advance positions `x` and angles `theta` over `dt` with the current velocities `v`:
     /// Euler first, then X += dt (3/2 U^n - 1/2 U^{n-1}).
-    pub fn advance(
-        &mut self,
-        x: &mut [[f64; 2]],
-        theta: &mut [f64],
-        v: &[RigidVelocity],
-        dt: f64,
-    ) {
+    pub fn advance(&mut self, x: &mut [[f64; 2]], theta: &mut [f64], v: &[RigidVelocity], dt: f64) {
         for i in 0..x.len() {
             let rate = match &self.previous {
                 None => v[i],

@@ -91,9 +91,8 @@ mod tests {
         for p in &pts {
             // Σ N_a x_a reproduces x_k (affine cells).
             let cell = mesh.cells[p.cell];
-            let x: [f64; 2] = std::array::from_fn(|c| {
-                (0..9).map(|a| p.n[a] * mesh.nodes[cell[a]][c]).sum()
-            });
+            let x: [f64; 2] =
+                std::array::from_fn(|c| (0..9).map(|a| p.n[a] * mesh.nodes[cell[a]][c]).sum());
             let want = [0.1 + p.r[0], -0.2 + p.r[1]];
             assert!((x[0] - want[0]).abs() < 1e-12 && (x[1] - want[1]).abs() < 1e-12);
             assert!((p.r[0].hypot(p.r[1]) - 0.3).abs() < 1e-14);

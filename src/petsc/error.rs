@@ -41,10 +41,23 @@ pub fn check(code: sys::PetscErrorCode, call: &'static str) -> Result<()> {
         return Ok(());
     }
     let mut text: *const std::os::raw::c_char = std::ptr::null();
-    // SAFETY: PetscErrorMessage writes a pointer to a static string for known codes.
+    let mut specific: *mut std::os::raw::c_char = std::ptr::null_mut();
+    // SAFETY: PetscErrorMessage writes pointers to PETSc-owned strings: the generic text of
+    // the code and the specific message of the most recent error.
     let message = unsafe {
-        if sys::PetscErrorMessage(code, &mut text, std::ptr::null_mut()) == 0 && !text.is_null() {
-            CStr::from_ptr(text).to_string_lossy().into_owned()
+        if sys::PetscErrorMessage(code, &mut text, &mut specific) == 0 {
+            let generic = if text.is_null() {
+                "unknown error".to_string()
+            } else {
+                CStr::from_ptr(text).to_string_lossy().into_owned()
+            };
+            match specific.is_null() {
+                false if *specific != 0 => format!(
+                    "{generic}: {}",
+                    CStr::from_ptr(specific).to_string_lossy().trim()
+                ),
+                _ => generic,
+            }
         } else {
             "unknown error".to_string()
         }

@@ -29,6 +29,12 @@ impl<'p> Vector<'p> {
             -1, // PETSC_DETERMINE
             &mut raw
         ))?;
+        // Element loads use index -1 for eliminated (Dirichlet) entries.
+        petsc_call!(VecSetOption(
+            raw,
+            sys::VecOption_VEC_IGNORE_NEGATIVE_INDICES,
+            sys::PetscBool_PETSC_TRUE
+        ))?;
         Ok(Self::from_raw(raw))
     }
 

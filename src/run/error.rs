@@ -22,6 +22,13 @@ pub enum RunError {
     },
     #[error(transparent)]
     Petsc(#[from] PetscError),
+    /// A particle left the mesh (a numerical failure: the motion blew up or hit the wall).
+    #[error("{message} at step {step} (t = {time}); last good state kept in the output directory")]
+    ParticleLeft {
+        step: usize,
+        time: f64,
+        message: String,
+    },
     #[error(transparent)]
     Partition(#[from] crate::mesh::partition::PartitionError),
 }
@@ -33,7 +40,7 @@ impl RunError {
             RunError::Case(_) | RunError::Input(_) => 2,
             RunError::Output(OutputError::NotEmpty(_)) => 2,
             RunError::Petsc(PetscError::Options { .. }) => 2,
-            RunError::Numerical { .. } => 3,
+            RunError::Numerical { .. } | RunError::ParticleLeft { .. } => 3,
             _ => 1,
         }
     }

@@ -2,10 +2,10 @@
 //! The phases mirror the paper's time step (§3); each is timed and is a PETSc log stage.
 pub mod error;
 pub mod phases;
+pub mod simulation;
 mod writer;
 
 use crate::case::{Case, Domain};
-use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{self, numbering::Distribution, partition::partition_cells, Mesh};
 use crate::output::{OutputDir, RunInfo};
 use crate::particles::{Disk, DiskBins};
@@ -13,9 +13,11 @@ use crate::petsc::{prefix_options, Petsc};
 pub use error::RunError;
 use mpi::traits::*;
 use phases::Phases;
+use simulation::Simulation;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use writer::Writer;
+pub use writer::PARTICLE_COLUMNS;
 
 /// What the command line asks for.
 #[derive(Debug, Clone)]
@@ -27,6 +29,8 @@ pub struct RunOptions {
     pub force: bool,
     /// PETSc options given after `--` (inserted last, so they win).
     pub petsc_args: Vec<String>,
+    /// Stop after this many steps (overrides `time.t_end`).
+    pub steps: Option<usize>,
 }
 
 /// Build the mesh a case asks for.
@@ -62,11 +66,24 @@ pub fn step_count(case: &Case) -> usize {
 /// Insert case-file solver options (prefixed per problem) then the command-line ones.
 fn insert_options(petsc: &Petsc, case: &Case, cli: &[String]) -> Result<(), RunError> {
     let bad = |what: &str, e| RunError::Input(format!("invalid PETSc options in {what}: {e}"));
-    if let Some(opts) = &case.solver.magnetic {
-        let prefixed = prefix_options(opts, crate::magnetics::problem::PREFIX);
-        petsc
-            .insert_options(&prefixed)
-            .map_err(|e| bad("solver.magnetic", e))?;
+    let per_problem = [
+        (
+            "solver.magnetic",
+            &case.solver.magnetic,
+            crate::magnetics::problem::PREFIX,
+        ),
+        (
+            "solver.stokes",
+            &case.solver.stokes,
+            crate::stokes::coupled::PREFIX,
+        ),
+    ];
+    for (key, opts, prefix) in per_problem {
+        if let Some(opts) = opts {
+            petsc
+                .insert_options(&prefix_options(opts, prefix))
+                .map_err(|e| bad(key, e))?;
+        }
     }
     if !cli.is_empty() {
         petsc
@@ -128,55 +145,102 @@ fn simulate(
     let mesh = phases.time("mesh", || build_mesh(case));
     let part = phases.time("partition", || partition(petsc, &mesh))?;
     let dist = Distribution::new(&mesh, part, petsc.rank(), petsc.size());
-    let wall = WallPotential::from_case(case);
-    let time_dependent = wall.is_time_dependent();
-    let mut magnetics = Magnetostatics::new(petsc, &mesh, &dist, wall, case.fluid.permeability)?;
-    magnetics.cut_subdivisions = case.mesh.cut_subdivisions;
-    let disks = disks(case);
-    let bins = DiskBins::new(&disks);
-    let steps = step_count(case);
-    let mut writer = Writer::new(petsc, &dist, magnetics.potential())?;
-    let mut info = RunInfo::default();
+    let mut sim = Simulation::new(petsc, case, mesh, dist, &mut phases)?;
+    let steps = opts.steps.unwrap_or_else(|| step_count(case));
+    let mut writer = Writer::new(petsc, &sim)?;
+    let dt = case.time.dt;
     for step in 0..=steps {
-        let t = step as f64 * case.time.dt;
-        // The mesh and particles are fixed here, so A changes only if the wall data does.
-        if step == 0 || time_dependent {
-            phases.time("magnetic_assembly", || {
-                magnetics.assemble(&mesh, &dist, &disks, &bins, t)
-            })?;
-            let stats = phases
-                .time("magnetic_solve", || magnetics.solve())
-                .map_err(|e| RunError::at_step(e, step, t))?;
-            tracing::debug!(step, iterations = stats.iterations, "magnetic solve");
-            info.ksp.insert("magnetic".into(), stats);
-        }
-        if step % case.output.every == 0 || step == steps {
-            phases.time("output", || {
-                writer.write_step(petsc, &mesh, &dist, &magnetics, out_dir, step, t)
-            })?;
+        let t = step as f64 * dt;
+        sim.magnetic_step(&mut phases, step, t, step > 0)?;
+        sim.flow_step(petsc, &mut phases, step, t)?;
+        #[cfg(debug_assertions)]
+        check_replicated(petsc, &sim.particles.disks);
+        phases.time("output", || -> Result<(), RunError> {
+            writer.particle_rows(petsc.rank(), out_dir, &sim, step, t)?;
+            if step % case.output.every == 0 || step == steps {
+                writer.write_step(petsc, &sim, out_dir, step, t)?;
+            }
+            Ok(())
+        })?;
+        if step < steps {
+            phases.time("particles", || sim.advance(dt));
         }
     }
-    let mean_b = magnetics.mean_flux_density(&mesh, &dist, &disks, &bins, petsc.world())?;
+    let info = summary(petsc, case, opts, &sim, &phases, steps, start)?;
+    if petsc.rank() == 0 {
+        writer.finish(out_dir, &info, &opts.case_path)?;
+    }
+    Ok(info)
+}
+
+/// Every rank must hold the same particle positions (debug builds check it every step).
+#[cfg(debug_assertions)]
+fn check_replicated(petsc: &Petsc, disks: &[Disk]) {
+    use mpi::collective::SystemOperation;
+    let local: Vec<f64> = disks.iter().flat_map(|d| d.center).collect();
+    let mut max = vec![0.0; local.len()];
+    let mut min = vec![0.0; local.len()];
+    let w = petsc.world();
+    w.all_reduce_into(&local[..], &mut max[..], SystemOperation::max());
+    w.all_reduce_into(&local[..], &mut min[..], SystemOperation::min());
+    assert_eq!(max, min, "particle positions differ between ranks");
+}
+
+fn summary(
+    petsc: &Petsc,
+    case: &Case,
+    opts: &RunOptions,
+    sim: &Simulation,
+    phases: &Phases,
+    steps: usize,
+    start: Instant,
+) -> Result<RunInfo, RunError> {
+    let mut info = RunInfo::default();
+    let bins = DiskBins::new(&sim.particles.disks);
+    let mean_b = sim.magnetics.mean_flux_density(
+        &sim.mesh,
+        &sim.dist,
+        &sim.particles.disks,
+        &bins,
+        petsc.world(),
+    )?;
+    let p = &sim.particles;
     info.particles = mean_b
         .iter()
         .enumerate()
-        .map(|(id, &b)| crate::output::runinfo::ParticleSummary { id, mean_b: b })
+        .map(|(id, &b)| crate::output::runinfo::ParticleSummary {
+            id,
+            mean_b: b,
+            center: p.disks[id].center,
+            velocity: p.velocity[id],
+            magnetic_force: p.magnetic[id],
+        })
         .collect();
     info.case = opts.case_path.display().to_string();
     info.ranks = petsc.size();
     info.steps = steps;
-    info.dofs.insert("magnetic".into(), mesh.num_nodes());
+    info.dofs.insert("magnetic".into(), sim.mesh.num_nodes());
+    if let Some(f) = &sim.flow {
+        info.dofs.insert("stokes".into(), f.dofs.fluid_len());
+        let lambdas: usize = f.counts.iter().map(|c| 2 * c).sum();
+        info.dofs.insert("multipliers".into(), lambdas);
+        info.dofs.insert("rigid".into(), 3 * f.counts.len());
+    }
+    if let Some(s) = sim.last_magnetic {
+        info.ksp.insert("magnetic".into(), s);
+    }
+    if let Some(s) = sim.last_stokes {
+        info.ksp.insert("stokes".into(), s);
+    }
     info.mesh = crate::output::runinfo::MeshSummary {
-        nodes: mesh.num_nodes(),
-        cells: mesh.num_cells(),
-        h: mesh.h,
+        nodes: sim.mesh.num_nodes(),
+        cells: sim.mesh.num_cells(),
+        h: sim.mesh.h,
     };
     info.phases = phases.max_over_ranks(petsc.world());
     info.versions = versions(petsc);
     info.wall_s = start.elapsed().as_secs_f64();
-    if petsc.rank() == 0 {
-        writer.finish(out_dir, &info, &opts.case_path)?;
-    }
+    let _ = case;
     Ok(info)
 }
 

@@ -8,11 +8,14 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// Phase names, in the order of a time step.
-pub const PHASES: [&str; 5] = [
+pub const PHASES: [&str; 8] = [
     "mesh",
     "partition",
     "magnetic_assembly",
     "magnetic_solve",
+    "stokes_assembly",
+    "stokes_solve",
+    "particles",
     "output",
 ];
 

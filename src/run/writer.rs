@@ -1,53 +1,156 @@
-//! Field output of a run: gathers nodal A and B to rank 0, which appends them to the
-//! HDF5/XDMF time series (created with the first output step).
+//! Output of a run: nodal A, B (and u, p, γ̇ when there is flow) gathered to rank 0 and
+//! appended to the HDF5/XDMF time series; one `particles.csv` row per particle per step.
+use super::simulation::Simulation;
 use super::RunError;
 use crate::magnetics::nodal::{finish_nodal_flux_density, nodal_flux_density_sums};
-use crate::magnetics::{Magnetostatics, RootGather};
-use crate::mesh::{numbering::Distribution, Mesh};
+use crate::magnetics::permeability::Permeability;
+use crate::magnetics::RootGather;
 use crate::output::{write_atomic, NodalField, OutputDir, RunInfo, TimeSeries};
-use crate::petsc::{Petsc, Vector};
+use crate::particles::DiskBins;
+use crate::petsc::Petsc;
+use crate::stokes::post::{nodal_pressure, nodal_shear_rate};
+use std::io::Write;
 use std::path::Path;
 
-/// Gathers prepared once, and the open time series on rank 0.
+/// Header of `particles.csv` (and the columns of `/particles` in `fields.h5`).
+pub const PARTICLE_COLUMNS: &str = "step,t,id,x,y,theta,u,v,omega,fx,fy,torque";
+
+/// Gathers prepared once, and the open files on rank 0.
 pub struct Writer<'p> {
-    scalar: RootGather<'p>,
-    block3: Option<RootGather<'p>>,
+    a: RootGather<'p>,
+    b: Option<RootGather<'p>>,
+    u: Option<RootGather<'p>>,
+    p: Option<RootGather<'p>>,
     series: Option<TimeSeries>,
+    csv: Option<std::io::BufWriter<std::fs::File>>,
+    /// Every particle row written so far (for `/particles`).
+    pub rows: Vec<[f64; 12]>,
 }
 
 impl<'p> Writer<'p> {
     /// Prepare the gathers (collective).
-    pub fn new(
-        petsc: &'p Petsc<'_>,
-        dist: &Distribution,
-        a: &Vector<'p>,
-    ) -> Result<Self, RunError> {
+    pub fn new(petsc: &'p Petsc<'_>, sim: &Simulation<'p>) -> Result<Self, RunError> {
+        let root = petsc.rank() == 0;
+        let (u, p) = match &sim.flow {
+            Some(f) => {
+                let d = &f.dofs;
+                let nodes = sim.mesh.num_nodes();
+                let ui: Vec<i32> = if root {
+                    d.vel.iter().flatten().copied().collect()
+                } else {
+                    vec![]
+                };
+                let vertex = sim.mesh.vertex_mask();
+                // Non-vertex nodes read the pinned pressure (overwritten by interpolation).
+                let pi: Vec<i32> = if root {
+                    (0..nodes)
+                        .map(|n| if vertex[n] { d.pres[n] } else { d.pinned })
+                        .collect()
+                } else {
+                    vec![]
+                };
+                let like = &f.system.solution;
+                (
+                    Some(RootGather::with_indices(petsc, like, &ui)?),
+                    Some(RootGather::with_indices(petsc, like, &pi)?),
+                )
+            }
+            None => (None, None),
+        };
         Ok(Writer {
-            scalar: RootGather::new(petsc, dist, a, 1)?,
-            block3: None,
+            a: RootGather::new(petsc, &sim.dist, sim.magnetics.potential(), 1)?,
+            b: None,
+            u,
+            p,
             series: None,
+            csv: None,
+            rows: Vec::new(),
         })
     }
 
-    /// Write step `step` at time `t` (collective; rank 0 writes).
-    #[allow(clippy::too_many_arguments)]
+    /// Record this step's particle rows (rank 0 appends them to `particles.csv`).
+    pub fn particle_rows(
+        &mut self,
+        rank: i32,
+        out_dir: &mut OutputDir,
+        sim: &Simulation,
+        step: usize,
+        t: f64,
+    ) -> Result<(), RunError> {
+        let p = &sim.particles;
+        let start = self.rows.len();
+        for (i, d) in p.disks.iter().enumerate() {
+            let (v, f) = (p.velocity[i], p.magnetic[i]);
+            self.rows.push([
+                step as f64,
+                t,
+                i as f64,
+                d.center[0],
+                d.center[1],
+                p.theta[i],
+                v[0],
+                v[1],
+                v[2],
+                f[0],
+                f[1],
+                f[2],
+            ]);
+        }
+        if rank != 0 || p.disks.is_empty() {
+            return Ok(());
+        }
+        if self.csv.is_none() {
+            out_dir.create()?;
+            let path = out_dir.file("particles.csv");
+            let f = std::fs::File::create(&path).map_err(|e| io(&path, e))?;
+            let mut w = std::io::BufWriter::new(f);
+            writeln!(w, "{PARTICLE_COLUMNS}").map_err(|e| io(&path, e))?;
+            self.csv = Some(w);
+        }
+        let w = self.csv.as_mut().expect("set above");
+        let path = out_dir.file("particles.csv");
+        for r in &self.rows[start..] {
+            let line = format!(
+                "{},{:.17e},{},{}",
+                r[0] as usize,
+                r[1],
+                r[2] as usize,
+                r[3..]
+                    .iter()
+                    .map(|v| format!("{v:.17e}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            );
+            writeln!(w, "{line}").map_err(|e| io(&path, e))?;
+        }
+        w.flush().map_err(|e| io(&path, e))
+    }
+
+    /// Write the fields of step `step` at time `t` (collective; rank 0 writes).
     pub fn write_step(
         &mut self,
         petsc: &'p Petsc<'_>,
-        mesh: &Mesh,
-        dist: &Distribution,
-        magnetics: &Magnetostatics<'p>,
+        sim: &Simulation<'p>,
         out_dir: &mut OutputDir,
         step: usize,
         t: f64,
     ) -> Result<(), RunError> {
-        let a = self.scalar.gather(magnetics.potential())?;
-        let sums =
-            magnetics.local_potential(|la| nodal_flux_density_sums(petsc, mesh, dist, la))??;
-        if self.block3.is_none() {
-            self.block3 = Some(RootGather::new(petsc, dist, &sums, 3)?);
+        let (mesh, dist) = (&sim.mesh, &sim.dist);
+        let a = self.a.gather(sim.magnetics.potential())?;
+        let sums = sim
+            .magnetics
+            .local_potential(|la| nodal_flux_density_sums(petsc, mesh, dist, la))??;
+        if self.b.is_none() {
+            self.b = Some(RootGather::new(petsc, dist, &sums, 3)?);
         }
-        let b_sums = self.block3.as_mut().expect("set above").gather(&sums)?;
+        let b_sums = self.b.as_mut().expect("set above").gather(&sums)?;
+        let flow = match (&sim.flow, self.u.as_mut(), self.p.as_mut()) {
+            (Some(f), Some(gu), Some(gp)) => Some((
+                gu.gather(&f.system.solution)?,
+                gp.gather(&f.system.solution)?,
+            )),
+            _ => None,
+        };
         if petsc.rank() != 0 {
             return Ok(());
         }
@@ -61,7 +164,7 @@ impl<'p> Writer<'p> {
             )?);
         }
         let b = finish_nodal_flux_density(&b_sums);
-        let fields = [
+        let mut fields = vec![
             NodalField {
                 name: "A",
                 values: &a,
@@ -73,21 +176,47 @@ impl<'p> Writer<'p> {
                 components: 2,
             },
         ];
-        self.series
-            .as_mut()
-            .expect("set above")
-            .write_step(step, t, &fields)?;
+        let derived;
+        if let Some((u, pv)) = &flow {
+            let bins = DiskBins::new(&sim.particles.disks);
+            let perm = Permeability {
+                disks: &sim.particles.disks,
+                bins: &bins,
+            };
+            derived = (nodal_pressure(mesh, pv, &perm), nodal_shear_rate(mesh, u));
+            fields.push(NodalField {
+                name: "u",
+                values: u,
+                components: 2,
+            });
+            fields.push(NodalField {
+                name: "p",
+                values: &derived.0,
+                components: 1,
+            });
+            fields.push(NodalField {
+                name: "shear_rate",
+                values: &derived.1,
+                components: 1,
+            });
+        }
+        let series = self.series.as_mut().expect("set above");
+        series.write_step(step, t, &fields)?;
+        series.write_particles(&self.rows)?;
         Ok(())
     }
 
-    /// Write `run.json` and a copy of the case (rank 0).
+    /// Write `run.json`, the final `/particles` table and a copy of the case (rank 0).
     pub fn finish(
-        &self,
+        &mut self,
         out_dir: &mut OutputDir,
         info: &RunInfo,
         case: &Path,
     ) -> Result<(), RunError> {
         out_dir.create()?;
+        if let Some(series) = self.series.as_mut() {
+            series.write_particles(&self.rows)?;
+        }
         let json = serde_json::to_vec_pretty(info).expect("RunInfo serialises");
         write_atomic(&out_dir.file("run.json"), &json)?;
         if let Ok(text) = std::fs::read(case) {
@@ -95,4 +224,11 @@ impl<'p> Writer<'p> {
         }
         Ok(())
     }
+}
+
+fn io(path: &Path, source: std::io::Error) -> RunError {
+    RunError::Output(crate::output::OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }

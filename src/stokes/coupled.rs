@@ -5,14 +5,14 @@
 //! [ A   Bᵀ  Cᵀ  0  ] [u]   [-∫T:D(v)]
 //! [ B   0   0   0  ] [p] = [   0    ]
 //! [ C   0   0  -G  ] [λ]   [   0    ]
-//! [ 0   0  -Gᵀ  0  ] [W]   [ -F_ext ]
+//! [ 0   0  -Gᵀ  0  ] [W]   [  F_ext ]
 //! ```
 //!
 //! with C the Q2 point evaluation at the collocation points and G the rigid motion
 //! W = (U_i, ω_i) ↦ U_i + ω_i × (x_k - X_i). The W rows are the force and torque balance
-//! Σ_k λ_k = F_ext, Σ_k r_k × λ_k = T_ext (eqs. 29–30 through the combined weak form; the
-//! magnetic force acts on the fluid through -∫T:D(v), so F_ext is zero in the paper's
-//! problems). The matrix is rebuilt each step by copying the fluid rows and adding the ring.
+//! -Σ_k λ_k = F_ext, -Σ_k r_k × λ_k = T_ext (eqs. 29–30 through the combined weak form: -λ_k
+//! is the force point k of the ring exerts on the fluid). The magnetic force acts on the fluid
+//! through -∫T:D(v), so F_ext = 0 and Σ_k λ_k = 0 in the paper's problems. The matrix is rebuilt each step by copying the fluid rows and adding the ring.
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
 use crate::particles::rigid_ring::RingPoint;
@@ -60,7 +60,10 @@ impl<'p> StokesSystem<'p> {
         let mut d = vec![0i32; fhi - flo];
         let mut o = vec![0i32; fhi - flo];
         fluid.operator.for_each_row(|row, cols, _| {
-            let nd = cols.iter().filter(|&&c| (lo..hi).contains(&(c as usize))).count();
+            let nd = cols
+                .iter()
+                .filter(|&&c| (lo..hi).contains(&(c as usize)))
+                .count();
             d[row - flo] = nd as i32;
             o[row - flo] = (cols.len() - nd) as i32;
         })?;
@@ -78,7 +81,12 @@ impl<'p> StokesSystem<'p> {
     }
 
     /// Exact non-zeros per owned row of the coupled matrix for the ring `points`.
-    fn sparsity(&self, dofs: &StokesDofs, mesh: &crate::mesh::Mesh, points: &[RingPoint]) -> (Vec<i32>, Vec<i32>) {
+    fn sparsity(
+        &self,
+        dofs: &StokesDofs,
+        mesh: &crate::mesh::Mesh,
+        points: &[RingPoint],
+    ) -> (Vec<i32>, Vec<i32>) {
         let (lo, hi) = dofs.my_range();
         let last = dofs.rank + 1 == dofs.size;
         let mut d = self.fluid_nnz.0.clone();
@@ -93,25 +101,34 @@ impl<'p> StokesSystem<'p> {
                     let row = dofs.vel[n][c] as usize;
                     if (lo..hi).contains(&row) {
                         // Cᵀ: one multiplier column, on the last rank.
-                        if last { d[row - lo] += 1 } else { o[row - lo] += 1 }
+                        if last {
+                            d[row - lo] += 1
+                        } else {
+                            o[row - lo] += 1
+                        }
                     }
                 }
             }
             if last {
-                let in_mine = free.iter().filter(|&&n| dofs.is_mine(dofs.vel[n][0] as usize)).count();
+                let in_mine = free
+                    .iter()
+                    .filter(|&&n| dofs.is_mine(dofs.vel[n][0] as usize))
+                    .count();
                 for m in dofs.multiplier(p.particle, p.k) {
-                    d[m as usize - lo] += in_mine as i32 + 2;
+                    // + U_c and ω, + an explicit zero diagonal (kept for fieldsplit).
+                    d[m as usize - lo] += in_mine as i32 + 3;
                     o[m as usize - lo] += (free.len() - in_mine) as i32;
                 }
             }
         }
         if last {
             for i in 0..dofs.particle_offsets.len() - 1 {
-                let ncp = ((dofs.particle_offsets[i + 1] - dofs.particle_offsets[i] - 3) / 2) as i32;
+                let ncp =
+                    ((dofs.particle_offsets[i + 1] - dofs.particle_offsets[i] - 3) / 2) as i32;
                 let w = dofs.rigid(i);
-                d[w[0] as usize - lo] += ncp;
-                d[w[1] as usize - lo] += ncp;
-                d[w[2] as usize - lo] += 2 * ncp;
+                d[w[0] as usize - lo] += ncp + 1;
+                d[w[1] as usize - lo] += ncp + 1;
+                d[w[2] as usize - lo] += 2 * ncp + 1;
             }
         }
         (d, o)
@@ -139,6 +156,7 @@ impl<'p> StokesSystem<'p> {
         })?;
         copy?;
         self.add_ring(&m, dofs, mesh, points)?;
+        self.add_rigid_diagonals(&m, dofs)?;
         m.assemble()?;
         self.ksp.replace_operator(&m)?;
         if !self.configured {
@@ -154,7 +172,13 @@ impl<'p> StokesSystem<'p> {
 
     /// Cᵀ in this rank's velocity rows; on the last rank also the C rows and the force and
     /// torque balance rows (-Gᵀ).
-    fn add_ring(&self, m: &Matrix<'p>, dofs: &StokesDofs, mesh: &crate::mesh::Mesh, points: &[RingPoint]) -> Result<()> {
+    fn add_ring(
+        &self,
+        m: &Matrix<'p>,
+        dofs: &StokesDofs,
+        mesh: &crate::mesh::Mesh,
+        points: &[RingPoint],
+    ) -> Result<()> {
         let last = dofs.rank + 1 == dofs.size;
         for p in points {
             let cell = mesh.cells[p.cell];
@@ -179,12 +203,25 @@ impl<'p> StokesSystem<'p> {
                 }
                 // λ rows: u_c(x_k) - (U_c + (ω × r)_c) = 0, (ω × r) = (-ω r_y, ω r_x).
                 let lever = if c == 0 { p.r[1] } else { -p.r[0] };
-                cols.extend([w[c], w[2]]);
-                vals.extend([-1.0, lever]);
+                cols.extend([w[c], w[2], lam[c]]);
+                vals.extend([-1.0, lever, 0.0]);
                 m.add_block(&[lam[c]], &cols, &vals)?;
                 // W rows: -Σ λ_c and -Σ (r × λ): the transpose of the two G entries.
                 m.add_block(&[w[c]], &[lam[c]], &[-1.0])?;
                 m.add_block(&[w[2]], &[lam[c]], &[lever])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Explicit zero diagonals on the rigid-body rows (the λ rows get theirs in `add_ring`).
+    fn add_rigid_diagonals(&self, m: &Matrix<'p>, dofs: &StokesDofs) -> Result<()> {
+        if dofs.rank + 1 != dofs.size {
+            return Ok(());
+        }
+        for i in 0..dofs.particle_offsets.len() - 1 {
+            for w in dofs.rigid(i) {
+                m.add_block(&[w], &[w], &[0.0])?;
             }
         }
         Ok(())
@@ -203,7 +240,11 @@ fn field_rows(dofs: &StokesDofs) -> Vec<(&'static str, Vec<i32>)> {
     let (_, hi) = dofs.my_range();
     let (mut u, mut p) = (Vec::new(), Vec::new());
     for g in flo..fhi {
-        if dofs.is_pressure(g) { p.push(g as i32) } else { u.push(g as i32) }
+        if dofs.is_pressure(g) {
+            p.push(g as i32)
+        } else {
+            u.push(g as i32)
+        }
     }
     let ring: Vec<i32> = (fhi..hi).map(|g| g as i32).collect();
     vec![("u", u), ("p", p), ("ring", ring)]

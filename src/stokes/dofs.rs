@@ -69,7 +69,9 @@ impl StokesDofs {
             fluid_offsets,
             wall: mesh.on_wall.clone(),
             pinned,
-            owned_nodes: (0..size).map(|r| dist.offsets[r + 1] - dist.offsets[r]).collect(),
+            owned_nodes: (0..size)
+                .map(|r| dist.offsets[r + 1] - dist.offsets[r])
+                .collect(),
             particle_offsets,
             rank: dist.rank as usize,
             size,

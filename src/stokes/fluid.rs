@@ -57,10 +57,15 @@ fn fluid_sparsity(mesh: &Mesh, dist: &Distribution, dofs: &StokesDofs) -> (Vec<i
         let p_fixed = dofs.pres[n] == dofs.pinned;
         // Velocity rows couple to free velocities and pressures; a pressure row only to
         // velocities (its pressure-pressure block is zero).
-        let nvel_cols = cols.iter().filter(|&&g| !dofs.is_pressure(g as usize)).count() as i32;
+        let nvel_cols = cols
+            .iter()
+            .filter(|&&g| !dofs.is_pressure(g as usize))
+            .count() as i32;
         let nvel_d = cols
             .iter()
-            .filter(|&&g| !dofs.is_pressure(g as usize) && (mine_lo..mine_hi).contains(&(g as usize)))
+            .filter(|&&g| {
+                !dofs.is_pressure(g as usize) && (mine_lo..mine_hi).contains(&(g as usize))
+            })
             .count() as i32;
         for c in 0..2 {
             let row = dofs.vel[n][c] as usize - lo;
@@ -68,10 +73,12 @@ fn fluid_sparsity(mesh: &Mesh, dist: &Distribution, dofs: &StokesDofs) -> (Vec<i
         }
         if dofs.pres[n] >= 0 {
             let row = dofs.pres[n] as usize - lo;
+            // PETSc stores the (zero) pressure diagonal: ADD of an exact zero is ignored only
+            // off the diagonal.
             (d[row], o[row]) = if p_fixed {
                 (1, 0)
             } else {
-                (nvel_d, nvel_cols - nvel_d)
+                (nvel_d + 1, nvel_cols - nvel_d)
             };
         }
     }

@@ -42,13 +42,14 @@ pub fn add_magnetic_load(
     })?
 }
 
-/// Put -F_ext and -T_ext of each particle on its rigid-body rows (last rank).
+/// Put F_ext and T_ext of each particle on its rigid-body rows (last rank): varying V_i and
+/// χ_i in the combined weak form gives -Σ_k λ_k = F_ext and -Σ_k r_k × λ_k = T_ext.
 pub fn add_external_loads(rhs: &Vector, dofs: &StokesDofs, loads: &[[f64; 3]]) -> Result<()> {
     if dofs.rank + 1 != dofs.size {
         return Ok(());
     }
     for (i, l) in loads.iter().enumerate() {
-        rhs.add_values(&dofs.rigid(i), &[-l[0], -l[1], -l[2]])?;
+        rhs.add_values(&dofs.rigid(i), l)?;
     }
     Ok(())
 }

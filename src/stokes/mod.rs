@@ -4,6 +4,7 @@ pub mod coupled;
 pub mod dofs;
 pub mod fluid;
 pub mod load;
+pub mod post;
 
 pub use coupled::StokesSystem;
 pub use dofs::StokesDofs;

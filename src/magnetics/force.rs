@@ -1,0 +1,78 @@
+//! Magnetic force and torque on each particle from the Maxwell stress (eq. 16), as the
+//! surface integrals F = ∮ T·n, τ = ∮ r × (T·n) over a contour in the fluid around the
+//! particle, written as volume integrals with a cut-off ψ_i (1 on and near particle i, 0 away):
+//! F_j = -∫ T : ∇(ψ_i e_j),  τ = -∫ T : ∇(ψ_i e_z × (x - X_i)).
+//! ψ_i is the Q2 interpolant of the indicator of the nodes within `reach` of particle i that
+//! are closer to it than to any other particle, so ∇ψ_i lives only in fluid cells where T is
+//! smooth and T is never differentiated.
+use super::field::{all_sum, flux_density, maxwell_stress};
+use super::permeability::Permeability;
+use crate::fem::geometry::for_each_point;
+use crate::fem::NN;
+use crate::mesh::{numbering::Distribution, Mesh};
+use crate::particles::Disk;
+
+/// Nodal value of ψ_i: 1 if the node's nearest particle is i and it lies within `reach`.
+fn cutoff(perm: &Permeability, i: usize, x: [f64; 2], reach: f64) -> f64 {
+    match perm.bins.signed_distance(perm.disks, x, reach) {
+        (phi, Some(j)) if j == i && phi <= reach => 1.0,
+        _ => 0.0,
+    }
+}
+
+/// (F_x, F_y, τ) on every particle (collective: summed over ranks). `local_a` holds A at
+/// `dist.local_nodes`; `mu0` is the fluid permeability; `sub` the cut-cell sub-division.
+#[allow(clippy::too_many_arguments)]
+pub fn magnetic_forces<C: mpi::topology::Communicator>(
+    mesh: &Mesh,
+    dist: &Distribution,
+    local_a: &[f64],
+    perm: &Permeability,
+    mu0: f64,
+    sub: usize,
+    comm: &C,
+) -> Vec<[f64; 3]> {
+    let disks: &[Disk] = perm.disks;
+    let reach = 2.5 * mesh.h;
+    let mut sums = vec![0.0; 3 * disks.len()];
+    let mut near = Vec::new();
+    for (lc, &c) in dist.my_cells.iter().enumerate() {
+        let cell = mesh.cells[c];
+        let coords = cell.map(|n| mesh.nodes[n]);
+        near.clear();
+        perm.bins
+            .for_each_near(coords[8], reach + 1.5 * mesh.h, |i| near.push(i));
+        if near.is_empty() {
+            continue;
+        }
+        let a = dist.local_cells[lc].map(|l| local_a[l as usize]);
+        for &i in &near {
+            let psi: [f64; NN] = std::array::from_fn(|k| cutoff(perm, i, coords[k], reach));
+            if psi.iter().all(|&v| v == psi[0]) {
+                continue; // ∇ψ = 0 in this cell
+            }
+            let xc = disks[i].center;
+            for_each_point(&coords, perm.subdivisions(&coords, sub), |p| {
+                let t = maxwell_stress(flux_density(p, &a), mu0 * perm.mu_r(p.x));
+                let mut g = [0.0; 2];
+                for k in 0..NN {
+                    g[0] += psi[k] * p.grad[k][0];
+                    g[1] += psi[k] * p.grad[k][1];
+                }
+                // T:∇(ψ e_j) = Σ_m T_jm ∂_m ψ.
+                let tg = [
+                    t[0][0] * g[0] + t[0][1] * g[1],
+                    t[1][0] * g[0] + t[1][1] * g[1],
+                ];
+                let r = [p.x[0] - xc[0], p.x[1] - xc[1]];
+                // v = ψ (-r_y, r_x): T:∇v = -r_y (T∇ψ)_x + r_x (T∇ψ)_y + ψ T:∇(e_z×r), the
+                // last term zero as T is symmetric.
+                sums[3 * i] -= p.wdet * tg[0];
+                sums[3 * i + 1] -= p.wdet * tg[1];
+                sums[3 * i + 2] -= p.wdet * (-r[1] * tg[0] + r[0] * tg[1]);
+            });
+        }
+    }
+    all_sum(comm, &mut sums);
+    sums.chunks(3).map(|s| [s[0], s[1], s[2]]).collect()
+}

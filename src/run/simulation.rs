@@ -1,0 +1,224 @@
+//! The time loop (paper §3): per step, magnetostatics → Maxwell stress → coupled Stokes with
+//! rigid-ring multipliers → particle motion (Euler, then AB2). Particle state is replicated:
+//! the rigid velocities live on the last rank and are broadcast, so every rank integrates the
+//! same positions.
+use super::phases::Phases;
+use super::RunError;
+use crate::case::Case;
+use crate::magnetics::force::magnetic_forces;
+use crate::magnetics::permeability::Permeability;
+use crate::magnetics::{Magnetostatics, WallPotential};
+use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
+use crate::particles::motion::{Kinematics, RigidVelocity};
+use crate::particles::rigid_ring::{collocation_count, rigid_ring_constraints};
+use crate::particles::{Disk, DiskBins};
+use crate::petsc::{Petsc, SolveStats};
+use crate::stokes::load::{add_external_loads, add_magnetic_load};
+use crate::stokes::{StokesDofs, StokesSystem};
+use mpi::traits::*;
+
+/// Replicated state of all particles.
+#[derive(Debug, Clone)]
+pub struct Particles {
+    pub disks: Vec<Disk>,
+    /// Rotation angles θ_i.
+    pub theta: Vec<f64>,
+    /// Rigid velocities (U_x, U_y, ω) of the last solve.
+    pub velocity: Vec<RigidVelocity>,
+    /// Magnetic force and torque (F_x, F_y, τ) of the last solve.
+    pub magnetic: Vec<[f64; 3]>,
+    /// Prescribed external force and torque per particle.
+    pub external: Vec<[f64; 3]>,
+    pub kinematics: Kinematics,
+}
+
+/// The Stokes part: DOF layout, system, collocation counts.
+pub struct Flow<'p> {
+    pub dofs: StokesDofs,
+    pub system: StokesSystem<'p>,
+    pub counts: Vec<usize>,
+}
+
+/// Everything a run holds between steps.
+pub struct Simulation<'p> {
+    pub mesh: Mesh,
+    pub dist: Distribution,
+    pub locator: CellLocator,
+    pub magnetics: Magnetostatics<'p>,
+    pub flow: Option<Flow<'p>>,
+    pub particles: Particles,
+    pub time_dependent_field: bool,
+    pub last_magnetic: Option<SolveStats>,
+    pub last_stokes: Option<SolveStats>,
+}
+
+impl<'p> Simulation<'p> {
+    /// Set up magnetics, and Stokes when there are particles to move.
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        case: &Case,
+        mesh: Mesh,
+        dist: Distribution,
+        phases: &mut Phases,
+    ) -> Result<Self, RunError> {
+        let wall = WallPotential::from_case(case);
+        let time_dependent_field = wall.is_time_dependent();
+        let mu0 = case.fluid.permeability;
+        let mut magnetics = Magnetostatics::new(petsc, &mesh, &dist, wall, mu0)?;
+        magnetics.cut_subdivisions = case.mesh.cut_subdivisions;
+        let disks = super::disks(case);
+        let n = disks.len();
+        let flow = if n == 0 {
+            None // no particles: no flow to compute
+        } else {
+            let counts: Vec<usize> = disks
+                .iter()
+                .map(|d| match case.stokes.collocation_points {
+                    Some(c) => c,
+                    None => collocation_count(d.radius, mesh.h, case.stokes.collocation_density),
+                })
+                .collect();
+            let dofs = StokesDofs::new(&mesh, &dist, &counts);
+            let system = phases.time("stokes_assembly", || {
+                StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity)
+            })?;
+            Some(Flow {
+                dofs,
+                system,
+                counts,
+            })
+        };
+        let external = case
+            .particles
+            .iter()
+            .map(|p| [p.force[0], p.force[1], p.torque])
+            .collect();
+        Ok(Simulation {
+            locator: CellLocator::new(&mesh),
+            mesh,
+            dist,
+            magnetics,
+            flow,
+            particles: Particles {
+                disks,
+                theta: vec![0.0; n],
+                velocity: vec![[0.0; 3]; n],
+                magnetic: vec![[0.0; 3]; n],
+                external,
+                kinematics: Kinematics::new(),
+            },
+            time_dependent_field,
+            last_magnetic: None,
+            last_stokes: None,
+        })
+    }
+
+    /// Solve the magnetic problem at time `t` if anything it depends on changed.
+    pub fn magnetic_step(
+        &mut self,
+        phases: &mut Phases,
+        step: usize,
+        t: f64,
+        moved: bool,
+    ) -> Result<(), RunError> {
+        if !(step == 0 || moved || self.time_dependent_field) {
+            return Ok(());
+        }
+        let bins = DiskBins::new(&self.particles.disks);
+        let (m, mesh, dist) = (&mut self.magnetics, &self.mesh, &self.dist);
+        let disks = &self.particles.disks;
+        phases.time("magnetic_assembly", || {
+            m.assemble(mesh, dist, disks, &bins, t)
+        })?;
+        let stats = phases
+            .time("magnetic_solve", || m.solve())
+            .map_err(|e| RunError::at_step(e, step, t))?;
+        self.last_magnetic = Some(stats);
+        Ok(())
+    }
+}
+
+impl<'p> Simulation<'p> {
+    /// Magnetic forces, then the coupled Stokes solve for the particles' rigid velocities.
+    pub fn flow_step(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        phases: &mut Phases,
+        step: usize,
+        t: f64,
+    ) -> Result<(), RunError> {
+        let Some(flow) = self.flow.as_mut() else {
+            return Ok(());
+        };
+        let p = &mut self.particles;
+        let bins = DiskBins::new(&p.disks);
+        let perm = Permeability {
+            disks: &p.disks,
+            bins: &bins,
+        };
+        let (mesh, dist, mag) = (&self.mesh, &self.dist, &self.magnetics);
+        let sub = mag.cut_subdivisions;
+        let mu0 = mag.mu0();
+        p.magnetic = phases.time("particles", || {
+            mag.local_potential(|a| magnetic_forces(mesh, dist, a, &perm, mu0, sub, petsc.world()))
+        })?;
+        let ring = rigid_ring_constraints(mesh, &self.locator, &p.disks, &p.theta, &flow.counts)
+            .map_err(|e| RunError::ParticleLeft {
+                step,
+                time: t,
+                message: e.to_string(),
+            })?;
+        let sys = &mut flow.system;
+        let dofs = &flow.dofs;
+        phases.time("stokes_assembly", || -> Result<(), RunError> {
+            sys.rhs.set_all(0.0)?;
+            add_magnetic_load(&sys.rhs, mesh, dist, dofs, mag, &perm)?;
+            add_external_loads(&sys.rhs, dofs, &p.external)?;
+            sys.rhs.assemble()?;
+            sys.assemble(petsc, dofs, mesh, &ring)?;
+            Ok(())
+        })?;
+        let stats = phases
+            .time("stokes_solve", || sys.solve())
+            .map_err(|e| RunError::at_step(e, step, t))?;
+        self.last_stokes = Some(stats);
+        p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
+        Ok(())
+    }
+
+    /// Move the particles over `dt` (Euler on the first step, AB2 after).
+    pub fn advance(&mut self, dt: f64) {
+        let p = &mut self.particles;
+        let mut x: Vec<[f64; 2]> = p.disks.iter().map(|d| d.center).collect();
+        p.kinematics.advance(&mut x, &mut p.theta, &p.velocity, dt);
+        for (d, xi) in p.disks.iter_mut().zip(x) {
+            d.center = xi;
+        }
+    }
+}
+
+/// (U_x, U_y, ω) of every particle, read on the last rank and broadcast to all.
+fn rigid_velocities(
+    petsc: &Petsc,
+    dofs: &StokesDofs,
+    solution: &crate::petsc::Vector,
+    n: usize,
+) -> Result<Vec<RigidVelocity>, RunError> {
+    let mut flat = vec![0.0; 3 * n];
+    let last = dofs.size - 1;
+    if dofs.rank == last {
+        let (lo, _) = dofs.my_range();
+        solution.read(|v| {
+            for i in 0..n {
+                for (c, g) in dofs.rigid(i).iter().enumerate() {
+                    flat[3 * i + c] = v[*g as usize - lo];
+                }
+            }
+        })?;
+    }
+    petsc
+        .world()
+        .process_at_rank(last as i32)
+        .broadcast_into(&mut flat[..]);
+    Ok(flat.chunks(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
