@@ -18,12 +18,15 @@ pub const CUT_CELL_SUBDIVISIONS: usize = 4;
 /// Options prefix of the magnetic solver.
 pub const PREFIX: &str = "magnetic_";
 
-/// Solver defaults before `-magnetic_*` options apply: CG + hypre BoomerAMG, rtol 1e-10.
+/// Solver defaults before `-magnetic_*` options apply: CG + hypre BoomerAMG, rtol 1e-12.
+/// The magnetic force is a small difference of O(B²) Maxwell stresses (about 100× smaller
+/// than B² times the particle area in the wire benchmark), so the potential is solved two
+/// digits tighter than the 1e-10 the particle velocities are expected to hold.
 pub fn defaults() -> KspDefaults {
     KspDefaults {
         ksp_type: "cg",
         pc_type: "hypre",
-        rtol: 1e-10,
+        rtol: 1e-12,
         atol: 1e-50,
         max_it: 10_000,
         factor_solver: None,

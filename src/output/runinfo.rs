@@ -20,6 +20,9 @@ pub struct RunInfo {
     pub particles: Vec<ParticleSummary>,
     /// Mesh summary.
     pub mesh: MeshSummary,
+    /// Consistency checks of the last coupled solve.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnostics: Option<crate::stokes::diagnostics::FlowDiagnostics>,
 }
 
 /// Mesh size figures.

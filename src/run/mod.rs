@@ -166,7 +166,8 @@ fn simulate(
             phases.time("particles", || sim.advance(dt));
         }
     }
-    let info = summary(petsc, case, opts, &sim, &phases, steps, start)?;
+    let mut info = summary(petsc, case, opts, &sim, &phases, steps, start)?;
+    info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;
     }
@@ -190,7 +191,7 @@ fn summary(
     petsc: &Petsc,
     case: &Case,
     opts: &RunOptions,
-    sim: &Simulation,
+    sim: &Simulation<'_>,
     phases: &Phases,
     steps: usize,
     start: Instant,

@@ -13,6 +13,7 @@ use crate::particles::motion::{Kinematics, RigidVelocity};
 use crate::particles::rigid_ring::{collocation_count, rigid_ring_constraints};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Petsc, SolveStats};
+use crate::stokes::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
 use crate::stokes::load::{add_external_loads, add_magnetic_load};
 use crate::stokes::{StokesDofs, StokesSystem};
 use mpi::traits::*;
@@ -37,6 +38,10 @@ pub struct Flow<'p> {
     pub dofs: StokesDofs,
     pub system: StokesSystem<'p>,
     pub counts: Vec<usize>,
+    /// Collocation points of the last solve.
+    pub ring: Vec<crate::particles::rigid_ring::RingPoint>,
+    ghosts: VelocityGhosts<'p>,
+    eta: f64,
 }
 
 /// Everything a run holds between steps.
@@ -82,10 +87,14 @@ impl<'p> Simulation<'p> {
             let system = phases.time("stokes_assembly", || {
                 StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity)
             })?;
+            let ghosts = VelocityGhosts::new(petsc, &dist, &dofs, &system.solution)?;
             Some(Flow {
                 dofs,
                 system,
                 counts,
+                ring: Vec::new(),
+                ghosts,
+                eta: case.fluid.viscosity,
             })
         };
         let external = case
@@ -183,7 +192,40 @@ impl<'p> Simulation<'p> {
             .map_err(|e| RunError::at_step(e, step, t))?;
         self.last_stokes = Some(stats);
         p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
+        flow.ring = ring;
         Ok(())
+    }
+
+    /// Consistency checks of the last coupled solve (collective), if there was one.
+    pub fn diagnostics(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+    ) -> Result<Option<FlowDiagnostics>, RunError> {
+        let Some(flow) = self.flow.as_mut() else {
+            return Ok(None);
+        };
+        let p = &self.particles;
+        let bins = DiskBins::new(&p.disks);
+        let perm = Permeability {
+            disks: &p.disks,
+            bins: &bins,
+        };
+        let state = SolvedState {
+            mesh: &self.mesh,
+            dist: &self.dist,
+            dofs: &flow.dofs,
+            perm: &perm,
+            ring: &flow.ring,
+            velocity: &p.velocity,
+            eta: flow.eta,
+            mu0: self.magnetics.mu0(),
+            sub: self.magnetics.cut_subdivisions,
+        };
+        let (ghosts, solution) = (&mut flow.ghosts, &flow.system.solution);
+        let d = self
+            .magnetics
+            .local_potential(|a| diagnose(petsc, ghosts, solution, &state, a))??;
+        Ok(Some(d))
     }
 
     /// Move the particles over `dt` (Euler on the first step, AB2 after).
