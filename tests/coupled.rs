@@ -176,3 +176,80 @@ fn particle_velocity_is_the_same_on_1_2_and_3_ranks() {
         assert!(((x - u[0]) / u[0]).abs() < 1e-10, "{u:?}");
     }
 }
+
+fn two_particles(n: usize) -> String {
+    format!(
+        r#"
+[domain]
+kind = "circle"
+center = [0.5, 0.5]
+radius = 0.5
+[mesh]
+n = {n}
+[field]
+kind = "rotating"
+b0 = 1.0
+omega = 1.0
+[[particles]]
+center = [0.42, 0.48]
+radius = 0.025
+mu_r = 2.0
+[[particles]]
+center = [0.5, 0.53]
+radius = 0.025
+mu_r = 2.0
+[time]
+dt = 0.5
+t_end = 1.5
+[output]
+every = 3
+"#
+    )
+}
+
+/// Rows of `particles.csv` as numbers (header checked).
+fn read_tracks(out: &std::path::Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(out.join("particles.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("step,t,id,x,y,theta,u,v,omega,fx,fy,torque"));
+    lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
+}
+
+#[test]
+fn particles_move_by_euler_then_adams_bashforth_and_ranks_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "two.toml", &two_particles(80));
+    let mut tracks = Vec::new();
+    // Small particles in a strong field: the force is a ~1e-5 difference of O(1) Maxwell
+    // stresses, so A is solved to 1e-15 here to compare the partitions at round-off.
+    for ranks in [1usize, 2] {
+        let out = dir.path().join(format!("out{ranks}"));
+        common::run_ok(ranks, &case, &out, &["-magnetic_ksp_rtol", "1e-15"]);
+        tracks.push(read_tracks(&out));
+    }
+    let rows = &tracks[0];
+    assert_eq!(rows.len(), 4 * 2, "steps 0..=3, two particles each");
+    let dt = 0.5;
+    for id in 0..2 {
+        let r: Vec<&Vec<f64>> = rows.iter().filter(|r| r[2] == id as f64).collect();
+        for c in [3usize, 4, 5] {
+            let v = c + 3; // x→u, y→v, θ→ω
+            // Step 1: explicit Euler; steps 2, 3: AB2.
+            let euler = r[0][c] + dt * r[0][v];
+            assert!((r[1][c] - euler).abs() < 1e-14, "Euler step");
+            for k in 2..4 {
+                let ab2 = r[k - 1][c] + dt * (1.5 * r[k - 1][v] - 0.5 * r[k - 2][v]);
+                assert!((r[k][c] - ab2).abs() < 1e-14, "AB2 step {k}");
+            }
+        }
+        let moved = (r[3][3] - r[0][3]).hypot(r[3][4] - r[0][4]);
+        println!("particle {id}: moved {moved:.3e}");
+        assert!(moved > 1e-6, "the particles must attract and move");
+    }
+    for (a, b) in tracks[0].iter().zip(&tracks[1]) {
+        for (x, y) in a.iter().zip(b).skip(3).take(6) {
+            let scale = x.abs().max(1e-9);
+            assert!(((x - y) / scale).abs() < 1e-9, "1 vs 2 ranks: {x} {y}");
+        }
+    }
+}

@@ -92,8 +92,12 @@ pub fn inverse_map(coords: &[[f64; 2]; NN], x: [f64; 2]) -> Option<[f64; 2]> {
             (-j[1][0] * r[0] + j[0][0] * r[1]) / det,
         ];
         xi = [xi[0] + d[0], xi[1] + d[1]];
-        if d[0].abs() + d[1].abs() < 1e-14 {
+        // ξ lives on [-1, 1]²: an update below 1e-12 is at round-off for any cell size.
+        if d[0].abs() + d[1].abs() < 1e-12 {
             return Some(xi);
+        }
+        if xi[0].abs() > 1e3 || xi[1].abs() > 1e3 {
+            return None; // diverging: x is far outside this cell
         }
     }
     None

@@ -118,6 +118,19 @@ mod tests {
     }
 
     #[test]
+    fn locates_points_in_small_cells_near_edges() {
+        // Cells of size 0.0125: Newton steps near |ξ| = 1 are dominated by round-off, so the
+        // stopping test must be relative to the reference cell, not absolute in x.
+        let mesh = crate::mesh::circle([0.5, 0.5], 0.5, 80);
+        let loc = CellLocator::new(&mesh);
+        for k in 0..200 {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / 200.0 + 0.3;
+            let x = [0.5 + 0.05 * phi.cos() - 0.1, 0.5 + 0.05 * phi.sin()];
+            assert!(loc.locate(&mesh, x).is_some(), "point {k} {x:?} not located");
+        }
+    }
+
+    #[test]
     fn a_shared_node_goes_to_the_lowest_cell() {
         let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 4, 4);
         let loc = CellLocator::new(&mesh);
@@ -126,3 +139,4 @@ mod tests {
         assert_eq!(c, 5);
     }
 }
+
