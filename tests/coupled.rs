@@ -211,8 +211,13 @@ every = 3
 fn read_tracks(out: &std::path::Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(out.join("particles.csv")).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("step,t,id,x,y,theta,u,v,omega,fx,fy,torque"));
-    lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
+    assert_eq!(
+        lines.next(),
+        Some("step,t,id,x,y,theta,u,v,omega,fx,fy,torque")
+    );
+    lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
 }
 
 #[test]
@@ -234,7 +239,7 @@ fn particles_move_by_euler_then_adams_bashforth_and_ranks_agree() {
         let r: Vec<&Vec<f64>> = rows.iter().filter(|r| r[2] == id as f64).collect();
         for c in [3usize, 4, 5] {
             let v = c + 3; // x→u, y→v, θ→ω
-            // Step 1: explicit Euler; steps 2, 3: AB2.
+                           // Step 1: explicit Euler; steps 2, 3: AB2.
             let euler = r[0][c] + dt * r[0][v];
             assert!((r[1][c] - euler).abs() < 1e-14, "Euler step");
             for k in 2..4 {

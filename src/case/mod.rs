@@ -338,6 +338,10 @@ impl Case {
     /// Mesh element counts actually used: `(nx, ny)` for a rectangle, `(n, n)` for a
     /// circle. A count that is absent (only possible for an unvalidated case) is 0.
     pub fn mesh_counts(&self) -> (usize, usize) {
+        if self.mesh.kind == MeshKind::Fitted {
+            let n = self.mesh.n.unwrap_or(0);
+            return (n, n); // elements across the particle diameter
+        }
         match self.domain {
             Domain::Rectangle { .. } => (self.mesh.nx.unwrap_or(0), self.mesh.ny.unwrap_or(0)),
             Domain::Circle { .. } => {
@@ -641,17 +645,29 @@ magnetic = "-ksp_type cg -pc_type hypre"
         bad(&text, "field.position");
         let outside = text.replace("position = [0.5, 0.5]", "position = [2.0, 0.5]");
         assert!(parse(&outside).is_ok());
-        let fitted = FULL.replace("kind = \"regular\"", "kind = \"fitted\"");
+        let fitted = FULL
+            .replace("kind = \"regular\"", "kind = \"fitted\"")
+            .replace("center = [0.1, 0.5]", "center = [0.5, 0.5]")
+            .replace("t_end = 40.0", "t_end = 0.0");
         assert_eq!(
             parse(&fitted).expect("fitted, one particle").mesh.kind,
             MeshKind::Fitted
         );
-        let p2 = "[[particles]]\ncenter = [0.5, 0.5]\nradius = 0.025\nmu_r = 2.0\n";
+        let p2 = "[[particles]]\ncenter = [0.6, 0.5]\nradius = 0.025\nmu_r = 2.0\n";
         let e = bad(&format!("{fitted}{p2}"), "mesh.kind");
         assert!(
             e.message.contains("fitted mesh needs exactly one particle"),
             "{e}"
         );
+        bad(
+            &fitted.replace(
+                "center = [0.5, 0.5]\nradius = 0.025",
+                "center = [0.4, 0.5]\nradius = 0.025",
+            ),
+            "particles[0].center",
+        );
+        bad(&fitted.replace("t_end = 0.0", "t_end = 1.0"), "time.t_end");
+        bad(&fitted.replace("n = 120", "n = 10"), "mesh.n");
     }
 
     #[test]

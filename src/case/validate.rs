@@ -186,6 +186,9 @@ fn unused_key(present: bool, key: &str, domain_kind: &str, uses: &str) -> Check 
 /// The right count keys for the domain kind; the circle O-grid needs n = 4k >= 8.
 fn check_mesh(case: &Case) -> Check {
     let mesh = &case.mesh;
+    if mesh.kind == MeshKind::Fitted {
+        return check_fitted_counts(case);
+    }
     match case.domain {
         Domain::Rectangle { .. } => {
             unused_key(
@@ -390,6 +393,9 @@ fn round_up_to_4(n: usize) -> usize {
 
 /// The smallest particle's diameter must span at least 4 elements: 2 r / h >= 4.
 fn check_resolution(case: &Case) -> Check {
+    if case.mesh.kind == MeshKind::Fitted {
+        return Ok(()); // mesh.n counts elements across the particle itself
+    }
     let Some((i, p)) = case
         .particles
         .iter()
@@ -448,16 +454,78 @@ fn rectangle_fix(case: &Case, width: f64, height: f64, h_max: f64) -> (String, S
 }
 
 /// A boundary-fitted reference mesh currently supports exactly one particle.
+/// A fitted mesh counts `mesh.n` elements across the particle diameter (O-grid around it).
+fn check_fitted_counts(case: &Case) -> Check {
+    let mesh = &case.mesh;
+    let uses = "`mesh.n` (elements across the particle diameter)";
+    unused_key(mesh.nx.is_some(), "mesh.nx", "fitted mesh", uses)?;
+    unused_key(mesh.ny.is_some(), "mesh.ny", "fitted mesh", uses)?;
+    let n = count(mesh.n, "mesh.n", "fitted mesh")?;
+    if n < 8 || n % 4 != 0 {
+        return Err(issue(
+            "mesh.n",
+            format!("the fitted O-grid needs n to be a multiple of 4 and at least 8, found {n}"),
+            format!("set `mesh.n` = {}", round_up_to_4(n.max(8))),
+        ));
+    }
+    Ok(())
+}
+
+/// The boundary-fitted reference (§4.1): one particle at the centre of a square or circular
+/// cavity, radius below half the cavity half-width, one solve at t = 0.
 fn check_fitted(case: &Case) -> Check {
-    let n = case.particles.len();
-    if case.mesh.kind != MeshKind::Fitted || n == 1 {
+    if case.mesh.kind != MeshKind::Fitted {
         return Ok(());
     }
-    Err(issue(
-        "mesh.kind",
-        format!("fitted mesh needs exactly one particle, found {n}"),
-        "give exactly one [[particles]] table, or set mesh.kind = \"regular\"",
-    ))
+    let n = case.particles.len();
+    let regular = "or set mesh.kind = \"regular\"";
+    if n != 1 {
+        return Err(issue(
+            "mesh.kind",
+            format!("fitted mesh needs exactly one particle, found {n}"),
+            format!("give exactly one [[particles]] table, {regular}"),
+        ));
+    }
+    let (center, half) = match case.domain {
+        Domain::Rectangle { x, y } => {
+            let (w, h) = (x[1] - x[0], y[1] - y[0]);
+            if (w - h).abs() > 1e-9 * w {
+                return Err(issue(
+                    "domain",
+                    format!("a fitted rectangle must be a square, found {w} × {h}"),
+                    format!("make x and y the same length, {regular}"),
+                ));
+            }
+            ([0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1])], 0.5 * w)
+        }
+        Domain::Circle { center, radius } => (center, radius),
+    };
+    let p = &case.particles[0];
+    if (p.center[0] - center[0]).hypot(p.center[1] - center[1]) > 1e-9 * half {
+        return Err(issue(
+            "particles[0].center",
+            format!("the fitted mesh is built around the cavity centre {center:?}"),
+            format!(
+                "set particles[0].center = [{}, {}], {regular}",
+                center[0], center[1]
+            ),
+        ));
+    }
+    if p.radius >= 0.5 * half {
+        return Err(issue(
+            "particles[0].radius",
+            format!("must be below half the cavity half-width ({})", 0.5 * half),
+            format!("use a smaller particle, {regular}"),
+        ));
+    }
+    if case.time.t_end != 0.0 {
+        return Err(issue(
+            "time.t_end",
+            "the fitted mesh follows the particle's initial position: one solve only",
+            format!("set time.t_end = 0, {regular}"),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -645,9 +713,8 @@ mod tests {
         c.particles[0].mu_r = 0.5; // diamagnetic relative to the fluid: allowed
         assert_eq!(key_of(&c), None);
         c.mesh.kind = MeshKind::Fitted;
-        assert_eq!(key_of(&c), None);
-        c.particles.clear();
-        assert_eq!(key_of(&c).as_deref(), Some("mesh.kind"));
+        // A fitted mesh counts `n` across the particle; nx/ny are foreign to it.
+        assert_eq!(key_of(&c).as_deref(), Some("mesh.nx"));
         c.mesh.nx = Some(0);
         assert_eq!(key_of(&c).as_deref(), Some("mesh.nx"));
     }

@@ -126,7 +126,10 @@ mod tests {
         for k in 0..200 {
             let phi = 2.0 * std::f64::consts::PI * k as f64 / 200.0 + 0.3;
             let x = [0.5 + 0.05 * phi.cos() - 0.1, 0.5 + 0.05 * phi.sin()];
-            assert!(loc.locate(&mesh, x).is_some(), "point {k} {x:?} not located");
+            assert!(
+                loc.locate(&mesh, x).is_some(),
+                "point {k} {x:?} not located"
+            );
         }
     }
 
@@ -139,4 +142,3 @@ mod tests {
         assert_eq!(c, 5);
     }
 }
-

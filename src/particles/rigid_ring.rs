@@ -72,6 +72,34 @@ pub fn rigid_ring_constraints(
     Ok(points)
 }
 
+/// The boundary-fitted reference (§4.1): the rigid-body constraint at every mesh node on the
+/// particle boundary (`nodes`, in order), each evaluated in the first cell containing it, where
+/// the Q2 basis is the Kronecker delta of that node.
+pub fn boundary_node_constraints(mesh: &Mesh, nodes: &[usize], center: [f64; 2]) -> Vec<RingPoint> {
+    let (ptr, cells) = mesh.node_cells();
+    nodes
+        .iter()
+        .enumerate()
+        .map(|(k, &node)| {
+            let cell = cells[ptr[node]];
+            let mut n = [0.0; 9];
+            let a = mesh.cells[cell]
+                .iter()
+                .position(|&m| m == node)
+                .expect("incidence");
+            n[a] = 1.0;
+            let x = mesh.nodes[node];
+            RingPoint {
+                particle: 0,
+                k,
+                cell,
+                n,
+                r: [x[0] - center[0], x[1] - center[1]],
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,7 +5,7 @@ pub mod phases;
 pub mod simulation;
 mod writer;
 
-use crate::case::{Case, Domain};
+use crate::case::{Case, Domain, MeshKind};
 use crate::mesh::{self, numbering::Distribution, partition::partition_cells, Mesh};
 use crate::output::{OutputDir, RunInfo};
 use crate::particles::{Disk, DiskBins};
@@ -33,13 +33,46 @@ pub struct RunOptions {
     pub steps: Option<usize>,
 }
 
+/// The mesh a case asks for and, for the boundary-fitted reference, the nodes on the
+/// particle boundary (where the rigid-body constraints go, §4.1).
+pub struct BuiltMesh {
+    pub mesh: Mesh,
+    pub fitted: Option<FittedParts>,
+}
+
+/// What a boundary-fitted mesh adds: the particle's boundary nodes (counter-clockwise) and
+/// which cells lie inside the particle.
+pub struct FittedParts {
+    pub boundary_nodes: Vec<usize>,
+    pub inside: Vec<bool>,
+}
+
 /// Build the mesh a case asks for.
-pub fn build_mesh(case: &Case) -> Mesh {
+pub fn build_mesh(case: &Case) -> BuiltMesh {
     let (nx, ny) = case.mesh_counts();
-    match case.domain {
+    if case.mesh.kind == MeshKind::Fitted {
+        let p = &case.particles[0];
+        let f = match case.domain {
+            Domain::Rectangle { x, .. } => {
+                mesh::fitted::fitted_square(p.center, 0.5 * (x[1] - x[0]), p.radius, nx)
+            }
+            Domain::Circle { radius, .. } => {
+                mesh::fitted::fitted_circle(p.center, radius, p.radius, nx)
+            }
+        };
+        return BuiltMesh {
+            mesh: f.mesh,
+            fitted: Some(FittedParts {
+                boundary_nodes: f.boundary_nodes,
+                inside: f.inside,
+            }),
+        };
+    }
+    let mesh = match case.domain {
         Domain::Rectangle { x, y } => mesh::rectangle(x, y, nx, ny),
         Domain::Circle { center, radius } => mesh::circle(center, radius, nx),
-    }
+    };
+    BuiltMesh { mesh, fitted: None }
 }
 
 /// The particles of a case as disks.
@@ -142,10 +175,10 @@ fn simulate(
     start: Instant,
 ) -> Result<RunInfo, RunError> {
     let mut phases = Phases::register()?;
-    let mesh = phases.time("mesh", || build_mesh(case));
-    let part = phases.time("partition", || partition(petsc, &mesh))?;
-    let dist = Distribution::new(&mesh, part, petsc.rank(), petsc.size());
-    let mut sim = Simulation::new(petsc, case, mesh, dist, &mut phases)?;
+    let built = phases.time("mesh", || build_mesh(case));
+    let part = phases.time("partition", || partition(petsc, &built.mesh))?;
+    let dist = Distribution::new(&built.mesh, part, petsc.rank(), petsc.size());
+    let mut sim = Simulation::new(petsc, case, built, dist, &mut phases)?;
     let steps = opts.steps.unwrap_or_else(|| step_count(case));
     let mut writer = Writer::new(petsc, &sim)?;
     let dt = case.time.dt;

@@ -10,10 +10,13 @@ use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
 use crate::particles::motion::{Kinematics, RigidVelocity};
-use crate::particles::rigid_ring::{collocation_count, rigid_ring_constraints};
+use crate::particles::rigid_ring::{
+    boundary_node_constraints, collocation_count, rigid_ring_constraints,
+};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Petsc, SolveStats};
 use crate::stokes::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
+use crate::stokes::dofs::PressureSplit;
 use crate::stokes::load::{add_external_loads, add_magnetic_load};
 use crate::stokes::{StokesDofs, StokesSystem};
 use mpi::traits::*;
@@ -40,6 +43,8 @@ pub struct Flow<'p> {
     pub counts: Vec<usize>,
     /// Collocation points of the last solve.
     pub ring: Vec<crate::particles::rigid_ring::RingPoint>,
+    /// Boundary-fitted reference: the particle's boundary nodes carry the constraints.
+    fitted_boundary: Option<Vec<usize>>,
     ghosts: VelocityGhosts<'p>,
     eta: f64,
 }
@@ -62,28 +67,42 @@ impl<'p> Simulation<'p> {
     pub fn new(
         petsc: &'p Petsc<'_>,
         case: &Case,
-        mesh: Mesh,
+        built: super::BuiltMesh,
         dist: Distribution,
         phases: &mut Phases,
     ) -> Result<Self, RunError> {
+        let mesh = built.mesh;
         let wall = WallPotential::from_case(case);
         let time_dependent_field = wall.is_time_dependent();
         let mu0 = case.fluid.permeability;
         let mut magnetics = Magnetostatics::new(petsc, &mesh, &dist, wall, mu0)?;
-        magnetics.cut_subdivisions = case.mesh.cut_subdivisions;
+        // A fitted mesh has no cut cells: its edges follow the particle boundary.
+        magnetics.cut_subdivisions = match built.fitted {
+            Some(_) => 1,
+            None => case.mesh.cut_subdivisions,
+        };
         let disks = super::disks(case);
         let n = disks.len();
         let flow = if n == 0 {
             None // no particles: no flow to compute
         } else {
-            let counts: Vec<usize> = disks
-                .iter()
-                .map(|d| match case.stokes.collocation_points {
-                    Some(c) => c,
-                    None => collocation_count(d.radius, mesh.h, case.stokes.collocation_density),
-                })
-                .collect();
-            let dofs = StokesDofs::new(&mesh, &dist, &counts);
+            let counts: Vec<usize> = match &built.fitted {
+                Some(f) => vec![f.boundary_nodes.len()],
+                None => disks
+                    .iter()
+                    .map(|d| match case.stokes.collocation_points {
+                        Some(c) => c,
+                        None => {
+                            collocation_count(d.radius, mesh.h, case.stokes.collocation_density)
+                        }
+                    })
+                    .collect(),
+            };
+            let split = built.fitted.as_ref().map(|f| PressureSplit {
+                inside: &f.inside,
+                boundary_nodes: &f.boundary_nodes,
+            });
+            let dofs = StokesDofs::new(&mesh, &dist, &counts, split);
             let system = phases.time("stokes_assembly", || {
                 StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity)
             })?;
@@ -93,6 +112,7 @@ impl<'p> Simulation<'p> {
                 system,
                 counts,
                 ring: Vec::new(),
+                fitted_boundary: built.fitted.map(|f| f.boundary_nodes),
                 ghosts,
                 eta: case.fluid.viscosity,
             })
@@ -171,12 +191,15 @@ impl<'p> Simulation<'p> {
         p.magnetic = phases.time("particles", || {
             mag.local_potential(|a| magnetic_forces(mesh, dist, a, &perm, mu0, sub, petsc.world()))
         })?;
-        let ring = rigid_ring_constraints(mesh, &self.locator, &p.disks, &p.theta, &flow.counts)
-            .map_err(|e| RunError::ParticleLeft {
+        let ring = match &flow.fitted_boundary {
+            Some(nodes) => boundary_node_constraints(mesh, nodes, p.disks[0].center),
+            None => rigid_ring_constraints(mesh, &self.locator, &p.disks, &p.theta, &flow.counts)
+                .map_err(|e| RunError::ParticleLeft {
                 step,
                 time: t,
                 message: e.to_string(),
-            })?;
+            })?,
+        };
         let sys = &mut flow.system;
         let dofs = &flow.dofs;
         phases.time("stokes_assembly", || -> Result<(), RunError> {

@@ -44,7 +44,7 @@ impl<'p> Writer<'p> {
                 // Non-vertex nodes read the pinned pressure (overwritten by interpolation).
                 let pi: Vec<i32> = if root {
                     (0..nodes)
-                        .map(|n| if vertex[n] { d.pres[n] } else { d.pinned })
+                        .map(|n| if vertex[n] { d.pres[n] } else { d.pinned[0] })
                         .collect()
                 } else {
                     vec![]

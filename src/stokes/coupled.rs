@@ -233,19 +233,20 @@ impl<'p> StokesSystem<'p> {
     }
 }
 
-/// Rows of the three natural fields for PCFIELDSPLIT: velocity "u", pressure "p", and the
-/// rigid-ring unknowns "ring" (multipliers and particle velocities), this rank's rows only.
+/// The two fields of the saddle point for PCFIELDSPLIT (this rank's rows): velocity "u" and
+/// the constraints "c" = pressure (incompressibility) + rigid-ring unknowns (λ, U, ω). With
+/// `-stokes_pc_fieldsplit_type schur` the Schur complement lives on "c".
 fn field_rows(dofs: &StokesDofs) -> Vec<(&'static str, Vec<i32>)> {
     let (flo, fhi) = dofs.my_fluid_range();
     let (_, hi) = dofs.my_range();
-    let (mut u, mut p) = (Vec::new(), Vec::new());
+    let (mut u, mut c) = (Vec::new(), Vec::new());
     for g in flo..fhi {
         if dofs.is_pressure(g) {
-            p.push(g as i32)
+            c.push(g as i32)
         } else {
             u.push(g as i32)
         }
     }
-    let ring: Vec<i32> = (fhi..hi).map(|g| g as i32).collect();
-    vec![("u", u), ("p", p), ("ring", ring)]
+    c.extend((fhi..hi).map(|g| g as i32));
+    vec![("u", u), ("c", c)]
 }

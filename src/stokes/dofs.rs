@@ -2,7 +2,20 @@
 //! velocity components of its nodes, then the pressures of its Q1 vertices. The rigid-ring
 //! unknowns (multipliers λ_k, U_i, ω_i) of all particles follow on the last rank: their count
 //! is fixed for a run, so the layout never changes while the particles move.
+//!
+//! On the boundary-fitted reference mesh the pressure may jump across the particle boundary
+//! (the paper uses a discontinuous pressure there, §4.1): each Q1 vertex on the boundary then
+//! carries a second pressure used by the cells inside the particle, and the interior pressure,
+//! fixed only up to a constant by the rigid boundary, is pinned too.
 use crate::mesh::{numbering::Distribution, Mesh};
+
+/// Where the pressure may be discontinuous: the cells inside the particle and the mesh nodes
+/// on its boundary (boundary-fitted reference only).
+#[derive(Debug, Clone, Copy)]
+pub struct PressureSplit<'a> {
+    pub inside: &'a [bool],
+    pub boundary_nodes: &'a [usize],
+}
 
 /// Index layout of the coupled system on every rank (replicated).
 #[derive(Debug, Clone)]
@@ -11,13 +24,18 @@ pub struct StokesDofs {
     pub vel: Vec<[i32; 2]>,
     /// Natural node → global pressure index, or -1 for a non-vertex node.
     pub pres: Vec<i32>,
+    /// Natural node → the second pressure of a split vertex (used by inside cells), or -1.
+    pub pres_inside: Vec<i32>,
+    /// Per cell: it lies inside a split particle (uses `pres_inside` where set).
+    pub inside: Vec<bool>,
     /// First fluid row of each rank, length size + 1 (the last entry is the fluid total).
     pub fluid_offsets: Vec<usize>,
     /// Velocity nodes with no-slip (wall) values, eliminated.
     pub wall: Vec<bool>,
-    /// The pressure pinned to zero (the pressure is defined up to a constant with no-slip
-    /// walls); reported pressures are shifted to zero mean over the fluid afterwards.
-    pub pinned: i32,
+    /// The pressures pinned to zero (the pressure is defined up to a constant with no-slip
+    /// walls, and inside a split particle up to another); reported pressures are shifted to
+    /// zero mean over the fluid afterwards.
+    pub pinned: Vec<i32>,
     /// Nodes owned by each rank (velocity pairs come first in each rank's fluid range).
     pub owned_nodes: Vec<usize>,
     /// Rigid-ring unknowns per particle: offsets into the particle block, length N + 1.
@@ -29,36 +47,49 @@ pub struct StokesDofs {
 
 impl StokesDofs {
     /// Number the system for `mesh` distributed as `dist`, with `points[i]` collocation
-    /// points on particle i.
-    pub fn new(mesh: &Mesh, dist: &Distribution, points: &[usize]) -> StokesDofs {
+    /// points on particle i, and optionally a pressure split at a fitted particle boundary.
+    pub fn new(
+        mesh: &Mesh,
+        dist: &Distribution,
+        points: &[usize],
+        split: Option<PressureSplit>,
+    ) -> StokesDofs {
         let size = dist.size as usize;
+        let nn = mesh.num_nodes();
         let vertex = mesh.vertex_mask();
+        let mut twin = vec![false; nn];
+        if let Some(sp) = split {
+            sp.boundary_nodes.iter().for_each(|&n| twin[n] = vertex[n]);
+        }
         let mut counts = vec![0usize; size];
-        for n in 0..mesh.num_nodes() {
-            counts[dist.node_owner[n] as usize] += 2 + vertex[n] as usize;
+        for n in 0..nn {
+            counts[dist.node_owner[n] as usize] += 2 + vertex[n] as usize + twin[n] as usize;
         }
         let mut fluid_offsets = vec![0usize; size + 1];
         for r in 0..size {
             fluid_offsets[r + 1] = fluid_offsets[r] + counts[r];
         }
-        let mut vel = vec![[0i32; 2]; mesh.num_nodes()];
-        let mut pres = vec![-1i32; mesh.num_nodes()];
+        let mut vel = vec![[0i32; 2]; nn];
+        let mut pres = vec![-1i32; nn];
+        let mut pres_inside = vec![-1i32; nn];
         for r in 0..size {
             let owned = &dist.natural_of[dist.offsets[r]..dist.offsets[r + 1]];
-            let mut next = fluid_offsets[r];
+            let mut next = fluid_offsets[r] as i32;
             for &n in owned {
-                vel[n] = [next as i32, next as i32 + 1];
+                vel[n] = [next, next + 1];
                 next += 2;
             }
             for &n in owned.iter().filter(|&&n| vertex[n]) {
-                pres[n] = next as i32;
+                pres[n] = next;
+                next += 1;
+            }
+            for &n in owned.iter().filter(|&&n| twin[n]) {
+                pres_inside[n] = next;
                 next += 1;
             }
         }
-        let pinned = (0..mesh.num_nodes())
-            .find(|&n| vertex[n])
-            .map(|n| pres[n])
-            .unwrap_or(-1);
+        let inside = split.map_or(vec![false; mesh.num_cells()], |sp| sp.inside.to_vec());
+        let pinned = pinned_pressures(mesh, &vertex, &pres, &inside);
         let mut particle_offsets = vec![0usize];
         for &np in points {
             particle_offsets.push(particle_offsets.last().unwrap() + 2 * np + 3);
@@ -66,6 +97,8 @@ impl StokesDofs {
         StokesDofs {
             vel,
             pres,
+            pres_inside,
+            inside,
             fluid_offsets,
             wall: mesh.on_wall.clone(),
             pinned,
@@ -76,6 +109,23 @@ impl StokesDofs {
             rank: dist.rank as usize,
             size,
         }
+    }
+
+    /// Global pressure indices of a cell's four Q1 corners.
+    pub fn cell_pressure(&self, c: usize, cell: &[usize; 9]) -> [i32; 4] {
+        std::array::from_fn(|q| {
+            let n = cell[q];
+            if self.inside[c] && self.pres_inside[n] >= 0 {
+                self.pres_inside[n]
+            } else {
+                self.pres[n]
+            }
+        })
+    }
+
+    /// True if pressure `g` is pinned.
+    pub fn is_pinned(&self, g: i32) -> bool {
+        self.pinned.contains(&g)
     }
 
     /// Total fluid unknowns (velocity + pressure).
@@ -136,6 +186,26 @@ impl StokesDofs {
     }
 }
 
+/// One pressure per connected pressure region: the first vertex of an outside cell, and with
+/// a split, the first vertex of an inside cell that is not on the boundary.
+fn pinned_pressures(mesh: &Mesh, vertex: &[bool], pres: &[i32], inside: &[bool]) -> Vec<i32> {
+    let first = |want_inside: bool| {
+        mesh.cells
+            .iter()
+            .zip(inside)
+            .filter(|(_, &i)| i == want_inside)
+            .flat_map(|(c, _)| c[..4].iter().copied())
+            .find(|&n| vertex[n])
+            .map(|n| pres[n])
+    };
+    let mut pinned: Vec<i32> = first(false).into_iter().collect();
+    if inside.iter().any(|&i| i) {
+        // Core cells come first in a fitted mesh: their first corner is an interior vertex.
+        pinned.extend(first(true));
+    }
+    pinned
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -145,7 +215,12 @@ mod tests {
     fn numbering_covers_every_unknown_once() {
         let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 6, 5);
         let part = partition_cells(&mesh, 3).unwrap();
-        let d = StokesDofs::new(&mesh, &Distribution::new(&mesh, part, 2, 3), &[10, 12]);
+        let d = StokesDofs::new(
+            &mesh,
+            &Distribution::new(&mesh, part, 2, 3),
+            &[10, 12],
+            None,
+        );
         let mut seen = vec![false; d.fluid_len() + d.particle_len()];
         for n in 0..mesh.num_nodes() {
             for g in d.vel[n] {

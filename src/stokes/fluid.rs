@@ -10,26 +10,37 @@ use crate::petsc::{Matrix, Petsc, Result};
 /// Unknowns per element: 18 velocities, 4 pressures.
 const NE: usize = NU + NP;
 
-/// Global indices of a cell's 22 unknowns, with -1 for eliminated ones (PETSc skips them)
-/// and a flag per unknown for "eliminated".
-fn cell_indices(dofs: &StokesDofs, cell: &[usize; 9]) -> ([i32; NE], [bool; NE]) {
+/// Global indices of a cell's 22 unknowns and a flag per unknown for "eliminated" (no-slip
+/// velocity, pinned pressure).
+fn cell_indices(dofs: &StokesDofs, c: usize, cell: &[usize; 9]) -> ([i32; NE], [bool; NE]) {
     let mut idx = [0i32; NE];
     let mut fixed = [false; NE];
     for a in 0..9 {
-        for c in 0..2 {
-            idx[2 * a + c] = dofs.vel[cell[a]][c];
-            fixed[2 * a + c] = dofs.wall[cell[a]];
+        for k in 0..2 {
+            idx[2 * a + k] = dofs.vel[cell[a]][k];
+            fixed[2 * a + k] = dofs.wall[cell[a]];
         }
     }
-    for q in 0..NP {
-        idx[NU + q] = dofs.pres[cell[q]];
-        fixed[NU + q] = dofs.pres[cell[q]] == dofs.pinned;
+    for (q, g) in dofs.cell_pressure(c, cell).into_iter().enumerate() {
+        idx[NU + q] = g;
+        fixed[NU + q] = dofs.is_pinned(g);
     }
     (idx, fixed)
 }
 
+/// Split sorted column indices into (in this rank's rows, elsewhere) counts.
+fn count_split(cols: &[i32], mine: std::ops::Range<usize>) -> (i32, i32) {
+    let d = cols
+        .iter()
+        .filter(|&&g| mine.contains(&(g as usize)))
+        .count();
+    (d as i32, (cols.len() - d) as i32)
+}
+
 /// Exact non-zeros per owned fluid row (diagonal block = this rank's rows of the coupled
-/// system, off-diagonal = the rest).
+/// system, off-diagonal = the rest). Velocity rows couple to the free velocities and
+/// pressures of every cell around their node; a pressure row to the free velocities of the
+/// cells that use it, plus its own (zero) diagonal, which PETSc stores.
 fn fluid_sparsity(mesh: &Mesh, dist: &Distribution, dofs: &StokesDofs) -> (Vec<i32>, Vec<i32>) {
     let (lo, hi) = dofs.my_fluid_range();
     let (mine_lo, mine_hi) = dofs.my_range();
@@ -39,46 +50,44 @@ fn fluid_sparsity(mesh: &Mesh, dist: &Distribution, dofs: &StokesDofs) -> (Vec<i
     let mut cols: Vec<i32> = Vec::with_capacity(128);
     let r = dist.rank as usize;
     for &n in &dist.natural_of[dist.offsets[r]..dist.offsets[r + 1]] {
-        cols.clear();
-        for &c in &cells[ptr[n]..ptr[n + 1]] {
-            let (idx, fixed) = cell_indices(dofs, &mesh.cells[c]);
-            cols.extend((0..NE).filter(|&j| !fixed[j]).map(|j| idx[j]));
-        }
-        cols.sort_unstable();
-        cols.dedup();
-        let (nd, no) = cols.iter().fold((0, 0), |(a, b), &g| {
-            if (mine_lo..mine_hi).contains(&(g as usize)) {
-                (a + 1, b)
-            } else {
-                (a, b + 1)
+        let around = &cells[ptr[n]..ptr[n + 1]];
+        let collect = |cols: &mut Vec<i32>, pressure: Option<i32>| {
+            cols.clear();
+            for &c in around {
+                let (idx, fixed) = cell_indices(dofs, c, &mesh.cells[c]);
+                if let Some(g) = pressure {
+                    if !idx[NU..].contains(&g) {
+                        continue;
+                    }
+                    cols.extend((0..NU).filter(|&j| !fixed[j]).map(|j| idx[j]));
+                    cols.push(g);
+                } else {
+                    cols.extend((0..NE).filter(|&j| !fixed[j]).map(|j| idx[j]));
+                }
             }
-        });
-        let vel_fixed = dofs.wall[n];
-        let p_fixed = dofs.pres[n] == dofs.pinned;
-        // Velocity rows couple to free velocities and pressures; a pressure row only to
-        // velocities (its pressure-pressure block is zero).
-        let nvel_cols = cols
-            .iter()
-            .filter(|&&g| !dofs.is_pressure(g as usize))
-            .count() as i32;
-        let nvel_d = cols
-            .iter()
-            .filter(|&&g| {
-                !dofs.is_pressure(g as usize) && (mine_lo..mine_hi).contains(&(g as usize))
-            })
-            .count() as i32;
-        for c in 0..2 {
-            let row = dofs.vel[n][c] as usize - lo;
-            (d[row], o[row]) = if vel_fixed { (1, 0) } else { (nd, no) };
+            cols.sort_unstable();
+            cols.dedup();
+        };
+        collect(&mut cols, None);
+        let vel_counts = if dofs.wall[n] {
+            (1, 0)
+        } else {
+            count_split(&cols, mine_lo..mine_hi)
+        };
+        for k in 0..2 {
+            let row = dofs.vel[n][k] as usize - lo;
+            (d[row], o[row]) = vel_counts;
         }
-        if dofs.pres[n] >= 0 {
-            let row = dofs.pres[n] as usize - lo;
-            // PETSc stores the (zero) pressure diagonal: ADD of an exact zero is ignored only
-            // off the diagonal.
-            (d[row], o[row]) = if p_fixed {
+        for g in [dofs.pres[n], dofs.pres_inside[n]]
+            .into_iter()
+            .filter(|&g| g >= 0)
+        {
+            let row = g as usize - lo;
+            (d[row], o[row]) = if dofs.is_pinned(g) {
                 (1, 0)
             } else {
-                (nvel_d + 1, nvel_cols - nvel_d)
+                collect(&mut cols, Some(g));
+                count_split(&cols, mine_lo..mine_hi)
             };
         }
     }
@@ -109,7 +118,7 @@ impl<'p> FluidBlocks<'p> {
             let coords = cell.map(|n| mesh.nodes[n]);
             let mut e = StokesElement::zero();
             for_each_point(&coords, 1, |p| e.add_point(p, eta));
-            let (idx, fixed) = cell_indices(dofs, &cell);
+            let (idx, fixed) = cell_indices(dofs, c, &cell);
             fill_block(&mut block, &e, &fixed);
             operator.add_block(&idx, &idx, block.as_flattened())?;
         }
