@@ -9,6 +9,10 @@ mod common;
 use std::f64::consts::PI;
 
 fn disk_in_cavity(n: usize) -> String {
+    disk_in_cavity_on("regular", n)
+}
+
+fn disk_in_cavity_on(kind: &str, n: usize) -> String {
     format!(
         r#"
 [domain]
@@ -16,6 +20,7 @@ kind = "circle"
 center = [0.0, 0.0]
 radius = 5.0
 [mesh]
+kind = "{kind}"
 n = {n}
 [field]
 kind = "uniform"
@@ -108,6 +113,23 @@ fn disk_mobility_and_rotation_rate_converge_to_the_exact_values() {
     }
     assert_converges("mobility", &eu);
     assert_converges("rotation rate", &ew);
+}
+
+#[test]
+fn fitted_mode_reproduces_mobility_and_rotation_rate_to_a_tenth_of_a_percent() {
+    // The boundary-fitted reference (§4.1): constraints at the boundary nodes, pressure free
+    // to jump across the particle boundary.
+    let dir = tempfile::tempdir().unwrap();
+    let (r, a) = (5.0f64, 1.0f64);
+    let mobility = ((r / a).ln() - (r * r - a * a) / (r * r + a * a)) / (4.0 * PI);
+    let rotation = (r * r - a * a) / (4.0 * PI * a * a * r * r);
+    for n in [16usize, 32] {
+        let info = run(dir.path(), &format!("fit{n}"), &disk_in_cavity_on("fitted", n), 2);
+        let v = f64s(&info["particles"][0]["velocity"]);
+        let (e1, e2) = ((v[0] - mobility) / mobility, (v[2] - rotation) / rotation);
+        println!("fitted n = {n}: mobility error {e1:.3e}, rotation error {e2:.3e}");
+        assert!(e1.abs() < 1e-3 && e2.abs() < 1e-3, "fitted errors {e1:e} {e2:e}");
+    }
 }
 
 #[test]

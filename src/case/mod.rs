@@ -213,6 +213,8 @@ fn is_zero(v: &f64) -> bool {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StokesSpec {
+    /// Solve the flow (default true). `false` runs magnetostatics only: particles stay put.
+    pub enabled: bool,
     /// Collocation points per element length crossed by a particle boundary (> 0; the
     /// paper's choice, §4.2, is 2). Default 2.
     pub collocation_density: f64,
@@ -224,6 +226,7 @@ pub struct StokesSpec {
 impl Default for StokesSpec {
     fn default() -> Self {
         StokesSpec {
+            enabled: true,
             collocation_density: 2.0,
             collocation_points: None,
         }

@@ -83,8 +83,8 @@ impl<'p> Simulation<'p> {
         };
         let disks = super::disks(case);
         let n = disks.len();
-        let flow = if n == 0 {
-            None // no particles: no flow to compute
+        let flow = if n == 0 || !case.stokes.enabled {
+            None // no particles (or flow switched off): nothing moves
         } else {
             let counts: Vec<usize> = match &built.fitted {
                 Some(f) => vec![f.boundary_nodes.len()],

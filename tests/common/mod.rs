@@ -91,6 +91,8 @@ b0 = [1.0, 0.0]
 center = [0.0, 0.0]
 radius = 1.0
 mu_r = 2.0
+[stokes]
+enabled = false
 "#
     )
 }

@@ -1,0 +1,70 @@
+"""Shared helpers of the verification and benchmark scripts: run magsim-mpi on a case text,
+read run.json / fields.h5, write Markdown tables and CSV."""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BINARY = os.path.join(ROOT, "target", "release", "magsim-mpi")
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+           OMP_NUM_THREADS="1")
+MPIRUN = ["mpirun", "--oversubscribe", "--bind-to", "none", "--mca", "mpi_yield_when_idle", "1"]
+
+
+def run_case(text, ranks=2, petsc=(), workdir=None, name="case"):
+    """Run a case given as TOML text; return (run.json dict, output directory)."""
+    workdir = workdir or tempfile.mkdtemp(prefix="magsim-")
+    case = os.path.join(workdir, name + ".toml")
+    out = os.path.join(workdir, name)
+    with open(case, "w") as f:
+        f.write(text)
+    cmd = MPIRUN + ["-n", str(ranks), BINARY, case, "--output", out, "--force"]
+    if petsc:
+        cmd += ["--"] + list(petsc)
+    r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"magsim-mpi failed on {name}:\n{r.stdout}\n{r.stderr}")
+    with open(os.path.join(out, "run.json")) as f:
+        return json.load(f), out
+
+
+def replace_keys(text, **keys):
+    """Set `key = value` lines of a case text (first occurrence of each key)."""
+    lines = text.splitlines()
+    for key, value in keys.items():
+        for i, line in enumerate(lines):
+            if line.split("=")[0].strip() == key:
+                lines[i] = f"{key} = {value}"
+                break
+        else:
+            raise KeyError(key)
+    return "\n".join(lines) + "\n"
+
+
+def markdown_table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def write_csv(path, header, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def ensure_python_packages(*names):
+    """Install PyPI packages the scripts need (h5py, matplotlib) if they are missing."""
+    import importlib
+    missing = [n for n in names if importlib.util.find_spec(n) is None]
+    if missing:
+        subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", *missing], check=True)
+
+
+def load_average():
+    with open("/proc/loadavg") as f:
+        return " ".join(f.read().split()[:3])
