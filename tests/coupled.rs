@@ -102,6 +102,11 @@ fn disk_mobility_and_rotation_rate_converge_to_the_exact_values() {
             (sum[0] + 1.0).abs() < 1e-8 && sum[1].abs() < 1e-8 && (sum[2] + 1.0).abs() < 1e-8,
             "Σλ = -F_ext: {sum:?}"
         );
+        let drag = f64s(&d["hydrodynamic_force"][0]);
+        assert!(
+            (drag[0] + 1.0).abs() < 1e-8 && (drag[2] + 1.0).abs() < 1e-8,
+            "drag balances the load: {drag:?}"
+        );
         let power = v[0] * 1.0 + v[2] * 1.0;
         let diss = d["dissipation"].as_f64().unwrap();
         assert!(
@@ -124,11 +129,19 @@ fn fitted_mode_reproduces_mobility_and_rotation_rate_to_a_tenth_of_a_percent() {
     let mobility = ((r / a).ln() - (r * r - a * a) / (r * r + a * a)) / (4.0 * PI);
     let rotation = (r * r - a * a) / (4.0 * PI * a * a * r * r);
     for n in [16usize, 32] {
-        let info = run(dir.path(), &format!("fit{n}"), &disk_in_cavity_on("fitted", n), 2);
+        let info = run(
+            dir.path(),
+            &format!("fit{n}"),
+            &disk_in_cavity_on("fitted", n),
+            2,
+        );
         let v = f64s(&info["particles"][0]["velocity"]);
         let (e1, e2) = ((v[0] - mobility) / mobility, (v[2] - rotation) / rotation);
         println!("fitted n = {n}: mobility error {e1:.3e}, rotation error {e2:.3e}");
-        assert!(e1.abs() < 1e-3 && e2.abs() < 1e-3, "fitted errors {e1:e} {e2:e}");
+        assert!(
+            e1.abs() < 1e-3 && e2.abs() < 1e-3,
+            "fitted errors {e1:e} {e2:e}"
+        );
     }
 }
 
@@ -157,6 +170,12 @@ fn exact_coupled_benchmark_force_and_velocity_converge() {
             f[0], (f[0] - force) / force, v[0], (v[0] - speed) / speed, (diss - pow) / pow, sum[0].hypot(sum[1]) / force
         );
         assert!(((diss - pow) / pow).abs() < 1e-6, "power balance");
+        // The drag on a contour around the particle balances the Maxwell-stress force.
+        let drag = f64s(&diag["hydrodynamic_force"][0]);
+        assert!(
+            (drag[0] + f[0]).abs() < 1e-8 * force && (drag[1] + f[1]).abs() < 1e-8 * force,
+            "drag {drag:?} vs magnetic force {f:?}"
+        );
         assert!(
             sum[0].hypot(sum[1]) < 1e-8 * force,
             "Σλ must vanish (no external force)"

@@ -13,7 +13,7 @@ use crate::mesh::{numbering::Distribution, Mesh};
 use crate::particles::Disk;
 
 /// Nodal value of ψ_i: 1 if the node's nearest particle is i and it lies within `reach`.
-fn cutoff(perm: &Permeability, i: usize, x: [f64; 2], reach: f64) -> f64 {
+pub fn cutoff(perm: &Permeability, i: usize, x: [f64; 2], reach: f64) -> f64 {
     match perm.bins.signed_distance(perm.disks, x, reach) {
         (phi, Some(j)) if j == i && phi <= reach => 1.0,
         _ => 0.0,
@@ -54,22 +54,25 @@ pub fn magnetic_forces<C: mpi::topology::Communicator>(
             let xc = disks[i].center;
             for_each_point(&coords, perm.subdivisions(&coords, sub), |p| {
                 let t = maxwell_stress(flux_density(p, &a), mu0 * perm.mu_r(p.x));
-                let mut g = [0.0; 2];
-                for k in 0..NN {
-                    g[0] += psi[k] * p.grad[k][0];
-                    g[1] += psi[k] * p.grad[k][1];
+                let r = |k: usize| [coords[k][0] - xc[0], coords[k][1] - xc[1]];
+                for slot in 0..3 {
+                    // v = I_h(ψ w) with w = e_x, e_y, e_z × r (nodal values ψ_k w(x_k)), the
+                    // same test functions as the hydrodynamic residual (`stokes::traction`).
+                    let mut tg = 0.0; // T : ∇v
+                    for k in 0..NN {
+                        let w = match slot {
+                            0 => [1.0, 0.0],
+                            1 => [0.0, 1.0],
+                            _ => [-r(k)[1], r(k)[0]],
+                        };
+                        for a in 0..2 {
+                            for b in 0..2 {
+                                tg += t[a][b] * psi[k] * w[a] * p.grad[k][b];
+                            }
+                        }
+                    }
+                    sums[3 * i + slot] -= p.wdet * tg;
                 }
-                // T:∇(ψ e_j) = Σ_m T_jm ∂_m ψ.
-                let tg = [
-                    t[0][0] * g[0] + t[0][1] * g[1],
-                    t[1][0] * g[0] + t[1][1] * g[1],
-                ];
-                let r = [p.x[0] - xc[0], p.x[1] - xc[1]];
-                // v = ψ (-r_y, r_x): T:∇v = -r_y (T∇ψ)_x + r_x (T∇ψ)_y + ψ T:∇(e_z×r), the
-                // last term zero as T is symmetric.
-                sums[3 * i] -= p.wdet * tg[0];
-                sums[3 * i + 1] -= p.wdet * tg[1];
-                sums[3 * i + 2] -= p.wdet * (-r[1] * tg[0] + r[0] * tg[1]);
             });
         }
     }

@@ -98,6 +98,27 @@ impl<'p> Ksp<'p> {
         petsc_call!(KSPSetFromOptions(self.raw)).map_err(|e| self.options_error(e))
     }
 
+    /// The preconditioner's type name (e.g. "lu", "fieldsplit").
+    pub fn pc_type(&self) -> Result<String> {
+        let mut t: *const std::os::raw::c_char = std::ptr::null();
+        petsc_call!(PCGetType(self.pc()?, &mut t))?;
+        if t.is_null() {
+            return Ok(String::new());
+        }
+        // SAFETY: PETSc returns a NUL-terminated type name it owns.
+        Ok(unsafe { CStr::from_ptr(t) }.to_string_lossy().into_owned())
+    }
+
+    /// Precondition a fieldsplit's Schur complement with the assembled matrix `sp`
+    /// (PC_FIELDSPLIT_SCHUR_PRE_USER); the PC keeps its own reference.
+    pub fn set_schur_preconditioner(&self, sp: &Matrix<'p>) -> Result<()> {
+        petsc_call!(PCFieldSplitSetSchurPre(
+            self.pc()?,
+            sys::PCFieldSplitSchurPreType_PC_FIELDSPLIT_SCHUR_PRE_USER,
+            sp.raw
+        ))
+    }
+
     /// Define the fields of a PCFIELDSPLIT by index sets of global rows (no effect unless
     /// the preconditioner is a fieldsplit). Call after `configure`, before the first solve.
     pub fn set_fields(&self, fields: &[(&str, &[i32])]) -> Result<()> {

@@ -125,6 +125,15 @@ impl<'p> Matrix<'p> {
         Ok(())
     }
 
+    /// The diagonal, in a vector laid out like the rows.
+    pub fn diagonal(&self, petsc: &'p Petsc<'_>) -> Result<Vector<'p>> {
+        let (mut lo, mut hi) = (0, 0);
+        petsc_call!(MatGetOwnershipRange(self.raw, &mut lo, &mut hi))?;
+        let v = Vector::mpi(petsc, (hi - lo) as usize)?;
+        petsc_call!(MatGetDiagonal(self.raw, v.raw))?;
+        Ok(v)
+    }
+
     /// y = A x.
     pub fn mult(&self, x: &Vector<'p>, y: &mut Vector<'p>) -> Result<()> {
         petsc_call!(MatMult(self.raw, x.raw, y.raw))

@@ -106,7 +106,7 @@ impl<'p> Simulation<'p> {
             let system = phases.time("stokes_assembly", || {
                 StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity)
             })?;
-            let ghosts = VelocityGhosts::new(petsc, &dist, &dofs, &system.solution)?;
+            let ghosts = VelocityGhosts::new(petsc, &mesh, &dist, &dofs, &system.solution)?;
             Some(Flow {
                 dofs,
                 system,

@@ -15,7 +15,9 @@
 //! through -∫T:D(v), so F_ext = 0 and Σ_k λ_k = 0 in the paper's problems. The matrix is rebuilt each step by copying the fluid rows and adding the ring.
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
+use super::schur::{pressure_mass, schur_preconditioner, SchurLayout};
 use crate::particles::rigid_ring::RingPoint;
+use crate::petsc::Gather;
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
 
 /// Options prefix of the Stokes solver.
@@ -43,6 +45,19 @@ pub struct StokesSystem<'p> {
     pub solution: Vector<'p>,
     ksp: Ksp<'p>,
     configured: bool,
+    /// The iterative path's Schur-complement preconditioner (see `schur`).
+    schur: SchurParts<'p>,
+}
+
+/// What the Schur preconditioner keeps between steps.
+struct SchurParts<'p> {
+    layout: SchurLayout,
+    /// -M_p/η in the "c" layout, assembled once.
+    mass: Option<Matrix<'p>>,
+    /// diag(A) at every velocity dof (natural node order; last rank only).
+    diag_a: Vec<f64>,
+    /// This step's S_p (kept alive while the PC uses it).
+    current: Option<Matrix<'p>>,
 }
 
 impl<'p> StokesSystem<'p> {
@@ -69,6 +84,9 @@ impl<'p> StokesSystem<'p> {
         })?;
         let rhs = Vector::mpi(petsc, hi - lo)?;
         let solution = rhs.duplicate()?;
+        let layout = SchurLayout::new(dofs);
+        let mass = Some(pressure_mass(petsc, mesh, dist, dofs, &layout, eta)?);
+        let diag_a = velocity_diagonal(petsc, &fluid, dofs)?;
         Ok(StokesSystem {
             fluid,
             fluid_nnz: (d, o),
@@ -77,6 +95,12 @@ impl<'p> StokesSystem<'p> {
             solution,
             ksp: Ksp::new(petsc, PREFIX, &defaults())?,
             configured: false,
+            schur: SchurParts {
+                layout,
+                mass,
+                diag_a,
+                current: None,
+            },
         })
     }
 
@@ -167,6 +191,14 @@ impl<'p> StokesSystem<'p> {
             self.configured = true;
         }
         self.matrix = Some(m);
+        if self.ksp.pc_type()? == "fieldsplit" {
+            let sp = &mut self.schur;
+            sp.current = None;
+            let mass = sp.mass.as_ref().expect("assembled at set-up");
+            let s = schur_preconditioner(petsc, mass, dofs, &sp.layout, mesh, points, &sp.diag_a)?;
+            self.ksp.set_schur_preconditioner(&s)?;
+            sp.current = Some(s);
+        }
         Ok(())
     }
 
@@ -231,6 +263,19 @@ impl<'p> StokesSystem<'p> {
     pub fn solve(&mut self) -> Result<SolveStats> {
         self.ksp.solve(&self.rhs, &mut self.solution)
     }
+}
+
+/// A's diagonal at every velocity dof in natural node order, on the last rank (collective).
+fn velocity_diagonal(petsc: &Petsc, fluid: &FluidBlocks, dofs: &StokesDofs) -> Result<Vec<f64>> {
+    let diag = fluid.operator.diagonal(petsc)?;
+    let idx: Vec<i32> = if dofs.rank + 1 == dofs.size {
+        dofs.vel.iter().flatten().copied().collect()
+    } else {
+        Vec::new()
+    };
+    let mut g = Gather::new(petsc, &diag, &idx)?;
+    g.update(&diag)?;
+    g.local.read(|v| v.to_vec())
 }
 
 /// The two fields of the saddle point for PCFIELDSPLIT (this rank's rows): velocity "u" and

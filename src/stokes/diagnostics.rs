@@ -23,17 +23,21 @@ pub struct FlowDiagnostics {
     pub multiplier_sum: Vec<[f64; 3]>,
     /// Per particle: max over nodes within a/2 of the centre of |u - (U + ω×r)| / |U + ω a|.
     pub interior_deviation: Vec<f64>,
+    /// Per particle: (F_x, F_y, τ) of the fluid on it (weak residual over the cut-off).
+    pub hydrodynamic_force: Vec<[f64; 3]>,
 }
 
 /// Velocity at the nodes of this rank's cells.
 pub struct VelocityGhosts<'p> {
     gather: Gather<'p>,
+    pressure: super::traction::PressureGhosts<'p>,
 }
 
 impl<'p> VelocityGhosts<'p> {
     /// Prepare the gather of (u_x, u_y) at `dist.local_nodes` (collective).
     pub fn new(
         petsc: &'p Petsc<'_>,
+        mesh: &Mesh,
         dist: &Distribution,
         dofs: &StokesDofs,
         like: &Vector<'p>,
@@ -41,6 +45,7 @@ impl<'p> VelocityGhosts<'p> {
         let idx: Vec<i32> = dist.local_nodes.iter().flat_map(|&n| dofs.vel[n]).collect();
         Ok(VelocityGhosts {
             gather: Gather::new(petsc, like, &idx)?,
+            pressure: super::traction::PressureGhosts::new(petsc, mesh, dist, dofs, like)?,
         })
     }
 }
@@ -115,7 +120,19 @@ pub fn diagnose<'p>(
         &mut dev_max[..],
         mpi::collective::SystemOperation::max(),
     );
+    let hydro = ghosts.gather.local.read(|u| u.to_vec())?;
+    let hydrodynamic_force = super::traction::hydrodynamic_forces(
+        s.mesh,
+        s.dist,
+        &hydro,
+        &mut ghosts.pressure,
+        solution,
+        s.perm,
+        s.eta,
+        petsc.world(),
+    )?;
     Ok(FlowDiagnostics {
+        hydrodynamic_force,
         dissipation: sums[0],
         magnetic_power: sums[1],
         multiplier_sum: multiplier_sums(petsc, s.dofs, solution, s.ring, n)?,

@@ -6,6 +6,8 @@ pub mod dofs;
 pub mod fluid;
 pub mod load;
 pub mod post;
+pub mod schur;
+pub mod traction;
 
 pub use coupled::StokesSystem;
 pub use dofs::StokesDofs;

@@ -1,0 +1,118 @@
+//! Hydrodynamic force and torque on each particle from the weak residual of the momentum
+//! equation over the same cut-off ψ_i as the magnetic force (`magnetics::force`):
+//! F_h = -∫ (2η D(u) - p I) : ∇(ψ_i w), w = e_x, e_y, e_z × (x - X_i).
+//! Testing eq. (33) with v = ψ_i w shows F_h + F_mag + F_ext = 0 to solver tolerance (the ring
+//! term gives -Σλ = F_ext): the discrete statement that the drag balances the magnetic force.
+use super::diagnostics::velocity_gradient;
+use super::dofs::StokesDofs;
+use crate::fem::geometry::for_each_point;
+use crate::fem::q2::shape_q1;
+use crate::fem::NN;
+use crate::magnetics::field::all_sum;
+use crate::magnetics::force::cutoff;
+use crate::magnetics::permeability::Permeability;
+use crate::mesh::{numbering::Distribution, Mesh};
+use crate::petsc::{Gather, Petsc, Result, Vector};
+
+/// Pressure at the four corners of every cell of this rank.
+pub struct PressureGhosts<'p> {
+    gather: Gather<'p>,
+}
+
+impl<'p> PressureGhosts<'p> {
+    /// Prepare the gather (collective).
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        mesh: &Mesh,
+        dist: &Distribution,
+        dofs: &StokesDofs,
+        like: &Vector<'p>,
+    ) -> Result<Self> {
+        let idx: Vec<i32> = dist
+            .my_cells
+            .iter()
+            .flat_map(|&c| dofs.cell_pressure(c, &mesh.cells[c]))
+            .collect();
+        Ok(PressureGhosts {
+            gather: Gather::new(petsc, like, &idx)?,
+        })
+    }
+}
+
+/// (F_x, F_y, τ) of the fluid on every particle (collective). `u_local` holds (u_x, u_y) at
+/// `dist.local_nodes`.
+#[allow(clippy::too_many_arguments)]
+pub fn hydrodynamic_forces<'p, C: mpi::topology::Communicator>(
+    mesh: &Mesh,
+    dist: &Distribution,
+    u_local: &[f64],
+    pressure: &mut PressureGhosts<'p>,
+    solution: &Vector<'p>,
+    perm: &Permeability,
+    eta: f64,
+    comm: &C,
+) -> Result<Vec<[f64; 3]>> {
+    pressure.gather.update(solution)?;
+    let disks = perm.disks;
+    let reach = 2.5 * mesh.h;
+    let mut sums = vec![0.0; 3 * disks.len()];
+    pressure.gather.local.read(|pc| {
+        let mut near = Vec::new();
+        for (lc, &c) in dist.my_cells.iter().enumerate() {
+            let cell = mesh.cells[c];
+            let coords = cell.map(|n| mesh.nodes[n]);
+            near.clear();
+            perm.bins
+                .for_each_near(coords[8], reach + 1.5 * mesh.h, |i| near.push(i));
+            let l = dist.local_cells[lc];
+            let uc: [[f64; 2]; NN] = std::array::from_fn(|k| {
+                [u_local[2 * l[k] as usize], u_local[2 * l[k] as usize + 1]]
+            });
+            let p4 = &pc[4 * lc..4 * lc + 4];
+            for &i in &near {
+                let psi: [f64; NN] = std::array::from_fn(|k| cutoff(perm, i, coords[k], reach));
+                if psi.iter().all(|&v| v == psi[0]) {
+                    continue;
+                }
+                let xc = disks[i].center;
+                for_each_point(&coords, 1, |q| {
+                    let g = velocity_gradient(q, &uc);
+                    let d = [
+                        [g[0][0], 0.5 * (g[0][1] + g[1][0])],
+                        [0.5 * (g[0][1] + g[1][0]), g[1][1]],
+                    ];
+                    let n1 = shape_q1(q.xi);
+                    let p: f64 = (0..4).map(|k| n1[k] * p4[k]).sum();
+                    let r = |k: usize| [coords[k][0] - xc[0], coords[k][1] - xc[1]];
+                    for slot in 0..3 {
+                        // v = I_h(ψ w), w = e_x, e_y, e_z × r: nodal values ψ_k w(x_k), so that
+                        // v is in the velocity space and the residual identity is exact.
+                        let mut gv = [[0.0; 2]; 2]; // gv[a][b] = ∂v_a/∂x_b
+                        for k in 0..NN {
+                            let w = match slot {
+                                0 => [1.0, 0.0],
+                                1 => [0.0, 1.0],
+                                _ => [-r(k)[1], r(k)[0]],
+                            };
+                            for a in 0..2 {
+                                for b in 0..2 {
+                                    gv[a][b] += psi[k] * w[a] * q.grad[k][b];
+                                }
+                            }
+                        }
+                        let mut s = 0.0;
+                        for a in 0..2 {
+                            for b in 0..2 {
+                                let sigma = 2.0 * eta * d[a][b] - if a == b { p } else { 0.0 };
+                                s += sigma * gv[a][b];
+                            }
+                        }
+                        sums[3 * i + slot] -= q.wdet * s;
+                    }
+                });
+            }
+        }
+    })?;
+    all_sum(comm, &mut sums);
+    Ok(sums.chunks(3).map(|s| [s[0], s[1], s[2]]).collect())
+}
