@@ -63,6 +63,8 @@ pub struct Case {
     pub solver: Solver,
     /// `[stokes]`: rigid-ring discretisation (optional).
     pub stokes: StokesSpec,
+    /// `[contact]`: short-range repulsion (optional).
+    pub contact: ContactSpec,
 }
 
 /// `[domain]`: the fluid domain, selected by `kind`. Lengths in domain units.
@@ -161,6 +163,11 @@ pub enum Field {
         b0: f64,
         /// Angular frequency (rad per time unit).
         omega: f64,
+        /// Mason number Ma = η ω / (μ0 χ_p H0²) (eq. 45) in place of `b0`: the run is then
+        /// nondimensional (eqs. 39–44): η = μ0 = ω = 1, |B0| = 1/sqrt(χ_p Ma) with χ_p = μ_r - 1,
+        /// and times (`time.dt`, `time.t_end`, the `t` column) are t* = ω t.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        mason: Option<f64>,
     },
     /// Straight wire perpendicular to the plane at `position` carrying `current` (A):
     /// vector potential A = -mu_0 I ln r / (2 pi). The wire must lie outside the domain.
@@ -207,6 +214,24 @@ fn is_zero_pair(v: &[f64; 2]) -> bool {
 
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
+}
+
+/// `[contact]`: the short-range repulsion (Glowinski et al. 2001) that keeps particles apart.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Switch the repulsion off (the overlap projection still guarantees gaps ≥ 0).
+    pub disabled: bool,
+    /// Range ρ (length): the force acts for gaps below ρ. Default min(h/2, a_min/4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub range: Option<f64>,
+    /// Force at zero gap F0 (force per unit length). Default 10 × the largest magnetic force
+    /// on a particle at t = 0 (printed and written to run.json).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strength: Option<f64>,
+    /// Gap below which two particles count as one chain (length). Default the range.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chain_gap: Option<f64>,
 }
 
 /// `[stokes]`: the rigid-ring discretisation.
@@ -354,6 +379,20 @@ impl Case {
         }
     }
 
+    /// |B0| of a Mason-number run: 1/sqrt(χ_p Ma) with χ_p = μ_r - 1 (eq. 45 with η = μ0 = ω
+    /// = 1). `None` unless `field.mason` is given.
+    pub fn mason_field(&self) -> Option<f64> {
+        match self.field {
+            Field::Rotating {
+                mason: Some(ma), ..
+            } => {
+                let chi = self.particles.first().map_or(1.0, |p| p.mu_r - 1.0);
+                Some((chi * ma).recip().sqrt())
+            }
+            _ => None,
+        }
+    }
+
     /// Characteristic element size h in domain units: for a rectangle the larger of
     /// width / nx and height / ny, for a circle 2R / n. Counts of 0 are treated as 1.
     pub fn element_size(&self) -> f64 {
@@ -448,7 +487,8 @@ magnetic = "-ksp_type cg -pc_type hypre"
             c.field,
             Field::Rotating {
                 b0: 1.0,
-                omega: 1.0
+                omega: 1.0,
+                mason: None
             }
         );
         assert_eq!(
@@ -639,6 +679,22 @@ magnetic = "-ksp_type cg -pc_type hypre"
         assert!(e.fix.contains("mesh.n >= 68 "), "{e}");
         assert!(parse(&text.replace("n = 40", "n = 68")).is_ok());
         assert!(parse(&text.replace("n = 40", "n = 64")).is_err());
+    }
+
+    #[test]
+    fn mason_number_replaces_b0() {
+        let text = FULL.replace("b0 = 1.0\nomega = 1.0", "mason = 0.002");
+        let c = parse(&text).expect("mason case");
+        // |B0| = 1/sqrt(χ Ma) with χ = mu_r - 1 = 1: 1/sqrt(0.002).
+        assert!((c.mason_field().unwrap() - 0.002f64.recip().sqrt()).abs() < 1e-12);
+        bad(
+            &FULL.replace("omega = 1.0", "omega = 1.0\nmason = 0.002"),
+            "field.mason",
+        );
+        bad(
+            &text.replace("viscosity = 1.0", "viscosity = 2.0"),
+            "fluid.viscosity",
+        );
     }
 
     #[test]

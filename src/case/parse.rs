@@ -17,7 +17,8 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 
 use super::{
-    Case, CaseError, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, StokesSpec, Time,
+    Case, CaseError, ContactSpec, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver,
+    StokesSpec, Time,
 };
 
 /// The whole file as parsed, before the required sections are checked for presence.
@@ -39,6 +40,8 @@ struct RawCase {
     solver: Solver,
     #[serde(default)]
     stokes: StokesSpec,
+    #[serde(default)]
+    contact: ContactSpec,
 }
 
 /// Parse `text` (no validation beyond types and key names). `path` is used in messages.
@@ -80,6 +83,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
         output: raw.output,
         solver: raw.solver,
         stokes: raw.stokes,
+        contact: raw.contact,
     })
 }
 
@@ -250,6 +254,7 @@ pub(super) struct FieldRaw {
     position: Option<Pair>,
     current: Option<f64>,
     images: Option<bool>,
+    mason: Option<f64>,
 }
 
 impl TryFrom<FieldRaw> for Field {
@@ -259,6 +264,7 @@ impl TryFrom<FieldRaw> for Field {
         let (omega, position, current) =
             (r.omega.is_some(), r.position.is_some(), r.current.is_some());
         let images = r.images.is_some();
+        let mason = r.mason.is_some();
         match r.kind {
             FieldKind::Uniform => {
                 let k = "uniform";
@@ -269,6 +275,7 @@ impl TryFrom<FieldRaw> for Field {
                         ("position", position),
                         ("current", current),
                         ("images", images),
+                        ("mason", mason),
                     ],
                     "`b0`",
                 )?;
@@ -290,6 +297,20 @@ impl TryFrom<FieldRaw> for Field {
                     ],
                     "`b0` and `omega`",
                 )?;
+                if let Some(ma) = r.mason {
+                    if r.b0.is_some() {
+                        return Err(
+                            "invalid field `mason`: give either `b0` (physical units) or \
+                                    `mason` (the nondimensional run of eqs. 39-45), not both"
+                                .to_string(),
+                        );
+                    }
+                    return Ok(Field::Rotating {
+                        b0: 0.0,
+                        omega: r.omega.unwrap_or(1.0),
+                        mason: Some(ma),
+                    });
+                }
                 let b0 = match required(r.b0, "b0", k)? {
                     B0::Scalar(b0) => b0,
                     B0::Vector(_) => {
@@ -303,13 +324,14 @@ impl TryFrom<FieldRaw> for Field {
                 Ok(Field::Rotating {
                     b0,
                     omega: required(r.omega, "omega", k)?,
+                    mason: None,
                 })
             }
             FieldKind::Wire => {
                 let k = "wire";
                 foreign(
                     k,
-                    &[("b0", r.b0.is_some()), ("omega", omega)],
+                    &[("b0", r.b0.is_some()), ("omega", omega), ("mason", mason)],
                     "`position` and `current`",
                 )?;
                 Ok(Field::Wire {

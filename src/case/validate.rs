@@ -76,6 +76,16 @@ fn check_stokes(case: &Case) -> Check {
             ));
         }
     }
+    let c = &case.contact;
+    for (key, v) in [
+        ("contact.range", c.range),
+        ("contact.strength", c.strength),
+        ("contact.chain_gap", c.chain_gap),
+    ] {
+        if let Some(v) = v {
+            positive(v, key, "this contact parameter")?;
+        }
+    }
     for (i, p) in case.particles.iter().enumerate() {
         finite_pair(p.force, &format!("particles[{i}].force"))?;
         finite(p.torque, &format!("particles[{i}].torque"))?;
@@ -227,14 +237,52 @@ fn check_mesh(case: &Case) -> Check {
     Ok(())
 }
 
+/// The nondimensional Mason-number run (eqs. 39–45) fixes η = μ0 = ω = 1 and needs one
+/// susceptibility χ_p = μ_r - 1 > 0 shared by all particles.
+fn check_mason(case: &Case, ma: f64, omega: f64) -> Check {
+    positive(ma, "field.mason", "the Mason number")?;
+    let nondim = "with `field.mason` the run is nondimensional (eqs. 39–44)";
+    for (key, v) in [
+        ("field.omega", omega),
+        ("fluid.viscosity", case.fluid.viscosity),
+        ("fluid.permeability", case.fluid.permeability),
+    ] {
+        if v != 1.0 {
+            return Err(issue(
+                key,
+                format!("{nondim}: it must be 1, found {v}"),
+                format!("remove `{key}` (or set it to 1)"),
+            ));
+        }
+    }
+    let chi: Vec<f64> = case.particles.iter().map(|p| p.mu_r - 1.0).collect();
+    if chi.iter().any(|&c| c <= 0.0 || c != chi[0]) {
+        return Err(issue(
+            "particles[0].mu_r",
+            format!("{nondim}: all particles need the same mu_r > 1 (χ_p = mu_r - 1 sets |B0|)"),
+            "give every particle the same mu_r > 1, or use `b0` instead of `mason`",
+        ));
+    }
+    Ok(())
+}
+
 /// Uniform b0 finite; rotating |b0| >= 0 and omega finite; wire strictly outside the domain.
 fn check_field(case: &Case) -> Check {
     match case.field {
         Field::Uniform { b0 } => finite_pair(b0, "field.b0"),
-        Field::Rotating { b0, omega } => {
+        Field::Rotating {
+            b0,
+            omega,
+            mason: None,
+        } => {
             non_negative(b0, "field.b0", "the field magnitude |B0|")?;
             finite(omega, "field.omega")
         }
+        Field::Rotating {
+            omega,
+            mason: Some(ma),
+            ..
+        } => check_mason(case, ma, omega),
         Field::Wire {
             position, current, ..
         } => {
@@ -564,6 +612,7 @@ mod tests {
             output: Output::default(),
             solver: Solver::default(),
             stokes: crate::case::StokesSpec::default(),
+            contact: crate::case::ContactSpec::default(),
         }
     }
 
@@ -701,8 +750,21 @@ mod tests {
         c.field = Field::Rotating {
             b0: -1.0,
             omega: 1.0,
+            mason: None,
         };
         assert_eq!(key_of(&c).as_deref(), Some("field.b0"));
+        c.field = Field::Rotating {
+            b0: 0.0,
+            omega: 2.0,
+            mason: Some(0.002),
+        };
+        assert_eq!(key_of(&c).as_deref(), Some("field.omega"));
+        c.field = Field::Rotating {
+            b0: 0.0,
+            omega: 1.0,
+            mason: Some(-1.0),
+        };
+        assert_eq!(key_of(&c).as_deref(), Some("field.mason"));
         c.field = Field::Uniform { b0: [0.0, 0.0] };
         c.time.t_end = -1.0;
         assert_eq!(key_of(&c).as_deref(), Some("time.t_end"));

@@ -49,6 +49,9 @@ impl WallPotential {
     /// `images = true` the first particle as the imaged cylinder.
     pub fn from_case(case: &Case) -> WallPotential {
         let mut w = Self::from_field(&case.field, case.fluid.permeability);
+        if let (Some(b), WallPotential::Uniform { b0, .. }) = (case.mason_field(), &mut w) {
+            *b0 = [b, 0.0];
+        }
         if let (
             Field::Wire { images: true, .. },
             WallPotential::Wire {
@@ -68,7 +71,7 @@ impl WallPotential {
     pub fn from_field(field: &Field, permeability: f64) -> WallPotential {
         match *field {
             Field::Uniform { b0 } => WallPotential::Uniform { b0, omega: 0.0 },
-            Field::Rotating { b0, omega } => WallPotential::Uniform {
+            Field::Rotating { b0, omega, .. } => WallPotential::Uniform {
                 b0: [b0, 0.0],
                 omega,
             },
@@ -140,6 +143,7 @@ mod tests {
             &Field::Rotating {
                 b0: 2.0,
                 omega: 0.5,
+                mason: None,
             },
             1.0,
         );

@@ -20,6 +20,9 @@ pub struct RunInfo {
     pub particles: Vec<ParticleSummary>,
     /// Mesh summary.
     pub mesh: MeshSummary,
+    /// Contact statistics over the run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactSummary>,
     /// Consistency checks of the last coupled solve.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diagnostics: Option<crate::stokes::diagnostics::FlowDiagnostics>,
@@ -45,4 +48,17 @@ pub struct ParticleSummary {
     pub velocity: [f64; 3],
     /// Magnetic force and torque (F_x, F_y, τ) of the last solve.
     pub magnetic_force: [f64; 3],
+}
+
+/// Contact model and what it did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ContactSummary {
+    /// Range and strength used (None if disabled).
+    pub model: Option<crate::particles::contact::ContactModel>,
+    /// Smallest particle–particle or particle–wall gap over the run.
+    pub min_gap: f64,
+    /// Corrections made by the overlap projection.
+    pub projections: usize,
+    /// Chains at the end.
+    pub chains: usize,
 }

@@ -1,6 +1,7 @@
 //! Particles: rigid disks, replicated on every rank, and the spatial bins that make every
 //! per-point or per-pair query O(1) instead of a loop over all particles.
 pub mod bins;
+pub mod contact;
 pub mod motion;
 pub mod rigid_ring;
 

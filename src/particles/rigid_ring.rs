@@ -37,8 +37,9 @@ pub fn collocation_count(radius: f64, h: f64, density: f64) -> usize {
 }
 
 /// The rigid-ring constraints of eq. (35) for all particles: N_cp[i] points evenly spaced on
-/// particle i's boundary, starting at its rotation angle θ_i so the ring turns with the
-/// particle. Deterministic and identical on every rank.
+/// particle i's boundary, at angles θ_i + (k + 1/2) 2π/N_cp, so the ring turns with the
+/// particle and two touching particles never put points at the same contact point (which would
+/// make two constraint rows equal). Deterministic and identical on every rank.
 pub fn rigid_ring_constraints(
     mesh: &Mesh,
     locator: &CellLocator,
@@ -49,7 +50,7 @@ pub fn rigid_ring_constraints(
     let mut points = Vec::with_capacity(counts.iter().sum());
     for (i, d) in disks.iter().enumerate() {
         for k in 0..counts[i] {
-            let phi = theta[i] + 2.0 * std::f64::consts::PI * k as f64 / counts[i] as f64;
+            let phi = theta[i] + 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / counts[i] as f64;
             let r = [d.radius * phi.cos(), d.radius * phi.sin()];
             let x = [d.center[0] + r[0], d.center[1] + r[1]];
             let (cell, xi) = locator.locate(mesh, x).ok_or(OutsideMesh {

@@ -181,6 +181,7 @@ fn simulate(
     let mut sim = Simulation::new(petsc, case, built, dist, &mut phases)?;
     let steps = opts.steps.unwrap_or_else(|| step_count(case));
     let mut writer = Writer::new(petsc, &sim)?;
+    sim.record_gap();
     let dt = case.time.dt;
     for step in 0..=steps {
         let t = step as f64 * dt;
@@ -190,6 +191,7 @@ fn simulate(
         check_replicated(petsc, &sim.particles.disks);
         phases.time("output", || -> Result<(), RunError> {
             writer.particle_rows(petsc.rank(), out_dir, &sim, step, t)?;
+            writer.contact_row(petsc.rank(), out_dir, &sim, step, t)?;
             if step % case.output.every == 0 || step == steps {
                 writer.write_step(petsc, &sim, out_dir, step, t)?;
             }
@@ -273,6 +275,14 @@ fn summary(
     };
     info.phases = phases.max_over_ranks(petsc.world());
     info.versions = versions(petsc);
+    if !p.disks.is_empty() {
+        info.contact = Some(crate::output::runinfo::ContactSummary {
+            model: p.contact,
+            min_gap: p.min_gap,
+            projections: p.projections,
+            chains: sim.chains(),
+        });
+    }
     info.wall_s = start.elapsed().as_secs_f64();
     let _ = case;
     Ok(info)

@@ -9,6 +9,7 @@ use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
+use crate::particles::contact::{count_chains, min_gap, remove_overlaps, ContactModel};
 use crate::particles::motion::{Kinematics, RigidVelocity};
 use crate::particles::rigid_ring::{
     boundary_node_constraints, collocation_count, rigid_ring_constraints,
@@ -34,6 +35,12 @@ pub struct Particles {
     /// Prescribed external force and torque per particle.
     pub external: Vec<[f64; 3]>,
     pub kinematics: Kinematics,
+    /// The repulsion, fixed at the first solve (None: not yet derived, or disabled).
+    pub contact: Option<ContactModel>,
+    /// Smallest gap now and over the run, and how often the overlap projection acted.
+    pub gap: f64,
+    pub min_gap: f64,
+    pub projections: usize,
 }
 
 /// The Stokes part: DOF layout, system, collocation counts.
@@ -51,6 +58,8 @@ pub struct Flow<'p> {
 
 /// Everything a run holds between steps.
 pub struct Simulation<'p> {
+    pub domain: crate::case::Domain,
+    contact_spec: crate::case::ContactSpec,
     pub mesh: Mesh,
     pub dist: Distribution,
     pub locator: CellLocator,
@@ -123,6 +132,8 @@ impl<'p> Simulation<'p> {
             .map(|p| [p.force[0], p.force[1], p.torque])
             .collect();
         Ok(Simulation {
+            domain: case.domain.clone(),
+            contact_spec: case.contact.clone(),
             locator: CellLocator::new(&mesh),
             mesh,
             dist,
@@ -135,6 +146,10 @@ impl<'p> Simulation<'p> {
                 magnetic: vec![[0.0; 3]; n],
                 external,
                 kinematics: Kinematics::new(),
+                contact: None,
+                gap: f64::INFINITY,
+                min_gap: f64::INFINITY,
+                projections: 0,
             },
             time_dependent_field,
             last_magnetic: None,
@@ -200,12 +215,31 @@ impl<'p> Simulation<'p> {
                 message: e.to_string(),
             })?,
         };
+        if p.contact.is_none() && !self.contact_spec.disabled {
+            p.contact = Some(derive_contact(
+                &self.contact_spec,
+                mesh.h,
+                &p.disks,
+                &p.magnetic,
+            ));
+            tracing::info!(contact = ?p.contact, "contact repulsion (Glowinski et al. 2001)");
+        }
+        let mut loads = p.external.clone();
+        if let Some(model) = &p.contact {
+            for (l, c) in loads
+                .iter_mut()
+                .zip(model.forces(&p.disks, &bins, &self.domain))
+            {
+                l[0] += c[0];
+                l[1] += c[1];
+            }
+        }
         let sys = &mut flow.system;
         let dofs = &flow.dofs;
         phases.time("stokes_assembly", || -> Result<(), RunError> {
             sys.rhs.set_all(0.0)?;
             add_magnetic_load(&sys.rhs, mesh, dist, dofs, mag, &perm)?;
-            add_external_loads(&sys.rhs, dofs, &p.external)?;
+            add_external_loads(&sys.rhs, dofs, &loads)?;
             sys.rhs.assemble()?;
             sys.assemble(petsc, dofs, mesh, &ring)?;
             Ok(())
@@ -259,6 +293,47 @@ impl<'p> Simulation<'p> {
         for (d, xi) in p.disks.iter_mut().zip(x) {
             d.center = xi;
         }
+        p.projections += remove_overlaps(&mut p.disks, &self.domain);
+        self.record_gap();
+    }
+
+    /// Update the smallest gap seen (call after every change of positions).
+    pub fn record_gap(&mut self) {
+        let p = &mut self.particles;
+        let bins = DiskBins::new(&p.disks);
+        let reach = p.contact.map_or(self.mesh.h, |c| c.range.max(self.mesh.h));
+        p.gap = min_gap(&p.disks, &bins, &self.domain, reach);
+        p.min_gap = p.min_gap.min(p.gap);
+    }
+
+    /// Number of chains: groups of particles closer than the chain gap.
+    pub fn chains(&self) -> usize {
+        let p = &self.particles;
+        let gap = self
+            .contact_spec
+            .chain_gap
+            .or(p.contact.map(|c| c.range))
+            .unwrap_or(0.5 * self.mesh.h);
+        count_chains(&p.disks, &DiskBins::new(&p.disks), gap)
+    }
+}
+
+/// The repulsion's range and strength: as given, or range = min(h/2, a_min/4) and strength =
+/// 10 × the largest magnetic force at the first solve (at least a tiny positive value).
+fn derive_contact(
+    spec: &crate::case::ContactSpec,
+    h: f64,
+    disks: &[Disk],
+    magnetic: &[[f64; 3]],
+) -> ContactModel {
+    let a_min = disks.iter().map(|d| d.radius).fold(f64::INFINITY, f64::min);
+    let f_max = magnetic
+        .iter()
+        .map(|f| f[0].hypot(f[1]))
+        .fold(0.0, f64::max);
+    ContactModel {
+        range: spec.range.unwrap_or((0.5 * h).min(0.25 * a_min)),
+        strength: spec.strength.unwrap_or((10.0 * f_max).max(1e-12)),
     }
 }
 

@@ -25,6 +25,7 @@ pub struct Writer<'p> {
     csv: Option<std::io::BufWriter<std::fs::File>>,
     /// Every particle row written so far (for `/particles`).
     pub rows: Vec<[f64; 12]>,
+    contacts: Option<std::io::BufWriter<std::fs::File>>,
 }
 
 impl<'p> Writer<'p> {
@@ -65,6 +66,7 @@ impl<'p> Writer<'p> {
             series: None,
             csv: None,
             rows: Vec::new(),
+            contacts: None,
         })
     }
 
@@ -123,6 +125,37 @@ impl<'p> Writer<'p> {
             );
             writeln!(w, "{line}").map_err(|e| io(&path, e))?;
         }
+        w.flush().map_err(|e| io(&path, e))
+    }
+
+    /// Append `step,t,gap,chains` (smallest current gap, number of chains) to `contacts.csv` (rank 0, runs with particles).
+    pub fn contact_row(
+        &mut self,
+        rank: i32,
+        out_dir: &mut OutputDir,
+        sim: &Simulation,
+        step: usize,
+        t: f64,
+    ) -> Result<(), RunError> {
+        if rank != 0 || sim.particles.disks.is_empty() {
+            return Ok(());
+        }
+        let path = out_dir.file("contacts.csv");
+        if self.contacts.is_none() {
+            out_dir.create()?;
+            let f = std::fs::File::create(&path).map_err(|e| io(&path, e))?;
+            let mut w = std::io::BufWriter::new(f);
+            writeln!(w, "step,t,gap,chains").map_err(|e| io(&path, e))?;
+            self.contacts = Some(w);
+        }
+        let w = self.contacts.as_mut().expect("set above");
+        writeln!(
+            w,
+            "{step},{t:.17e},{:.17e},{}",
+            sim.particles.gap,
+            sim.chains()
+        )
+        .map_err(|e| io(&path, e))?;
         w.flush().map_err(|e| io(&path, e))
     }
 

@@ -1,0 +1,216 @@
+//! Short-range repulsion between particles and with the wall, after Glowinski, Pan, Hesla,
+//! Joseph & Périaux (J. Comput. Phys. 169, 2001): for a gap g below the range ρ the pair is
+//! pushed apart along the line of centres with F = F0 ((ρ - g)/ρ)² (the same law with ρ and F0
+//! for the wall, gap measured to the wall). The resolved hydrodynamics cannot see gaps below the
+//! mesh size and the magnetic attraction grows sharply at contact; this force, applied as an
+//! external load in the force balance (eq. 29), keeps particles apart. A final projection after
+//! each step removes any overlap the explicit time integration could still produce, so the
+//! minimum gap never goes negative; the run counts how often it acted.
+use super::{Disk, DiskBins};
+use crate::case::Domain;
+
+/// Range ρ [length] and strength F0 [force per unit length] of the repulsion.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ContactModel {
+    pub range: f64,
+    pub strength: f64,
+}
+
+/// Distance from the boundary of `d` to the wall of `domain` (negative: crossing it), and the
+/// outward unit normal of the nearest wall.
+pub fn wall_gap(domain: &Domain, d: &Disk) -> (f64, [f64; 2]) {
+    match *domain {
+        Domain::Circle { center, radius } => {
+            let r = [d.center[0] - center[0], d.center[1] - center[1]];
+            let dist = r[0].hypot(r[1]);
+            let n = if dist > 0.0 {
+                [r[0] / dist, r[1] / dist]
+            } else {
+                [1.0, 0.0]
+            };
+            (radius - dist - d.radius, n)
+        }
+        Domain::Rectangle { x, y } => {
+            let c = d.center;
+            let sides = [
+                (c[0] - x[0], [-1.0, 0.0]),
+                (x[1] - c[0], [1.0, 0.0]),
+                (c[1] - y[0], [0.0, -1.0]),
+                (y[1] - c[1], [0.0, 1.0]),
+            ];
+            let (g, n) =
+                sides.into_iter().fold(
+                    (f64::INFINITY, [0.0; 2]),
+                    |a, s| if s.0 < a.0 { s } else { a },
+                );
+            (g - d.radius, n)
+        }
+    }
+}
+
+/// Visit every pair (i, j), i < j, whose gap is below `reach`, with the gap and the unit
+/// vector from j to i. Binned: O(N) for particles of similar size.
+pub fn for_each_close_pair(
+    disks: &[Disk],
+    bins: &DiskBins,
+    reach: f64,
+    mut f: impl FnMut(usize, usize, f64, [f64; 2]),
+) {
+    for (i, a) in disks.iter().enumerate() {
+        bins.for_each_near(a.center, reach + a.radius, |j| {
+            if j <= i {
+                return;
+            }
+            let b = &disks[j];
+            let r = [a.center[0] - b.center[0], a.center[1] - b.center[1]];
+            let d = r[0].hypot(r[1]);
+            let gap = d - a.radius - b.radius;
+            if gap < reach && d > 0.0 {
+                f(i, j, gap, [r[0] / d, r[1] / d]);
+            }
+        });
+    }
+}
+
+impl ContactModel {
+    /// Repulsive force on every particle, (F_x, F_y, 0).
+    pub fn forces(&self, disks: &[Disk], bins: &DiskBins, domain: &Domain) -> Vec<[f64; 3]> {
+        let law = |g: f64| self.strength * ((self.range - g.max(0.0)) / self.range).powi(2);
+        let mut f = vec![[0.0; 3]; disks.len()];
+        for_each_close_pair(disks, bins, self.range, |i, j, gap, n| {
+            let m = law(gap);
+            for k in 0..2 {
+                f[i][k] += m * n[k];
+                f[j][k] -= m * n[k];
+            }
+        });
+        for (i, d) in disks.iter().enumerate() {
+            let (gap, n) = wall_gap(domain, d);
+            if gap < self.range {
+                let m = law(gap);
+                f[i][0] -= m * n[0];
+                f[i][1] -= m * n[1];
+            }
+        }
+        f
+    }
+}
+
+/// Smallest gap between two particles or a particle and the wall.
+pub fn min_gap(disks: &[Disk], bins: &DiskBins, domain: &Domain, reach: f64) -> f64 {
+    let mut g = disks
+        .iter()
+        .map(|d| wall_gap(domain, d).0)
+        .fold(f64::INFINITY, f64::min);
+    for_each_close_pair(disks, bins, reach, |_, _, gap, _| g = g.min(gap));
+    g
+}
+
+/// Push overlapping pairs apart (half each, along the line of centres) and particles crossing
+/// the wall back inside, sweeping until nothing overlaps (at most 200 sweeps); returns the
+/// number of corrections. Each pair is moved 1 % past touching, so sweeps terminate.
+pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain) -> usize {
+    let mut corrections = 0;
+    for _ in 0..200 {
+        let bins = DiskBins::new(disks);
+        let mut moves = vec![[0.0; 2]; disks.len()];
+        let mut any = false;
+        for_each_close_pair(disks, &bins, 0.0, |i, j, gap, n| {
+            for k in 0..2 {
+                moves[i][k] -= 0.505 * gap * n[k];
+                moves[j][k] += 0.505 * gap * n[k];
+            }
+            any = true;
+            corrections += 1;
+        });
+        for (i, d) in disks.iter().enumerate() {
+            let (gap, n) = wall_gap(domain, d);
+            if gap < 0.0 {
+                moves[i][0] += 1.01 * gap * n[0];
+                moves[i][1] += 1.01 * gap * n[1];
+                any = true;
+                corrections += 1;
+            }
+        }
+        for (d, m) in disks.iter_mut().zip(&moves) {
+            d.center[0] += m[0];
+            d.center[1] += m[1];
+        }
+        if !any {
+            break;
+        }
+    }
+    corrections
+}
+
+/// Number of chains: connected groups of particles whose gaps are below `contact`.
+pub fn count_chains(disks: &[Disk], bins: &DiskBins, contact: f64) -> usize {
+    let mut parent: Vec<usize> = (0..disks.len()).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for_each_close_pair(disks, bins, contact, |i, j, _, _| {
+        let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+        parent[a.max(b)] = a.min(b);
+    });
+    (0..disks.len())
+        .filter(|&i| root(&mut parent, i) == i)
+        .count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disk(x: f64, y: f64) -> Disk {
+        Disk {
+            center: [x, y],
+            radius: 0.1,
+            mu_r: 2.0,
+        }
+    }
+    const DOMAIN: Domain = Domain::Rectangle {
+        x: [0.0, 2.0],
+        y: [0.0, 1.0],
+    };
+
+    #[test]
+    fn repulsion_follows_the_glowinski_law_and_balances() {
+        let model = ContactModel {
+            range: 0.02,
+            strength: 3.0,
+        };
+        let disks = [disk(0.5, 0.5), disk(0.71, 0.5), disk(1.5, 0.5)];
+        let bins = DiskBins::new(&disks);
+        let f = model.forces(&disks, &bins, &DOMAIN);
+        // Gap 0.01 = ρ/2: F = F0 / 4, equal and opposite along x.
+        assert!((f[0][0] + 0.75).abs() < 1e-12 && (f[1][0] - 0.75).abs() < 1e-12);
+        assert_eq!(f[2], [0.0; 3]);
+        let wall = [disk(0.105, 0.5)];
+        let fw = model.forces(&wall, &DiskBins::new(&wall), &DOMAIN);
+        assert!(
+            (fw[0][0] - 3.0 * 0.75f64.powi(2)).abs() < 1e-12,
+            "pushed away from x = 0"
+        );
+    }
+
+    #[test]
+    fn overlaps_are_removed_and_chains_counted() {
+        let mut disks = vec![
+            disk(0.5, 0.5),
+            disk(0.69, 0.5),
+            disk(0.88, 0.5),
+            disk(1.5, 0.5),
+            disk(1.95, 0.2),
+        ];
+        let n = remove_overlaps(&mut disks, &DOMAIN);
+        assert!(n > 0);
+        let bins = DiskBins::new(&disks);
+        assert!(min_gap(&disks, &bins, &DOMAIN, 0.1) >= -1e-12);
+        assert_eq!(count_chains(&disks, &bins, 0.01), 3); // [0,1,2], [3], [4]
+    }
+}
