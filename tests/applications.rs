@@ -1,0 +1,109 @@
+//! The paper's §5.1: two particles in a uniform horizontal field (shipped coarse twins
+//! `cases/two-particles-theta*-coarse.toml`, 4 elements per diameter).
+//! - The critical angle between attraction and repulsion, from the sign of the radial relative
+//!   velocity at t = 0 over 0°–90° in 5° steps, lies within 45° ± 5° (paper: about 45°; the 2-D
+//!   point-dipole limit is exactly 45°).
+//! - From 0°, 20°, 45° and 80° the pair ends aligned with the field (line of centres below 10°),
+//!   from 90° the particles separate; the gap never goes negative.
+mod common;
+use std::path::Path;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn shipped(theta: u32) -> String {
+    std::fs::read_to_string(Path::new(ROOT).join(format!("cases/two-particles-theta{theta}-coarse.toml"))).unwrap()
+}
+
+/// The coarse case with the pair placed at angle `deg` (centre distance 4a about (0.5, 0.5)).
+fn pair_at(deg: f64) -> String {
+    let (s, c) = deg.to_radians().sin_cos();
+    let (a, x) = (0.025, 0.5);
+    let text = shipped(0);
+    let p1 = format!("center = [{}, {}]", x - 2.0 * a * c, x - 2.0 * a * s);
+    let p2 = format!("center = [{}, {}]", x + 2.0 * a * c, x + 2.0 * a * s);
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let idx: Vec<usize> = lines.iter().enumerate().filter(|(_, l)| l.starts_with("center = [")).map(|(i, _)| i).collect();
+    assert_eq!(idx.len(), 3, "domain centre + two particles");
+    lines[idx[1]] = p1;
+    lines[idx[2]] = p2;
+    lines.join("\n").replace("t_end = 1.2", "t_end = 0.0")
+}
+
+fn rows(out: &Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(out.join("particles.csv")).unwrap();
+    text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
+}
+
+/// Radial component of the relative velocity (U2 - U1)·e at t = 0 for the pair at `deg`.
+fn radial_velocity(dir: &Path, deg: f64) -> f64 {
+    let case = common::write_case(dir, &format!("angle{deg}.toml"), &pair_at(deg));
+    let out = dir.join(format!("angle{deg}"));
+    common::run_ok(1, &case, &out, &[]);
+    let r = rows(&out);
+    let (s, c) = deg.to_radians().sin_cos();
+    (r[1][6] - r[0][6]) * c + (r[1][7] - r[0][7]) * s
+}
+
+#[test]
+fn critical_angle_is_about_45_degrees() {
+    let dir = tempfile::tempdir().unwrap();
+    let angles: Vec<f64> = (0..=18).map(|k| 5.0 * k as f64).collect();
+    let v: Vec<f64> = angles.iter().map(|&d| radial_velocity(dir.path(), d)).collect();
+    for (d, vr) in angles.iter().zip(&v) {
+        println!("theta = {d:4.1}°: radial relative velocity {vr:+.4e} ({})", if *vr < 0.0 { "attract" } else { "repel" });
+    }
+    let k = v.windows(2).position(|w| w[0] < 0.0 && w[1] >= 0.0).expect("a sign change");
+    assert!(v[..=k].iter().all(|&x| x < 0.0) && v[k + 1..].iter().all(|&x| x >= 0.0), "one sign change only");
+    let crit = angles[k] + 5.0 * v[k] / (v[k] - v[k + 1]);
+    println!("critical angle (linear interpolation): {crit:.2}°");
+    assert!((crit - 45.0).abs() <= 5.0, "critical angle {crit}");
+}
+
+/// Run a shipped coarse case; return (final angle of the line of centres in degrees, final
+/// distance / a, minimum gap over the run).
+fn final_state(theta: u32) -> (f64, f64, f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "pair.toml", &shipped(theta));
+    let out = dir.path().join("out");
+    common::run_ok(1, &case, &out, &[]);
+    let r = rows(&out);
+    let last = &r[r.len() - 2..];
+    let (dx, dy) = (last[1][3] - last[0][3], last[1][4] - last[0][4]);
+    let info = common::run_json(&out);
+    let gap = info["contact"]["min_gap"].as_f64().unwrap();
+    let angle = dy.atan2(dx).to_degrees().abs();
+    println!("theta0 = {theta}°: final angle {angle:.2}°, distance {:.3} a, min gap {gap:.3e}", dx.hypot(dy) / 0.025);
+    (angle, dx.hypot(dy) / 0.025, gap)
+}
+
+fn assert_aligned(theta: u32) {
+    let (angle, dist, gap) = final_state(theta);
+    assert!(angle < 10.0, "theta0 = {theta}: the pair must end aligned with the field, angle {angle}");
+    assert!(dist < 2.5 && gap >= 0.0, "theta0 = {theta}: pair in contact without overlap ({dist} a, gap {gap})");
+}
+
+#[test]
+fn pair_from_0_degrees_aligns() {
+    assert_aligned(0);
+}
+
+#[test]
+fn pair_from_20_degrees_aligns() {
+    assert_aligned(20);
+}
+
+#[test]
+fn pair_from_45_degrees_aligns() {
+    assert_aligned(45);
+}
+
+#[test]
+fn pair_from_80_degrees_aligns() {
+    assert_aligned(80);
+}
+
+#[test]
+fn pair_from_90_degrees_separates() {
+    let (angle, dist, gap) = final_state(90);
+    assert!((angle - 90.0).abs() < 1.0 && dist > 5.0 && gap > 0.0, "90°: {angle} {dist} {gap}");
+}
