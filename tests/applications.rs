@@ -11,7 +11,10 @@ use std::path::Path;
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 fn shipped(theta: u32) -> String {
-    std::fs::read_to_string(Path::new(ROOT).join(format!("cases/two-particles-theta{theta}-coarse.toml"))).unwrap()
+    std::fs::read_to_string(
+        Path::new(ROOT).join(format!("cases/two-particles-theta{theta}-coarse.toml")),
+    )
+    .unwrap()
 }
 
 /// The coarse case with the pair placed at angle `deg` (centre distance 4a about (0.5, 0.5)).
@@ -22,7 +25,12 @@ fn pair_at(deg: f64) -> String {
     let p1 = format!("center = [{}, {}]", x - 2.0 * a * c, x - 2.0 * a * s);
     let p2 = format!("center = [{}, {}]", x + 2.0 * a * c, x + 2.0 * a * s);
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let idx: Vec<usize> = lines.iter().enumerate().filter(|(_, l)| l.starts_with("center = [")).map(|(i, _)| i).collect();
+    let idx: Vec<usize> = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with("center = ["))
+        .map(|(i, _)| i)
+        .collect();
     assert_eq!(idx.len(), 3, "domain centre + two particles");
     lines[idx[1]] = p1;
     lines[idx[2]] = p2;
@@ -31,7 +39,10 @@ fn pair_at(deg: f64) -> String {
 
 fn rows(out: &Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(out.join("particles.csv")).unwrap();
-    text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect()
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
 }
 
 /// Radial component of the relative velocity (U2 - U1)·e at t = 0 for the pair at `deg`.
@@ -48,12 +59,24 @@ fn radial_velocity(dir: &Path, deg: f64) -> f64 {
 fn critical_angle_is_about_45_degrees() {
     let dir = tempfile::tempdir().unwrap();
     let angles: Vec<f64> = (0..=18).map(|k| 5.0 * k as f64).collect();
-    let v: Vec<f64> = angles.iter().map(|&d| radial_velocity(dir.path(), d)).collect();
+    let v: Vec<f64> = angles
+        .iter()
+        .map(|&d| radial_velocity(dir.path(), d))
+        .collect();
     for (d, vr) in angles.iter().zip(&v) {
-        println!("theta = {d:4.1}°: radial relative velocity {vr:+.4e} ({})", if *vr < 0.0 { "attract" } else { "repel" });
+        println!(
+            "theta = {d:4.1}°: radial relative velocity {vr:+.4e} ({})",
+            if *vr < 0.0 { "attract" } else { "repel" }
+        );
     }
-    let k = v.windows(2).position(|w| w[0] < 0.0 && w[1] >= 0.0).expect("a sign change");
-    assert!(v[..=k].iter().all(|&x| x < 0.0) && v[k + 1..].iter().all(|&x| x >= 0.0), "one sign change only");
+    let k = v
+        .windows(2)
+        .position(|w| w[0] < 0.0 && w[1] >= 0.0)
+        .expect("a sign change");
+    assert!(
+        v[..=k].iter().all(|&x| x < 0.0) && v[k + 1..].iter().all(|&x| x >= 0.0),
+        "one sign change only"
+    );
     let crit = angles[k] + 5.0 * v[k] / (v[k] - v[k + 1]);
     println!("critical angle (linear interpolation): {crit:.2}°");
     assert!((crit - 45.0).abs() <= 5.0, "critical angle {crit}");
@@ -72,14 +95,23 @@ fn final_state(theta: u32) -> (f64, f64, f64) {
     let info = common::run_json(&out);
     let gap = info["contact"]["min_gap"].as_f64().unwrap();
     let angle = dy.atan2(dx).to_degrees().abs();
-    println!("theta0 = {theta}°: final angle {angle:.2}°, distance {:.3} a, min gap {gap:.3e}", dx.hypot(dy) / 0.025);
+    println!(
+        "theta0 = {theta}°: final angle {angle:.2}°, distance {:.3} a, min gap {gap:.3e}",
+        dx.hypot(dy) / 0.025
+    );
     (angle, dx.hypot(dy) / 0.025, gap)
 }
 
 fn assert_aligned(theta: u32) {
     let (angle, dist, gap) = final_state(theta);
-    assert!(angle < 10.0, "theta0 = {theta}: the pair must end aligned with the field, angle {angle}");
-    assert!(dist < 2.5 && gap >= 0.0, "theta0 = {theta}: pair in contact without overlap ({dist} a, gap {gap})");
+    assert!(
+        angle < 10.0,
+        "theta0 = {theta}: the pair must end aligned with the field, angle {angle}"
+    );
+    assert!(
+        dist < 2.5 && gap >= 0.0,
+        "theta0 = {theta}: pair in contact without overlap ({dist} a, gap {gap})"
+    );
 }
 
 #[test]
@@ -105,5 +137,64 @@ fn pair_from_80_degrees_aligns() {
 #[test]
 fn pair_from_90_degrees_separates() {
     let (angle, dist, gap) = final_state(90);
-    assert!((angle - 90.0).abs() < 1.0 && dist > 5.0 && gap > 0.0, "90°: {angle} {dist} {gap}");
+    assert!(
+        (angle - 90.0).abs() < 1.0 && dist > 5.0 && gap > 0.0,
+        "90°: {angle} {dist} {gap}"
+    );
+}
+
+/// The shipped Ma = 0.002 chain on the coarse mesh n = 80 (4 elements per diameter).
+fn coarse_chain() -> String {
+    std::fs::read_to_string(Path::new(ROOT).join("cases/chain-ma0.002.toml"))
+        .unwrap()
+        .replace("n = 136", "n = 80")
+}
+
+#[test]
+fn chain_prefix_is_rank_independent_and_never_overlaps() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "chain.toml", &coarse_chain());
+    let mut runs = Vec::new();
+    for ranks in [1usize, 2] {
+        let out = dir.path().join(format!("out{ranks}"));
+        let o = common::magsim(ranks)
+            .arg(&case)
+            .args([
+                "--output",
+                out.to_str().unwrap(),
+                "--force",
+                "--steps",
+                "100",
+                "--",
+                "-magnetic_ksp_rtol",
+                "1e-15",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let info = common::run_json(&out);
+        let gap = info["contact"]["min_gap"].as_f64().unwrap();
+        println!(
+            "{ranks} rank(s): min gap {gap:.3e}, chains at step 100: {}",
+            info["contact"]["chains"]
+        );
+        assert!(gap >= 0.0, "overlap: min gap {gap}");
+        runs.push(rows(&out));
+    }
+    assert_eq!(runs[0].len(), 101 * 17);
+    let mut worst = 0.0f64;
+    for (a, b) in runs[0].iter().zip(&runs[1]) {
+        assert!(a.iter().all(|v| v.is_finite()), "NaN in particles.csv");
+        for c in [3usize, 4] {
+            worst = worst.max((a[c] - b[c]).abs());
+        }
+    }
+    println!("max |x_1 - x_2| over 100 steps: {worst:.2e}");
+    // Round-off differences between partitions grow about tenfold every 25 steps in this
+    // breaking chain (measured: 1e-13 at step 10, 2e-10 at 50, 2e-8 at 100); the bound catches
+    // any real divergence between the ranks' particle states.
+    assert!(
+        worst < 1e-7,
+        "positions differ between 1 and 2 ranks by {worst}"
+    );
 }

@@ -225,11 +225,11 @@ pub struct ContactSpec {
     /// Range ρ (length): the force acts for gaps below ρ. Default min(h/2, a_min/4).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub range: Option<f64>,
-    /// Force at zero gap F0 (force per unit length). Default 10 × the largest magnetic force
+    /// Force at zero gap F0 (force per unit length). Default 3 × the largest magnetic force
     /// on a particle at t = 0 (printed and written to run.json).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub strength: Option<f64>,
-    /// Gap below which two particles count as one chain (length). Default the range.
+    /// Gap below which two particles count as one chain (length). Default twice the range.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub chain_gap: Option<f64>,
 }

@@ -115,10 +115,14 @@ pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain) -> usize {
         let bins = DiskBins::new(disks);
         let mut moves = vec![[0.0; 2]; disks.len()];
         let mut any = false;
+        let tiny = 1e-12 * disks.iter().map(|d| d.radius).fold(0.0, f64::max);
         for_each_close_pair(disks, &bins, 0.0, |i, j, gap, n| {
+            // Half the overlap each, 1 % more, and at least `tiny` so that a round-off overlap
+            // (below one ulp of the coordinates) is resolved too.
+            let push = (0.505 * -gap).max(tiny);
             for k in 0..2 {
-                moves[i][k] -= 0.505 * gap * n[k];
-                moves[j][k] += 0.505 * gap * n[k];
+                moves[i][k] += push * n[k];
+                moves[j][k] -= push * n[k];
             }
             any = true;
             corrections += 1;

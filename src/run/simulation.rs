@@ -90,7 +90,9 @@ impl<'p> Simulation<'p> {
             Some(_) => 1,
             None => case.mesh.cut_subdivisions,
         };
-        let disks = super::disks(case);
+        let mut disks = super::disks(case);
+        // Touching particles given to a few digits overlap by round-off (-1e-17): separate them.
+        let initial_projections = remove_overlaps(&mut disks, &case.domain);
         let n = disks.len();
         let flow = if n == 0 || !case.stokes.enabled {
             None // no particles (or flow switched off): nothing moves
@@ -149,7 +151,7 @@ impl<'p> Simulation<'p> {
                 contact: None,
                 gap: f64::INFINITY,
                 min_gap: f64::INFINITY,
-                projections: 0,
+                projections: initial_projections,
             },
             time_dependent_field,
             last_magnetic: None,
@@ -312,14 +314,15 @@ impl<'p> Simulation<'p> {
         let gap = self
             .contact_spec
             .chain_gap
-            .or(p.contact.map(|c| c.range))
+            .or(p.contact.map(|c| 2.0 * c.range))
             .unwrap_or(0.5 * self.mesh.h);
         count_chains(&p.disks, &DiskBins::new(&p.disks), gap)
     }
 }
 
 /// The repulsion's range and strength: as given, or range = min(h/2, a_min/4) and strength =
-/// 10 × the largest magnetic force at the first solve (at least a tiny positive value).
+/// 3 × the largest magnetic force at the first solve (at least a tiny positive value): strong
+/// enough to hold touching particles at a gap of about 0.4 ρ, soft enough for the explicit step.
 fn derive_contact(
     spec: &crate::case::ContactSpec,
     h: f64,
@@ -333,7 +336,7 @@ fn derive_contact(
         .fold(0.0, f64::max);
     ContactModel {
         range: spec.range.unwrap_or((0.5 * h).min(0.25 * a_min)),
-        strength: spec.strength.unwrap_or((10.0 * f_max).max(1e-12)),
+        strength: spec.strength.unwrap_or((3.0 * f_max).max(1e-12)),
     }
 }
 

@@ -1,0 +1,123 @@
+"""Figures of §5: trajectories of both particles for every initial angle (Fig. 11), X(t*), Y(t*)
+of the first particle for the Mason numbers (Fig. 13), and snapshots of the Ma = 0.002 chain
+with streamlines and the field direction (Fig. 14). Reads out/<case>/ when present, otherwise
+runs the case (two-particle cases on their coarse twins unless --fine). PNG + CSV in figures/."""
+import argparse
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+from chains import read_tracks  # noqa: E402
+from common import ROOT, ensure_python_packages, run_case, write_csv  # noqa: E402
+
+ensure_python_packages("h5py", "matplotlib", "scipy")
+import h5py  # noqa: E402
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy.interpolate import griddata  # noqa: E402
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--fine", action="store_true", help="use the paper's meshes for the pairs")
+args = ap.parse_args()
+FIG = os.path.join(ROOT, "figures")
+os.makedirs(FIG, exist_ok=True)
+
+
+def output_of(case):
+    """Output directory of a shipped case, running it if it has not been run."""
+    out = os.path.join(ROOT, "out", case)
+    if not os.path.exists(os.path.join(out, "particles.csv")):
+        text = open(os.path.join(ROOT, "cases", case + ".toml")).read()
+        _, out = run_case(text, ranks=2, workdir=os.path.join(ROOT, "out"), name=case)
+    return out
+
+
+def fig11():
+    plt.figure(figsize=(5, 5))
+    t = np.linspace(0, 2 * math.pi, 200)
+    plt.plot(0.5 + 0.1 * np.cos(t), 0.5 + 0.1 * np.sin(t), "k-", lw=0.8)
+    rows = []
+    for theta in (0, 20, 45, 80, 90):
+        case = f"two-particles-theta{theta}" + ("" if args.fine else "-coarse")
+        tracks = read_tracks(output_of(case))
+        for pid, tr in tracks.items():
+            xs, ys = [p[1] for p in tr], [p[2] for p in tr]
+            plt.plot(xs, ys, "-", label=f"θ = {theta}°" if pid == 0 else None, color=f"C{theta // 20}")
+            rows += [(theta, pid, *p) for p in tr]
+    write_csv(os.path.join(FIG, "fig11_trajectories.csv"), ["theta0", "id", "t", "x", "y"], rows)
+    plt.xlim(0.3, 0.7)
+    plt.ylim(0.3, 0.7)
+    plt.gca().set_aspect("equal")
+    plt.xlabel("x")
+    plt.ylabel("y")
+    plt.legend(fontsize=8)
+    plt.title("Fig. 11: two particles in a uniform horizontal field")
+    plt.tight_layout()
+    plt.savefig(os.path.join(FIG, "fig11_trajectories.png"), dpi=120)
+
+
+def fig13():
+    masons = [m for m in ("0.0005", "0.002", "0.005", "0.01")
+              if os.path.exists(os.path.join(ROOT, "out", f"chain-ma{m}", "particles.csv"))]
+    if not masons:
+        print("fig13: no chain runs in out/ (run scripts/run cases/chain-maX.toml first); skipped")
+        return
+    fig, axes = plt.subplots(len(masons), 1, figsize=(6, 2.2 * len(masons)), squeeze=False)
+    rows = []
+    for ax, ma in zip(axes[:, 0], masons):
+        tr = read_tracks(os.path.join(ROOT, "out", f"chain-ma{ma}"))[0]
+        ax.plot([p[0] for p in tr], [p[1] for p in tr], label="X")
+        ax.plot([p[0] for p in tr], [p[2] for p in tr], label="Y")
+        ax.set_ylabel(f"Ma = {ma}")
+        rows += [(ma, *p) for p in tr]
+    axes[-1, 0].set_xlabel("t*")
+    axes[0, 0].legend(fontsize=8)
+    write_csv(os.path.join(FIG, "fig13_first_particle.csv"), ["mason", "t", "x", "y"], rows)
+    plt.tight_layout()
+    plt.savefig(os.path.join(FIG, "fig13_first_particle.png"), dpi=120)
+
+
+def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
+    if not os.path.exists(os.path.join(out, "fields.h5")):
+        print("fig14: no Ma = 0.002 chain run in out/; skipped")
+        return
+    with h5py.File(os.path.join(out, "fields.h5")) as f:
+        nodes = f["mesh/nodes"][:]
+        steps = sorted(f["steps"], key=int)
+        table = f["particles"][:]
+        wanted = [2.2, 2.4, 2.6, 8.4, 8.6, 8.8]
+        times = {s: f[f"steps/{s}"].attrs["time"] for s in steps}
+        picks = [min(steps, key=lambda s: abs(times[s] - w)) for w in wanted]
+        fig, axes = plt.subplots(2, 3, figsize=(10, 6.8))
+        gx, gy = np.meshgrid(np.linspace(0, 1, 120), np.linspace(0, 1, 120))
+        for ax, s in zip(axes.flat, picks):
+            u = f[f"steps/{s}/u"][:]
+            ux = griddata(nodes, u[:, 0], (gx, gy))
+            uy = griddata(nodes, u[:, 1], (gx, gy))
+            ax.streamplot(gx, gy, ux, uy, density=1.2, linewidth=0.5, color="0.5")
+            rows = table[table[:, 0] == int(s)]
+            for r in rows:
+                ax.add_patch(plt.Circle((r[3], r[4]), 0.025, color="k"))
+            t = times[s]
+            ax.arrow(0.5, 0.5, 0.3 * math.cos(t), 0.3 * math.sin(t), width=0.006, color="C3")
+            ax.set_title(f"t* = {t:.1f}")
+            ax.set_xlim(0, 1)
+            ax.set_ylim(0, 1)
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+    plt.suptitle("Fig. 14: Ma = 0.002, break-up (top) and reformation (bottom)")
+    plt.tight_layout()
+    plt.savefig(os.path.join(FIG, "fig14_chain_snapshots.png"), dpi=110)
+    write_csv(os.path.join(FIG, "fig14_particles.csv"), ["step", "t", "id", "x", "y", "theta", "u", "v",
+                                                         "omega", "fx", "fy", "torque"], table.tolist())
+
+
+fig11()
+fig13()
+fig14()
+print(f"figures in {FIG}")

@@ -1,0 +1,44 @@
+"""Run the chain cases (§5.2) and check each against the paper's regime; exit non-zero if any
+regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [MA ...]"""
+import argparse
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(__file__))
+from chains import REGIMES, classify  # noqa: E402
+from common import ROOT, load_average, markdown_table, run_case, write_csv  # noqa: E402
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--coarse", action="store_true", help="n = 80 (4 elements per diameter) instead of 136")
+ap.add_argument("--t-end", type=float, default=40.0)
+ap.add_argument("mason", nargs="*", default=list(REGIMES))
+args = ap.parse_args()
+
+out_root = os.path.join(ROOT, "verify", "chain")
+os.makedirs(out_root, exist_ok=True)
+rows, failed = [], []
+print(f"load average {load_average()}")
+for ma in args.mason:
+    text = open(os.path.join(ROOT, "cases", f"chain-ma{ma}.toml")).read()
+    if args.coarse:
+        text = text.replace("n = 136", "n = 80")
+    text = text.replace("t_end = 40.0", f"t_end = {args.t_end}")
+    start = time.time()
+    info, out = run_case(text, ranks=2, workdir=out_root, name=f"ma{ma}")
+    wall = time.time() - start
+    s = classify(out)
+    want, check = REGIMES.get(ma, ("(no regime check)", lambda s: True))
+    ok = check(s)
+    failed += [] if ok else [ma]
+    rows.append((ma, want, s["max_chains"], s["final_chains"], s["reformed"], f"{s['rotation_deg']:.0f}",
+                 f"{s['displacement_over_a']:.2f}", f"{s['min_gap']:.2e}", f"{wall:.0f}", "ok" if ok else "WRONG"))
+    print(rows[-1], flush=True)
+header = ["Ma", "paper", "max chains", "final chains", "re-formed", "rotation of P1 [deg]",
+          "P1 displacement [a]", "min gap", "wall [s]", "regime"]
+table = markdown_table(header, rows)
+print(table)
+write_csv(os.path.join(out_root, "regimes.csv"), header, rows)
+with open(os.path.join(out_root, "results.md"), "w") as f:
+    f.write(f"# Chain regimes (mesh {'n = 80' if args.coarse else 'n = 136'}, t* = {args.t_end})\n\n{table}\n")
+sys.exit(f"wrong regime for Ma = {failed}" if failed else 0)
