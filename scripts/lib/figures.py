@@ -39,14 +39,15 @@ def output_of(case):
 def fig11():
     plt.figure(figsize=(5, 5))
     t = np.linspace(0, 2 * math.pi, 200)
-    plt.plot(0.5 + 0.1 * np.cos(t), 0.5 + 0.1 * np.sin(t), "k-", lw=0.8)
+    # Initial positions lie on the circle of radius 2a about the centre (distance 4a apart).
+    plt.plot(0.5 + 0.05 * np.cos(t), 0.5 + 0.05 * np.sin(t), "k-", lw=0.8)
     rows = []
-    for theta in (0, 20, 45, 80, 90):
+    for k, theta in enumerate((0, 20, 45, 80, 90)):
         case = f"two-particles-theta{theta}" + ("" if args.fine else "-coarse")
         tracks = read_tracks(output_of(case))
         for pid, tr in tracks.items():
             xs, ys = [p[1] for p in tr], [p[2] for p in tr]
-            plt.plot(xs, ys, "-", label=f"θ = {theta}°" if pid == 0 else None, color=f"C{theta // 20}")
+            plt.plot(xs, ys, "-", label=f"θ = {theta}°" if pid == 0 else None, color=f"C{k}")
             rows += [(theta, pid, *p) for p in tr]
     write_csv(os.path.join(FIG, "fig11_trajectories.csv"), ["theta0", "id", "t", "x", "y"], rows)
     plt.xlim(0.3, 0.7)
