@@ -8,7 +8,7 @@
 use super::field::{all_sum, flux_density, maxwell_stress};
 use super::permeability::Permeability;
 use crate::fem::geometry::for_each_point;
-use crate::fem::NN;
+use crate::fem::{Point, NN};
 use crate::mesh::{numbering::Distribution, Mesh};
 use crate::particles::Disk;
 
@@ -18,6 +18,30 @@ pub fn cutoff(perm: &Permeability, i: usize, x: [f64; 2], reach: f64) -> f64 {
         (phi, Some(j)) if j == i && phi <= reach => 1.0,
         _ => 0.0,
     }
+}
+
+/// ∇v at `p` for the three cut-off rigid motions v = I_h(ψ w), w = e_x, e_y, e_z × (x - X):
+/// nodal values ψ_k w(x_k), so v is in the Q2 velocity space and both the magnetic force here
+/// and the hydrodynamic residual (`stokes::traction`) test eq. (33) with the same functions.
+/// Entry [slot][a][b] = ∂v_a/∂x_b.
+pub fn rigid_test_gradients(
+    p: &Point,
+    coords: &[[f64; 2]; NN],
+    psi: &[f64; NN],
+    xc: [f64; 2],
+) -> [[[f64; 2]; 2]; 3] {
+    let mut gv = [[[0.0; 2]; 2]; 3];
+    for k in 0..NN {
+        let r = [coords[k][0] - xc[0], coords[k][1] - xc[1]];
+        for (slot, w) in [[1.0, 0.0], [0.0, 1.0], [-r[1], r[0]]].iter().enumerate() {
+            for a in 0..2 {
+                for b in 0..2 {
+                    gv[slot][a][b] += psi[k] * w[a] * p.grad[k][b];
+                }
+            }
+        }
+    }
+    gv
 }
 
 /// (F_x, F_y, τ) on every particle (collective: summed over ranks). `local_a` holds A at
@@ -54,24 +78,12 @@ pub fn magnetic_forces<C: mpi::topology::Communicator>(
             let xc = disks[i].center;
             for_each_point(&coords, perm.subdivisions(&coords, sub), |p| {
                 let t = maxwell_stress(flux_density(p, &a), mu0 * perm.mu_r(p.x));
-                let r = |k: usize| [coords[k][0] - xc[0], coords[k][1] - xc[1]];
-                for slot in 0..3 {
-                    // v = I_h(ψ w) with w = e_x, e_y, e_z × r (nodal values ψ_k w(x_k)), the
-                    // same test functions as the hydrodynamic residual (`stokes::traction`).
-                    let mut tg = 0.0; // T : ∇v
-                    for k in 0..NN {
-                        let w = match slot {
-                            0 => [1.0, 0.0],
-                            1 => [0.0, 1.0],
-                            _ => [-r(k)[1], r(k)[0]],
-                        };
-                        for a in 0..2 {
-                            for b in 0..2 {
-                                tg += t[a][b] * psi[k] * w[a] * p.grad[k][b];
-                            }
-                        }
-                    }
-                    sums[3 * i + slot] -= p.wdet * tg;
+                for (slot, gv) in rigid_test_gradients(p, &coords, &psi, xc)
+                    .iter()
+                    .enumerate()
+                {
+                    let tg: f64 = (0..4).map(|m| t[m / 2][m % 2] * gv[m / 2][m % 2]).sum();
+                    sums[3 * i + slot] -= p.wdet * tg; // -T : ∇v
                 }
             });
         }

@@ -243,7 +243,7 @@ impl<'p> Simulation<'p> {
             add_magnetic_load(&sys.rhs, mesh, dist, dofs, mag, &perm)?;
             add_external_loads(&sys.rhs, dofs, &loads)?;
             sys.rhs.assemble()?;
-            sys.assemble(petsc, dofs, mesh, &ring)?;
+            sys.assemble(petsc, dofs, mesh, dist, &ring)?;
             Ok(())
         })?;
         let stats = phases

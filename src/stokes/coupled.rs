@@ -56,6 +56,7 @@ struct SchurParts<'p> {
     mass: Option<Matrix<'p>>,
     /// diag(A) at every velocity dof (natural node order; last rank only).
     diag_a: Vec<f64>,
+    eta: f64,
     /// This step's S_p (kept alive while the PC uses it).
     current: Option<Matrix<'p>>,
 }
@@ -84,9 +85,6 @@ impl<'p> StokesSystem<'p> {
         })?;
         let rhs = Vector::mpi(petsc, hi - lo)?;
         let solution = rhs.duplicate()?;
-        let layout = SchurLayout::new(dofs);
-        let mass = Some(pressure_mass(petsc, mesh, dist, dofs, &layout, eta)?);
-        let diag_a = velocity_diagonal(petsc, &fluid, dofs)?;
         Ok(StokesSystem {
             fluid,
             fluid_nnz: (d, o),
@@ -96,9 +94,10 @@ impl<'p> StokesSystem<'p> {
             ksp: Ksp::new(petsc, PREFIX, &defaults())?,
             configured: false,
             schur: SchurParts {
-                layout,
-                mass,
-                diag_a,
+                layout: SchurLayout::new(dofs),
+                mass: None,
+                diag_a: Vec::new(),
+                eta,
                 current: None,
             },
         })
@@ -166,6 +165,7 @@ impl<'p> StokesSystem<'p> {
         petsc: &'p Petsc<'_>,
         dofs: &StokesDofs,
         mesh: &crate::mesh::Mesh,
+        dist: &crate::mesh::numbering::Distribution,
         points: &[RingPoint],
     ) -> Result<()> {
         let (lo, hi) = dofs.my_range();
@@ -194,7 +194,12 @@ impl<'p> StokesSystem<'p> {
         if self.ksp.pc_type()? == "fieldsplit" {
             let sp = &mut self.schur;
             sp.current = None;
-            let mass = sp.mass.as_ref().expect("assembled at set-up");
+            if sp.mass.is_none() {
+                // Built on first use: the direct default never needs them.
+                sp.mass = Some(pressure_mass(petsc, mesh, dist, dofs, &sp.layout, sp.eta)?);
+                sp.diag_a = velocity_diagonal(petsc, &self.fluid, dofs)?;
+            }
+            let mass = sp.mass.as_ref().expect("built above");
             let s = schur_preconditioner(petsc, mass, dofs, &sp.layout, mesh, points, &sp.diag_a)?;
             self.ksp.set_schur_preconditioner(&s)?;
             sp.current = Some(s);

@@ -5,6 +5,7 @@ use crate::fem::geometry::{for_each_point, map_point};
 use crate::fem::q2::{shape_q1, NODES};
 use crate::magnetics::permeability::Permeability;
 use crate::mesh::Mesh;
+use crate::stokes::diagnostics::velocity_gradient;
 
 /// Pressure at every node from the Q1 vertex values `pv` (indexed by node; non-vertex
 /// entries ignored), minus its mean over the fluid (points outside every particle).
@@ -42,14 +43,8 @@ pub fn nodal_shear_rate(mesh: &Mesh, u: &[f64]) -> Vec<f64> {
         for_each_point(&coords, 1, |q| area += q.wdet);
         for (k, &xi) in NODES.iter().enumerate() {
             let p = map_point(&coords, xi, 1.0);
-            let mut g = [[0.0; 2]; 2]; // g[i][j] = ∂u_i/∂x_j
-            for a in 0..9 {
-                for i in 0..2 {
-                    for j in 0..2 {
-                        g[i][j] += u[2 * cell[a] + i] * p.grad[a][j];
-                    }
-                }
-            }
+            let uc = cell.map(|n| [u[2 * n], u[2 * n + 1]]);
+            let g = velocity_gradient(&p, &uc);
             let d01 = 0.5 * (g[0][1] + g[1][0]);
             let dd = g[0][0] * g[0][0] + g[1][1] * g[1][1] + 2.0 * d01 * d01;
             sum[cell[k]] += area * (2.0 * dd).sqrt();

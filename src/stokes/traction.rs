@@ -9,7 +9,7 @@ use crate::fem::geometry::for_each_point;
 use crate::fem::q2::shape_q1;
 use crate::fem::NN;
 use crate::magnetics::field::all_sum;
-use crate::magnetics::force::cutoff;
+use crate::magnetics::force::{cutoff, rigid_test_gradients};
 use crate::magnetics::permeability::Permeability;
 use crate::mesh::{numbering::Distribution, Mesh};
 use crate::petsc::{Gather, Petsc, Result, Vector};
@@ -83,24 +83,11 @@ pub fn hydrodynamic_forces<'p, C: mpi::topology::Communicator>(
                     ];
                     let n1 = shape_q1(q.xi);
                     let p: f64 = (0..4).map(|k| n1[k] * p4[k]).sum();
-                    let r = |k: usize| [coords[k][0] - xc[0], coords[k][1] - xc[1]];
-                    for slot in 0..3 {
-                        // v = I_h(ψ w), w = e_x, e_y, e_z × r: nodal values ψ_k w(x_k), so that
-                        // v is in the velocity space and the residual identity is exact.
-                        let mut gv = [[0.0; 2]; 2]; // gv[a][b] = ∂v_a/∂x_b
-                        for k in 0..NN {
-                            let w = match slot {
-                                0 => [1.0, 0.0],
-                                1 => [0.0, 1.0],
-                                _ => [-r(k)[1], r(k)[0]],
-                            };
-                            for a in 0..2 {
-                                for b in 0..2 {
-                                    gv[a][b] += psi[k] * w[a] * q.grad[k][b];
-                                }
-                            }
-                        }
-                        let mut s = 0.0;
+                    for (slot, gv) in rigid_test_gradients(q, &coords, &psi, xc)
+                        .iter()
+                        .enumerate()
+                    {
+                        let mut s = 0.0; // (2η D - p I) : ∇v
                         for a in 0..2 {
                             for b in 0..2 {
                                 let sigma = 2.0 * eta * d[a][b] - if a == b { p } else { 0.0 };
