@@ -17,6 +17,10 @@ pub struct RingPoint {
     pub n: [f64; 9],
     /// Lever arm r = x_k - X_i [length].
     pub r: [f64; 2],
+    /// False when x_k lies within `shadow` of another particle (near contact): its constraint
+    /// would nearly repeat the neighbour's and make the system singular, so its multiplier is
+    /// set to zero instead (the row layout stays the same).
+    pub active: bool,
 }
 
 /// A collocation point fell outside the mesh (the particle left the domain).
@@ -47,6 +51,9 @@ pub fn rigid_ring_constraints(
     theta: &[f64],
     counts: &[usize],
 ) -> Result<Vec<RingPoint>, OutsideMesh> {
+    let bins = super::DiskBins::new(disks);
+    // A quarter element: closer than this, two rings constrain the same velocity twice.
+    let shadow = 0.25 * mesh.h;
     let mut points = Vec::with_capacity(counts.iter().sum());
     for (i, d) in disks.iter().enumerate() {
         for k in 0..counts[i] {
@@ -61,12 +68,17 @@ pub fn rigid_ring_constraints(
             })?;
             let coords = mesh.cells[cell].map(|n| mesh.nodes[n]);
             let n = map_point(&coords, xi, 1.0).n;
+            let mut active = true;
+            bins.for_each_near(x, shadow, |j| {
+                active &= j == i || disks[j].signed_distance(x) > shadow;
+            });
             points.push(RingPoint {
                 particle: i,
                 k,
                 cell,
                 n,
                 r,
+                active,
             });
         }
     }
@@ -96,6 +108,7 @@ pub fn boundary_node_constraints(mesh: &Mesh, nodes: &[usize], center: [f64; 2])
                 cell,
                 n,
                 r: [x[0] - center[0], x[1] - center[1]],
+                active: true,
             }
         })
         .collect()
@@ -132,5 +145,27 @@ mod tests {
             mu_r: 2.0,
         }];
         assert!(rigid_ring_constraints(&mesh, &loc, &far, &[0.0], &[8]).is_err());
+        assert!(pts.iter().all(|p| p.active));
+        // Two touching particles: the points near the contact are switched off on both.
+        let pair = [
+            Disk {
+                center: [-0.3, 0.0],
+                radius: 0.3,
+                mu_r: 2.0,
+            },
+            Disk {
+                center: [0.3, 0.0],
+                radius: 0.3,
+                mu_r: 2.0,
+            },
+        ];
+        let pts = rigid_ring_constraints(&mesh, &loc, &pair, &[0.0, 0.0], &[n, n]).unwrap();
+        let off: Vec<_> = pts.iter().filter(|p| !p.active).collect();
+        assert!((2..=8).contains(&off.len()), "{} points off", off.len());
+        assert!(
+            off.iter()
+                .all(|p| p.r[0].abs() > 0.25 && p.r[1].abs() < 0.1),
+            "only near the contact"
+        );
     }
 }

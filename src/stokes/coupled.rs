@@ -221,6 +221,13 @@ impl<'p> StokesSystem<'p> {
             let cell = mesh.cells[p.cell];
             let lam = dofs.multiplier(p.particle, p.k);
             let w = dofs.rigid(p.particle);
+            if !p.active {
+                // λ_k = 0: an identity row (its preallocated diagonal), no couplings.
+                if last {
+                    m.add_block(&lam, &lam, &[1.0, 0.0, 0.0, 1.0])?;
+                }
+                continue;
+            }
             for c in 0..2 {
                 let mut cols = Vec::with_capacity(11);
                 let mut vals = Vec::with_capacity(11);

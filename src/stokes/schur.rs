@@ -183,7 +183,7 @@ fn ring_entries(
     let ci = |g: i32| layout.index(dofs, g);
     // Node → points whose cell contains it (the pairs C diag(A)⁻¹ Cᵀ couples).
     let mut at_node: HashMap<usize, Vec<(usize, f64)>> = HashMap::new();
-    for (k, p) in points.iter().enumerate() {
+    for (k, p) in points.iter().enumerate().filter(|(_, p)| p.active) {
         for (a, &n) in mesh.cells[p.cell].iter().enumerate() {
             if !dofs.wall[n] && p.n[a] != 0.0 {
                 at_node.entry(n).or_default().push((k, p.n[a]));
@@ -208,6 +208,10 @@ fn ring_entries(
     for p in points {
         let lam = dofs.multiplier(p.particle, p.k).map(ci);
         let w = dofs.rigid(p.particle).map(ci);
+        if !p.active {
+            out.extend([(lam[0], lam[0], 1.0), (lam[1], lam[1], 1.0)]);
+            continue;
+        }
         for c in 0..2 {
             let lever = if c == 0 { p.r[1] } else { -p.r[0] };
             out.extend([(lam[c], w[c], -1.0), (w[c], lam[c], -1.0)]);
