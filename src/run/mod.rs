@@ -185,7 +185,9 @@ fn simulate(
     let dt = case.time.dt;
     for step in 0..=steps {
         let t = step as f64 * dt;
-        sim.magnetic_step(&mut phases, step, t, step > 0)?;
+        // Particles move only when there is flow; a static field is then solved once.
+        let moved = step > 0 && sim.flow.is_some();
+        sim.magnetic_step(&mut phases, step, t, moved)?;
         sim.flow_step(petsc, &mut phases, step, t)?;
         #[cfg(debug_assertions)]
         check_replicated(petsc, &sim.particles.disks);
@@ -201,7 +203,7 @@ fn simulate(
             phases.time("particles", || sim.advance(dt));
         }
     }
-    let mut info = summary(petsc, case, opts, &sim, &phases, steps, start)?;
+    let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
     info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;
@@ -224,7 +226,6 @@ fn check_replicated(petsc: &Petsc, disks: &[Disk]) {
 
 fn summary(
     petsc: &Petsc,
-    case: &Case,
     opts: &RunOptions,
     sim: &Simulation<'_>,
     phases: &Phases,
@@ -284,7 +285,6 @@ fn summary(
         });
     }
     info.wall_s = start.elapsed().as_secs_f64();
-    let _ = case;
     Ok(info)
 }
 
