@@ -78,6 +78,63 @@ fn l2_error(petsc: &Petsc, mesh: &Mesh, coef: &impl Coefficients, exact: Exact) 
     e2[0].sqrt()
 }
 
+struct Zero;
+impl Coefficients for Zero {
+    fn at(&self, _: &Point) -> (f64, f64) {
+        (0.0, 0.0)
+    }
+}
+
+/// Re-assembly must keep the pattern: first with κ = 0 (every off-diagonal entry an exact
+/// zero), then with κ = 1, as happens when a particle moves into cells whose couplings were
+/// zero before. The second assembly must succeed and solve the wire problem as accurately as a
+/// fresh system does.
+fn reassembly_keeps_the_pattern(petsc: &Petsc) {
+    let mesh = mesh::rectangle([-1.0, 1.0], [-1.0, 1.0], 16, 16);
+    let part = partition_cells(&mesh, petsc.size() as usize).unwrap();
+    let dist = Distribution::new(&mesh, part, petsc.rank(), petsc.size());
+    let defaults = KspDefaults {
+        ksp_type: "cg",
+        pc_type: "hypre",
+        rtol: 1e-12,
+        atol: 1e-50,
+        max_it: 1000,
+        factor_solver: None,
+    };
+    let mut sys =
+        ScalarSystem::new(petsc, &mesh, &dist, mesh.on_wall.clone(), "re_", &defaults).unwrap();
+    sys.assemble(&mesh, &dist, &Zero, wire_exact).unwrap();
+    sys.assemble(&mesh, &dist, &Laplace, wire_exact)
+        .expect("second assembly with new non-zero values");
+    sys.solve().unwrap();
+    let fresh = l2_error(petsc, &mesh, &Laplace, wire_exact);
+    let mut e2 = [0.0];
+    sys.local_values(|u| {
+        for_each_local_point(
+            &mesh,
+            &dist,
+            u,
+            |_| 2,
+            |p: &Point, v: &[f64; NN]| {
+                let uh: f64 = (0..NN).map(|a| p.n[a] * v[a]).sum();
+                e2[0] += p.wdet * (uh - wire_exact(p.x)).powi(2);
+            },
+        )
+    })
+    .unwrap();
+    all_sum(petsc.world(), &mut e2);
+    let err = e2[0].sqrt();
+    assert!(
+        (err - fresh).abs() <= 1e-6 * fresh,
+        "re-assembled {err:e} vs fresh {fresh:e}"
+    );
+    if petsc.rank() == 0 {
+        println!(
+            "re-assembly after all-zero values: L2 error {err:.3e} (fresh system {fresh:.3e})"
+        );
+    }
+}
+
 fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
     let mut ok = true;
     for w in errors.windows(2) {
@@ -122,6 +179,7 @@ fn main() {
         })
         .collect();
     check_rates("wire A = -C ln r, square", rank, &wire);
+    reassembly_keeps_the_pattern(&petsc);
     if rank == 0 {
         println!("poisson_convergence: all rates >= 2.8");
     }

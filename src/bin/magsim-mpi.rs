@@ -89,6 +89,8 @@ fn run_mpi(cli: Cli) -> i32 {
             0
         }
         Err(e) => {
+            // Rank-local errors were reported and aborted inside the run; the rest are
+            // collective: rank 0 reports, every rank unwinds.
             if petsc.rank() == 0 {
                 eprintln!("magsim-mpi: error: {e}");
             }

@@ -43,6 +43,8 @@ impl<'p> ScalarSystem<'p> {
         let (d_nnz, o_nnz) = dist.row_sparsity(mesh, &fixed);
         let matrix = Matrix::aij(petsc, dist.owned_len(), &d_nnz, &o_nnz)?;
         matrix.set_symmetric()?;
+        // Values change every step (μ_r moves with the particles); the pattern must not.
+        matrix.keep_zero_entries()?;
         let rhs = Vector::mpi(petsc, dist.owned_len())?;
         let solution = rhs.duplicate()?;
         let ghosts = Gather::new(petsc, &solution, &dist.local_petsc_indices())?;
@@ -90,7 +92,14 @@ impl<'p> ScalarSystem<'p> {
                 e.apply_dirichlet(&fixed, &gv);
             }
             let rows = &self.cell_rows[lc];
-            self.matrix.add_block(rows, rows, e.k.as_flattened())?;
+            // Eliminated rows and columns are skipped by PETSc through index -1; a fixed row
+            // gets only its diagonal, added on its own.
+            let free = std::array::from_fn::<i32, NN, _>(|a| if fixed[a] { -1 } else { rows[a] });
+            self.matrix.add_block(&free, &free, e.k.as_flattened())?;
+            for a in (0..NN).filter(|&a| fixed[a]) {
+                self.matrix
+                    .add_block(&rows[a..=a], &rows[a..=a], &[e.k[a][a]])?;
+            }
             self.rhs.add_values(rows, &e.f)?;
         }
         self.matrix.assemble()?;

@@ -89,6 +89,18 @@ impl<'p> Matrix<'p> {
         petsc_call!(MatAssemblyEnd(self.raw, f))
     }
 
+    /// Store (true) or drop (false, the default set by `aij`) exact zeros added off the
+    /// diagonal. A matrix re-assembled every step with changing values must store them: PETSc
+    /// compresses the pattern at the first assembly, so an entry that happened to be zero then
+    /// would be a "new non-zero" later.
+    pub fn keep_zero_entries(&self) -> Result<()> {
+        petsc_call!(MatSetOption(
+            self.raw,
+            sys::MatOption_MAT_IGNORE_ZERO_ENTRIES,
+            sys::PetscBool_PETSC_FALSE
+        ))
+    }
+
     /// Mark the matrix symmetric (lets CG/ICC/AMG use it).
     pub fn set_symmetric(&self) -> Result<()> {
         petsc_call!(MatSetOption(

@@ -45,6 +45,20 @@ impl RunError {
         }
     }
 
+    /// True if every rank reaches this error together (so a normal shutdown is safe).
+    pub fn is_collective(&self) -> bool {
+        matches!(
+            self,
+            RunError::Case(_)
+                | RunError::Input(_)
+                | RunError::Numerical { .. }
+                | RunError::ParticleLeft { .. }
+                | RunError::Partition(_)
+                | RunError::Petsc(PetscError::Options { .. })
+                | RunError::Output(OutputError::NotEmpty(_))
+        )
+    }
+
     /// Wrap a solver failure at `step`: divergence becomes a numerical failure (exit 3).
     pub fn at_step(e: PetscError, step: usize, time: f64) -> RunError {
         match e {

@@ -181,21 +181,65 @@ fn simulate(
     let mut sim = Simulation::new(petsc, case, built, dist, &mut phases)?;
     let steps = opts.steps.unwrap_or_else(|| step_count(case));
     let mut writer = Writer::new(petsc, &sim)?;
+    let looped = time_loop(
+        petsc,
+        case,
+        out_dir,
+        &mut sim,
+        &mut writer,
+        &mut phases,
+        steps,
+    );
+    if let Err(e) = &looped {
+        abort_if_local(petsc, e);
+    }
+    looped?;
+    let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
+    info.diagnostics = sim.diagnostics(petsc)?;
+    if petsc.rank() == 0 {
+        writer.finish(out_dir, &info, &opts.case_path)?;
+    }
+    Ok(info)
+}
+
+/// An error that may have happened on this rank only (I/O, a failed PETSc call) must not
+/// unwind: the PETSc objects' destructors are collective and would wait for the other ranks
+/// forever. Report it with the rank and end the whole job (exit code of the error).
+fn abort_if_local(petsc: &Petsc, e: &RunError) {
+    if petsc.size() > 1 && !e.is_collective() {
+        eprintln!("magsim-mpi: error on rank {}: {e}", petsc.rank());
+        // SAFETY: MPI is initialised; MPI_Abort ends every rank and does not return.
+        unsafe {
+            mpi::ffi::MPI_Abort(mpi::ffi::RSMPI_COMM_WORLD, e.exit_code());
+        }
+    }
+}
+
+/// Steps 0..=steps: magnetics, flow, output, motion.
+fn time_loop<'p>(
+    petsc: &'p Petsc<'_>,
+    case: &Case,
+    out_dir: &mut OutputDir,
+    sim: &mut Simulation<'p>,
+    writer: &mut Writer<'p>,
+    phases: &mut Phases,
+    steps: usize,
+) -> Result<(), RunError> {
     sim.record_gap();
     let dt = case.time.dt;
     for step in 0..=steps {
         let t = step as f64 * dt;
         // Particles move only when there is flow; a static field is then solved once.
         let moved = step > 0 && sim.flow.is_some();
-        sim.magnetic_step(&mut phases, step, t, moved)?;
-        sim.flow_step(petsc, &mut phases, step, t)?;
+        sim.magnetic_step(phases, step, t, moved)?;
+        sim.flow_step(petsc, phases, step, t)?;
         #[cfg(debug_assertions)]
         check_replicated(petsc, &sim.particles.disks);
         phases.time("output", || -> Result<(), RunError> {
-            writer.particle_rows(petsc.rank(), out_dir, &sim, step, t)?;
-            writer.contact_row(petsc.rank(), out_dir, &sim, step, t)?;
+            writer.particle_rows(petsc.rank(), out_dir, sim, step, t)?;
+            writer.contact_row(petsc.rank(), out_dir, sim, step, t)?;
             if step % case.output.every == 0 || step == steps {
-                writer.write_step(petsc, &sim, out_dir, step, t)?;
+                writer.write_step(petsc, sim, out_dir, step, t)?;
             }
             Ok(())
         })?;
@@ -203,12 +247,7 @@ fn simulate(
             phases.time("particles", || sim.advance(dt));
         }
     }
-    let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
-    info.diagnostics = sim.diagnostics(petsc)?;
-    if petsc.rank() == 0 {
-        writer.finish(out_dir, &info, &opts.case_path)?;
-    }
-    Ok(info)
+    Ok(())
 }
 
 /// Every rank must hold the same particle positions (debug builds check it every step).
