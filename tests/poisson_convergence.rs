@@ -60,11 +60,22 @@ fn l2_error(petsc: &Petsc, mesh: &Mesh, coef: &impl Coefficients, exact: Exact) 
         ScalarSystem::new(petsc, mesh, &dist, mesh.on_wall.clone(), "test_", &defaults).unwrap();
     sys.assemble(mesh, &dist, coef, exact).unwrap();
     sys.solve().unwrap();
+    solution_error(petsc, mesh, &dist, &sys, exact)
+}
+
+/// L2 error of a solved system against `exact` (2×2 sub-divided Gauss rule per cell).
+fn solution_error(
+    petsc: &Petsc,
+    mesh: &Mesh,
+    dist: &Distribution,
+    sys: &ScalarSystem,
+    exact: Exact,
+) -> f64 {
     let mut e2 = [0.0];
     sys.local_values(|u| {
         for_each_local_point(
             mesh,
-            &dist,
+            dist,
             u,
             |_| 2,
             |p: &Point, v: &[f64; NN]| {
@@ -108,22 +119,7 @@ fn reassembly_keeps_the_pattern(petsc: &Petsc) {
         .expect("second assembly with new non-zero values");
     sys.solve().unwrap();
     let fresh = l2_error(petsc, &mesh, &Laplace, wire_exact);
-    let mut e2 = [0.0];
-    sys.local_values(|u| {
-        for_each_local_point(
-            &mesh,
-            &dist,
-            u,
-            |_| 2,
-            |p: &Point, v: &[f64; NN]| {
-                let uh: f64 = (0..NN).map(|a| p.n[a] * v[a]).sum();
-                e2[0] += p.wdet * (uh - wire_exact(p.x)).powi(2);
-            },
-        )
-    })
-    .unwrap();
-    all_sum(petsc.world(), &mut e2);
-    let err = e2[0].sqrt();
+    let err = solution_error(petsc, &mesh, &dist, &sys, wire_exact);
     assert!(
         (err - fresh).abs() <= 1e-6 * fresh,
         "re-assembled {err:e} vs fresh {fresh:e}"
