@@ -44,20 +44,27 @@ const WIRE: WallPotential = WallPotential::Wire {
     images: None,
 };
 
+/// CG + BoomerAMG to 1e-12: tight enough that solver error is far below the Q2 error.
+const SOLVER: KspDefaults = KspDefaults {
+    ksp_type: "cg",
+    pc_type: "hypre",
+    rtol: 1e-12,
+    atol: 1e-50,
+    max_it: 1000,
+    factor_solver: None,
+};
+
+/// METIS partition of `mesh` over the world and this rank's share of it.
+fn distribute(petsc: &Petsc, mesh: &Mesh) -> Distribution {
+    let part = partition_cells(mesh, petsc.size() as usize).unwrap();
+    Distribution::new(mesh, part, petsc.rank(), petsc.size())
+}
+
 /// Solve on `mesh` and return the L2 error against `exact`.
 fn l2_error(petsc: &Petsc, mesh: &Mesh, coef: &impl Coefficients, exact: Exact) -> f64 {
-    let part = partition_cells(mesh, petsc.size() as usize).unwrap();
-    let dist = Distribution::new(mesh, part, petsc.rank(), petsc.size());
-    let defaults = KspDefaults {
-        ksp_type: "cg",
-        pc_type: "hypre",
-        rtol: 1e-12,
-        atol: 1e-50,
-        max_it: 1000,
-        factor_solver: None,
-    };
+    let dist = distribute(petsc, mesh);
     let mut sys =
-        ScalarSystem::new(petsc, mesh, &dist, mesh.on_wall.clone(), "test_", &defaults).unwrap();
+        ScalarSystem::new(petsc, mesh, &dist, mesh.on_wall.clone(), "test_", &SOLVER).unwrap();
     sys.assemble(mesh, &dist, coef, exact).unwrap();
     sys.solve().unwrap();
     solution_error(petsc, mesh, &dist, &sys, exact)
@@ -102,18 +109,9 @@ impl Coefficients for Zero {
 /// fresh system does.
 fn reassembly_keeps_the_pattern(petsc: &Petsc) {
     let mesh = mesh::rectangle([-1.0, 1.0], [-1.0, 1.0], 16, 16);
-    let part = partition_cells(&mesh, petsc.size() as usize).unwrap();
-    let dist = Distribution::new(&mesh, part, petsc.rank(), petsc.size());
-    let defaults = KspDefaults {
-        ksp_type: "cg",
-        pc_type: "hypre",
-        rtol: 1e-12,
-        atol: 1e-50,
-        max_it: 1000,
-        factor_solver: None,
-    };
+    let dist = distribute(petsc, &mesh);
     let mut sys =
-        ScalarSystem::new(petsc, &mesh, &dist, mesh.on_wall.clone(), "re_", &defaults).unwrap();
+        ScalarSystem::new(petsc, &mesh, &dist, mesh.on_wall.clone(), "re_", &SOLVER).unwrap();
     sys.assemble(&mesh, &dist, &Zero, wire_exact).unwrap();
     sys.assemble(&mesh, &dist, &Laplace, wire_exact)
         .expect("second assembly with new non-zero values");
