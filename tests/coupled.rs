@@ -299,3 +299,30 @@ fn particles_move_by_euler_then_adams_bashforth_and_ranks_agree() {
         }
     }
 }
+
+/// The rigid-ring Schur complement method (fixed fluid LU + CG on the multipliers) solves the
+/// same system as the monolithic one: same velocity, force and torque balance, on 2 ranks,
+/// for the prescribed-force disk and the wire benchmark.
+#[test]
+fn ring_schur_method_matches_the_monolithic_solve() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [("disk", disk_in_cavity(32)), ("wire", exact_benchmark(32))];
+    for (name, text) in cases {
+        let mut v = Vec::new();
+        for method in ["monolithic", "ring-schur"] {
+            let text = format!("{text}[solver]\nstokes_method = \"{method}\"\n");
+            let info = run(dir.path(), &format!("{name}-{method}"), &text, 2);
+            v.push(f64s(&info["particles"][0]["velocity"]));
+        }
+        let scale = v[0][0].hypot(v[0][1]);
+        for (c, (mono, ring)) in v[0].iter().zip(&v[1]).take(2).enumerate() {
+            let rel = (ring - mono).abs() / scale;
+            println!(
+                "{name}: U_{c} monolithic {mono:.12e}, ring-schur {ring:.12e}, difference {rel:.1e}"
+            );
+            assert!(rel < 1e-8, "{name}: velocity differs by {rel:e}");
+        }
+        let rel = (v[1][2] - v[0][2]).abs() / v[0][2].abs().max(scale);
+        assert!(rel < 1e-8, "{name}: rotation rate differs by {rel:e}");
+    }
+}

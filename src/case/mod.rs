@@ -303,9 +303,27 @@ pub struct Solver {
     /// Options for the magnetostatic solve, e.g. `"-ksp_type cg -pc_type hypre"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub magnetic: Option<String>,
-    /// Options for the coupled Stokes solve, e.g. `"-ksp_type fgmres -pc_type fieldsplit"`.
+    /// Options for the coupled Stokes solve, e.g. `"-ksp_type fgmres -pc_type fieldsplit"`
+    /// (monolithic) or `"-ring_ksp_rtol 1e-12 -fluid_pc_type fieldsplit"` (ring-schur).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stokes: Option<String>,
+    /// How the coupled Stokes system is solved. Default `"auto"`.
+    pub stokes_method: StokesMethod,
+}
+
+/// `solver.stokes_method`: the strategy for the coupled Stokes system of each step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StokesMethod {
+    /// `ring-schur` on regular meshes, `monolithic` on the boundary-fitted reference.
+    #[default]
+    Auto,
+    /// The fluid operator solved by one factorisation for the whole run, CG on the rigid-ring
+    /// multipliers each step (options `-stokes_fluid_*`, `-stokes_ring_*`; see
+    /// `stokes::ring_schur`).
+    RingSchur,
+    /// One matrix with every unknown, rebuilt each step (options `-stokes_*`; MUMPS LU).
+    Monolithic,
 }
 
 /// An error in a case file: which file, which dotted key, what is wrong and how to fix it.

@@ -80,6 +80,28 @@ impl<'u> Petsc<'u> {
         petsc_call!(PetscOptionsInsertString(std::ptr::null_mut(), c.as_ptr()))
     }
 
+    /// Set `name` (e.g. "-stokes_mat_mumps_icntl_7") to `value` unless the case file or the
+    /// command line already did: a default in code that the user can override.
+    pub fn default_option(&self, name: &str, value: &str) -> Result<()> {
+        let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
+        let v = CString::new(value).map_err(|_| super::PetscError::Nul("option value"))?;
+        let mut set = sys::PetscBool_PETSC_FALSE;
+        petsc_call!(PetscOptionsHasName(
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            n.as_ptr(),
+            &mut set
+        ))?;
+        if set == sys::PetscBool_PETSC_TRUE {
+            return Ok(());
+        }
+        petsc_call!(PetscOptionsSetValue(
+            std::ptr::null_mut(),
+            n.as_ptr(),
+            v.as_ptr()
+        ))
+    }
+
     /// PETSc's version string, e.g. "PETSc Release Version 3.18.5, ...".
     pub fn version(&self) -> String {
         let mut buf = vec![0 as std::os::raw::c_char; 256];

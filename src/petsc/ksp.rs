@@ -74,6 +74,45 @@ impl<'p> Ksp<'p> {
         Ok(ksp)
     }
 
+    pub(crate) fn raw(&self) -> sys::KSP {
+        self.raw
+    }
+
+    pub(crate) fn comm(&self) -> sys::MPI_Comm {
+        self.comm
+    }
+
+    pub(crate) fn pc_raw(&self) -> Result<sys::PC> {
+        self.pc()
+    }
+
+    /// The relative and absolute residual tolerances in effect (after the options).
+    pub fn tolerances(&self) -> Result<(f64, f64)> {
+        let (mut rtol, mut atol, mut dtol, mut max_it) = (0.0, 0.0, 0.0, 0);
+        petsc_call!(KSPGetTolerances(
+            self.raw,
+            &mut rtol,
+            &mut atol,
+            &mut dtol,
+            &mut max_it
+        ))?;
+        Ok((rtol, atol))
+    }
+
+    /// Converge on the unpreconditioned residual norm (before the options are read).
+    pub fn set_unpreconditioned_norm(&self) -> Result<()> {
+        petsc_call!(KSPSetNormType(
+            self.raw,
+            sys::KSPNormType_KSP_NORM_UNPRECONDITIONED
+        ))
+    }
+
+    /// Change only the absolute residual tolerance.
+    pub fn set_atol(&self, atol: f64) -> Result<()> {
+        // PETSC_DEFAULT (-2) keeps the other tolerances as they are.
+        petsc_call!(KSPSetTolerances(self.raw, -2.0, atol, -2.0, -2))
+    }
+
     fn pc(&self) -> Result<sys::PC> {
         let mut pc = std::ptr::null_mut();
         petsc_call!(KSPGetPC(self.raw, &mut pc))?;
@@ -96,6 +135,37 @@ impl<'p> Ksp<'p> {
     /// pc_type is rejected here and reported as bad input.
     pub fn configure(&self) -> Result<()> {
         petsc_call!(KSPSetFromOptions(self.raw)).map_err(|e| self.options_error(e))
+    }
+
+    /// Set the operator `a` and a different matrix `p` to build the preconditioner from.
+    pub fn set_operators(&self, a: &Matrix<'p>, p: &Matrix<'p>) -> Result<()> {
+        petsc_call!(KSPSetOperators(self.raw, a.raw, p.raw))
+    }
+
+    /// Keep the current preconditioner (e.g. a factorisation) even if its matrix changes.
+    pub fn set_reuse_preconditioner(&self, yes: bool) -> Result<()> {
+        let flag = match yes {
+            true => sys::PetscBool_PETSC_TRUE,
+            false => sys::PetscBool_PETSC_FALSE,
+        };
+        petsc_call!(KSPSetReusePreconditioner(self.raw, flag))
+    }
+
+    /// Precondition from the right, so the residual tested is the true one (before the
+    /// options are read).
+    pub fn set_right_preconditioning(&self) -> Result<()> {
+        petsc_call!(KSPSetPCSide(self.raw, sys::PCSide_PC_RIGHT))
+    }
+
+    /// The Krylov method's type name (e.g. "gmres", "preonly").
+    pub fn ksp_type(&self) -> Result<String> {
+        let mut t: *const std::os::raw::c_char = std::ptr::null();
+        petsc_call!(KSPGetType(self.raw, &mut t))?;
+        if t.is_null() {
+            return Ok(String::new());
+        }
+        // SAFETY: PETSc returns a NUL-terminated type name it owns.
+        Ok(unsafe { CStr::from_ptr(t) }.to_string_lossy().into_owned())
     }
 
     /// The preconditioner's type name (e.g. "lu", "fieldsplit").

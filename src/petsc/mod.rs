@@ -6,6 +6,7 @@ pub mod ksp;
 pub mod log;
 pub mod matrix;
 pub mod scatter;
+pub mod shell;
 pub mod sys;
 pub mod vector;
 

@@ -5,6 +5,7 @@
 use super::phases::Phases;
 use super::RunError;
 use crate::case::Case;
+use crate::case::StokesMethod;
 use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
@@ -19,6 +20,7 @@ use crate::petsc::{Petsc, SolveStats};
 use crate::stokes::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
 use crate::stokes::dofs::PressureSplit;
 use crate::stokes::load::{add_external_loads, add_magnetic_load};
+use crate::stokes::ring_schur::RingStep;
 use crate::stokes::{StokesDofs, StokesSystem};
 use mpi::traits::*;
 
@@ -115,7 +117,11 @@ impl<'p> Simulation<'p> {
             });
             let dofs = StokesDofs::new(&mesh, &dist, &counts, split);
             let system = phases.time("stokes_assembly", || {
-                StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity)
+                let ring_schur = match case.solver.stokes_method {
+                    StokesMethod::Auto | StokesMethod::Monolithic => false,
+                    StokesMethod::RingSchur => true,
+                };
+                StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity, ring_schur)
             })?;
             let ghosts = VelocityGhosts::new(petsc, &mesh, &dist, &dofs, &system.solution)?;
             Some(Flow {
@@ -247,7 +253,16 @@ impl<'p> Simulation<'p> {
             Ok(())
         })?;
         let stats = phases
-            .time("stokes_solve", || sys.solve())
+            .time("stokes_solve", || {
+                let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
+                let step = RingStep {
+                    dofs,
+                    cells: &mesh.cells,
+                    points: &ring,
+                    radii: &radii,
+                };
+                sys.solve(petsc, &step)
+            })
             .map_err(|e| RunError::at_step(e, step, t))?;
         self.last_stokes = Some(stats);
         p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;

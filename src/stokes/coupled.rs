@@ -15,6 +15,7 @@
 //! through -∫T:D(v), so F_ext = 0 and Σ_k λ_k = 0 in the paper's problems. The matrix is rebuilt each step by copying the fluid rows and adding the ring.
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
+use super::ring_schur::{RingSchur, RingStep};
 use super::schur::{pressure_mass, schur_preconditioner, SchurLayout};
 use crate::particles::rigid_ring::RingPoint;
 use crate::petsc::Gather;
@@ -23,17 +24,28 @@ use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
 /// Options prefix of the Stokes solver.
 pub const PREFIX: &str = "stokes_";
 
-/// Default: MUMPS LU on the whole system (the direct baseline).
+/// Default: GMRES preconditioned by a MUMPS LU of the system of an earlier step (a lagged
+/// factorisation, see [`StokesSystem::solve`]). `-stokes_ksp_type preonly` gives a fresh
+/// direct solve every step.
 pub fn defaults() -> KspDefaults {
     KspDefaults {
-        ksp_type: "preonly",
+        ksp_type: "gmres",
         pc_type: "lu",
-        rtol: 1e-10,
+        rtol: 1e-12,
         atol: 1e-50,
-        max_it: 10_000,
+        max_it: MAX_LAGGED_ITERATIONS,
         factor_solver: Some("mumps"),
     }
 }
+
+/// A lagged factorisation is refreshed after a step that needed more iterations than this.
+pub const REFRESH_ITERATIONS: i32 = 6;
+
+/// Iteration cap of a lagged solve; beyond it the step is refactorised and solved again.
+const MAX_LAGGED_ITERATIONS: i32 = 10;
+
+/// Longest wait (steps) between lagged tries after repeated failures.
+const MAX_LAG_BACKOFF: usize = 64;
 
 /// Matrix, vectors and solver of the coupled Stokes system.
 pub struct StokesSystem<'p> {
@@ -41,12 +53,26 @@ pub struct StokesSystem<'p> {
     /// Stored non-zeros of each owned fluid row of [A Bᵀ; B 0] (diagonal, off-diagonal).
     fluid_nnz: (Vec<i32>, Vec<i32>),
     matrix: Option<Matrix<'p>>,
+    /// The matrix whose factorisation preconditions the lagged solves (an earlier step's).
+    factored: Option<Matrix<'p>>,
+    /// The preconditioner is a factorisation that can be lagged (set at configuration).
+    lagged: bool,
+    /// Refactorise at the next solve.
+    refresh: bool,
+    /// Steps to wait before trying a lagged solve again, and the current wait (doubled after
+    /// each failed try: in fast scenes the ring moves a cell per step and lagging cannot win).
+    lag_wait: usize,
+    lag_backoff: usize,
+    /// Factorisations so far (for the run summary).
+    pub factorisations: usize,
     pub rhs: Vector<'p>,
     pub solution: Vector<'p>,
     ksp: Ksp<'p>,
     configured: bool,
     /// The iterative path's Schur-complement preconditioner (see `schur`).
     schur: SchurParts<'p>,
+    /// Set when the step is solved by the rigid-ring Schur complement (no coupled matrix).
+    ring_schur: Option<RingSchur<'p>>,
 }
 
 /// What the Schur preconditioner keeps between steps.
@@ -62,15 +88,26 @@ struct SchurParts<'p> {
 }
 
 impl<'p> StokesSystem<'p> {
-    /// Assemble the fixed blocks and create the solver.
+    /// Assemble the fixed blocks and create the solver: the rigid-ring Schur complement
+    /// method if `ring_schur`, else the monolithic system.
     pub fn new(
         petsc: &'p Petsc<'_>,
         mesh: &crate::mesh::Mesh,
         dist: &crate::mesh::numbering::Distribution,
         dofs: &StokesDofs,
         eta: f64,
+        ring_schur: bool,
     ) -> Result<Self> {
         let fluid = FluidBlocks::assemble(petsc, mesh, dist, dofs, eta)?;
+        // MUMPS with the AMF ordering: measured 0.76 s against 1.06 s (METIS, the default)
+        // per factorisation of the 17-particle chain system on 2 ranks.
+        for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX] {
+            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_7"), "2")?;
+        }
+        let ring_schur = match ring_schur {
+            true => Some(RingSchur::new(petsc, &fluid.operator, dofs)?),
+            false => None,
+        };
         let (lo, hi) = dofs.my_range();
         let (flo, fhi) = dofs.my_fluid_range();
         let mut d = vec![0i32; fhi - flo];
@@ -89,6 +126,12 @@ impl<'p> StokesSystem<'p> {
             fluid,
             fluid_nnz: (d, o),
             matrix: None,
+            factored: None,
+            lagged: false,
+            refresh: true,
+            lag_wait: 0,
+            lag_backoff: 1,
+            factorisations: 0,
             rhs,
             solution,
             ksp: Ksp::new(petsc, PREFIX, &defaults())?,
@@ -100,6 +143,7 @@ impl<'p> StokesSystem<'p> {
                 eta,
                 current: None,
             },
+            ring_schur,
         })
     }
 
@@ -168,9 +212,12 @@ impl<'p> StokesSystem<'p> {
         dist: &crate::mesh::numbering::Distribution,
         points: &[RingPoint],
     ) -> Result<()> {
+        if self.ring_schur.is_some() {
+            return Ok(()); // nothing to assemble: the ring is applied matrix-free
+        }
         let (lo, hi) = dofs.my_range();
         let (d, o) = self.sparsity(dofs, mesh, points);
-        self.matrix = None; // free last step's matrix first
+        self.matrix = None; // free last step's matrix first (unless it is the factorised one)
         let m = Matrix::aij(petsc, hi - lo, &d, &o)?;
         let mut copy = Ok(());
         self.fluid.operator.for_each_row(|row, cols, vals| {
@@ -184,7 +231,10 @@ impl<'p> StokesSystem<'p> {
         m.assemble()?;
         self.ksp.replace_operator(&m)?;
         if !self.configured {
+            self.ksp.set_right_preconditioning()?;
             self.ksp.configure()?;
+            let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky");
+            self.lagged = direct && self.ksp.ksp_type()? != "preonly";
             let fields = field_rows(dofs);
             let refs: Vec<(&str, &[i32])> = fields.iter().map(|(n, r)| (*n, &r[..])).collect();
             self.ksp.set_fields(&refs)?;
@@ -271,9 +321,68 @@ impl<'p> StokesSystem<'p> {
         Ok(())
     }
 
-    /// Solve; a failed factorisation or diverged iteration is an error carrying the reason.
-    pub fn solve(&mut self) -> Result<SolveStats> {
-        self.ksp.solve(&self.rhs, &mut self.solution)
+    /// Solve this step's system (after `assemble`); a failed factorisation or diverged
+    /// iteration is an error carrying the reason.
+    pub fn solve(&mut self, petsc: &'p Petsc<'_>, step: &RingStep) -> Result<SolveStats> {
+        match self.ring_schur.as_mut() {
+            Some(rs) => rs.solve(petsc, step, &self.rhs, &mut self.solution),
+            None if self.lagged => self.solve_lagged(),
+            None => {
+                self.factorisations += 1;
+                self.ksp.solve(&self.rhs, &mut self.solution)
+            }
+        }
+    }
+
+    /// The mesh never moves and the particles move little per step, so this step's matrix
+    /// differs from an earlier one only in the rigid-ring rows, by O(|U| dt / h). The earlier
+    /// matrix's LU is then an excellent preconditioner: GMRES, warm-started from the last
+    /// solution, converges in a few iterations, each one triangular solve instead of a new
+    /// factorisation. The LU is refreshed when a step needed more than
+    /// [`REFRESH_ITERATIONS`], and at once if the lagged solve fails to converge.
+    fn solve_lagged(&mut self) -> Result<SolveStats> {
+        match (&self.factored, &self.matrix) {
+            (Some(old), Some(current)) if self.lag_wait == 0 && !self.refresh => {
+                self.ksp.set_operators(current, old)?;
+                self.ksp.set_reuse_preconditioner(true)?;
+            }
+            _ => {
+                self.lag_wait = self.lag_wait.saturating_sub(1);
+                self.refactorise()?;
+            }
+        }
+        self.ksp.set_initial_guess_nonzero(true)?;
+        let stats = match self.ksp.solve(&self.rhs, &mut self.solution) {
+            Err(crate::petsc::PetscError::Diverged { .. }) if self.matrix.is_some() => {
+                self.lag_wait = self.lag_backoff;
+                self.lag_backoff = (2 * self.lag_backoff).min(MAX_LAG_BACKOFF);
+                self.refactorise()?;
+                self.ksp.solve(&self.rhs, &mut self.solution)?
+            }
+            other => other?,
+        };
+        if stats.iterations <= REFRESH_ITERATIONS && stats.iterations > 1 {
+            self.lag_backoff = 1;
+        }
+        self.refresh = stats.iterations > REFRESH_ITERATIONS;
+        Ok(stats)
+    }
+
+    /// Make this step's matrix the factorised one.
+    fn refactorise(&mut self) -> Result<()> {
+        if let Some(m) = self.matrix.take() {
+            self.factored = Some(m);
+        }
+        let f = self.factored.as_ref().expect("assembled before solve");
+        self.ksp.set_reuse_preconditioner(false)?;
+        self.ksp.set_operators(f, f)?;
+        self.factorisations += 1;
+        Ok(())
+    }
+
+    /// Work of the last ring-Schur step (None for the monolithic method).
+    pub fn ring_stats(&self) -> Option<super::ring_schur::RingStats> {
+        self.ring_schur.as_ref().map(|r| r.stats)
     }
 }
 

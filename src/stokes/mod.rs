@@ -6,6 +6,9 @@ pub mod dofs;
 pub mod fluid;
 pub mod load;
 pub mod post;
+pub mod ring_ops;
+pub mod ring_precond;
+pub mod ring_schur;
 pub mod schur;
 pub mod traction;
 
