@@ -17,5 +17,6 @@ pub mod mesh;
 pub mod output;
 pub mod particles;
 pub mod petsc;
+pub mod plot;
 pub mod run;
 pub mod stokes;

@@ -1,9 +1,10 @@
-//! `magsim-mpi CASE.toml [--output DIR] [--force] [-- PETSc options]`
+//! `magsim-mpi CASE.toml [--output DIR] [--force] [--steps N] [--dry-run] [-- PETSc options]`,
+//! `magsim-mpi check CASE.toml`, `magsim-mpi plot OUTDIR`.
 //!
 //! Start-up order: MPI → PETSc → run → PETSc finalised → MPI finalised (the lifetimes of
 //! `Universe` and `Petsc` enforce it). Exit codes: 0 success, 2 bad input, 3 numerical
 //! failure, 1 other errors.
-use clap::Parser;
+use clap::{Args, Parser, Subcommand};
 use magsim::petsc::Petsc;
 use magsim::run::{run, RunOptions};
 use std::path::PathBuf;
@@ -13,12 +14,51 @@ use std::path::PathBuf;
 #[command(
     version,
     about,
-    after_help = "Examples:\n  mpirun -n 2 magsim-mpi cases/cylinder-uniform.toml\n  \
-                  magsim-mpi cases/wire-field.toml --output out/w --force -- -magnetic_ksp_monitor"
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
+    after_help = "Examples:\n  \
+        mpirun -n 2 magsim-mpi cases/chain-ma0.002.toml\n  \
+        magsim-mpi check cases/chain-ma0.002.toml\n  \
+        mpirun -n 2 magsim-mpi cases/wire-single.toml --output out/w --force -- -stokes_ksp_monitor -log_view\n  \
+        magsim-mpi plot out/w\n\n\
+        Exit codes: 0 success, 2 bad input (case file, command line, PETSc options),\n\
+        3 numerical failure (divergence, NaN, blow-up; the last good state is kept), 1 other."
 )]
 struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Validate a case and print what it will compute (mesh, DOFs, particles, memory).
+    Check {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Ranks to estimate the memory for.
+        #[arg(long, default_value_t = 1)]
+        ranks: usize,
+    },
+    /// Draw a finished run's trajectories, particles and fields as PNG files.
+    Plot {
+        /// Output directory of a run.
+        outdir: PathBuf,
+        /// Where to write the pictures (default OUTDIR/plots).
+        #[arg(long)]
+        output: Option<PathBuf>,
+        /// Snapshot times (default: first and last output step).
+        #[arg(long, value_delimiter = ',')]
+        times: Option<Vec<f64>>,
+    },
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
     /// Case file (TOML).
-    case: PathBuf,
+    #[arg(required = true)]
+    case: Option<PathBuf>,
     /// Output directory (overrides `output.dir` of the case).
     #[arg(long)]
     output: Option<PathBuf>,
@@ -28,6 +68,13 @@ struct Cli {
     /// Stop after N time steps (overrides `time.t_end`).
     #[arg(long, value_name = "N")]
     steps: Option<usize>,
+    /// Set everything up (options, mesh, partition, unknowns), print the plan, solve nothing.
+    #[arg(long)]
+    dry_run: bool,
+    /// Continue the run in the output directory from its newest checkpoint
+    /// (`output.checkpoint_every`); rows after it are cut, none duplicated.
+    #[arg(long, conflicts_with = "force")]
+    restart: bool,
     /// PETSc options, after `--` (e.g. -magnetic_ksp_monitor -log_view).
     #[arg(last = true, allow_hyphen_values = true)]
     petsc: Vec<String>,
@@ -42,11 +89,52 @@ fn main() {
             std::process::exit(code);
         }
     };
-    let code = run_mpi(cli);
+    let code = match cli.command {
+        Some(Command::Check { case, ranks }) => check(&case, ranks),
+        Some(Command::Plot {
+            outdir,
+            output,
+            times,
+        }) => plot(&outdir, output, times),
+        None => run_mpi(cli.run),
+    };
     std::process::exit(code);
 }
 
-fn run_mpi(cli: Cli) -> i32 {
+/// `magsim-mpi check`: no MPI, no PETSc; exit code 2 on a bad case.
+fn check(case: &std::path::Path, ranks: usize) -> i32 {
+    match magsim::case::Case::from_file(case) {
+        Ok(c) => {
+            println!("{}: valid", case.display());
+            println!("{}", magsim::run::plan::Plan::of(&c, ranks.max(1), None));
+            0
+        }
+        Err(e) => {
+            eprintln!("magsim-mpi: error: {e}");
+            2
+        }
+    }
+}
+
+/// `magsim-mpi plot`: exit code 2 when the directory is not a readable run.
+fn plot(outdir: &std::path::Path, output: Option<PathBuf>, times: Option<Vec<f64>>) -> i32 {
+    let dir = output.unwrap_or_else(|| outdir.join("plots"));
+    let opts = magsim::plot::PlotOptions { times };
+    match magsim::plot::plot_run(outdir, &dir, &opts) {
+        Ok(files) => {
+            for f in files {
+                println!("{}", f.display());
+            }
+            0
+        }
+        Err(e) => {
+            eprintln!("magsim-mpi: error: {e}");
+            2
+        }
+    }
+}
+
+fn run_mpi(cli: RunArgs) -> i32 {
     let Some(universe) = mpi::initialize() else {
         eprintln!("magsim-mpi: MPI initialisation failed");
         return 1;
@@ -69,7 +157,9 @@ fn run_mpi(cli: Cli) -> i32 {
     };
     init_logging(petsc.rank());
     let opts = RunOptions {
-        case_path: cli.case,
+        case_path: cli.case.expect("required by clap"),
+        dry_run: cli.dry_run,
+        restart: cli.restart,
         output: cli.output,
         force: cli.force,
         petsc_args: cli.petsc,
@@ -77,14 +167,8 @@ fn run_mpi(cli: Cli) -> i32 {
     };
     let code = match run(&petsc, &opts) {
         Ok(info) => {
-            if petsc.rank() == 0 {
-                println!(
-                    "magsim-mpi: {} steps on {} ranks in {:.3} s ({} magnetic DOFs)",
-                    info.steps,
-                    info.ranks,
-                    info.wall_s,
-                    info.dofs.get("magnetic").copied().unwrap_or(0)
-                );
+            if petsc.rank() == 0 && !opts.dry_run {
+                println!("{}", info.report());
             }
             0
         }

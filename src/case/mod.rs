@@ -285,6 +285,8 @@ pub struct Output {
     pub dir: String,
     /// Write every `every`-th step, >= 1. Default 1.
     pub every: usize,
+    /// Write a restart checkpoint every `checkpoint_every` steps; 0 = never. Default 0.
+    pub checkpoint_every: usize,
 }
 
 impl Default for Output {
@@ -292,6 +294,7 @@ impl Default for Output {
         Output {
             dir: "out".to_string(),
             every: 1,
+            checkpoint_every: 0,
         }
     }
 }
@@ -315,7 +318,7 @@ pub struct Solver {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StokesMethod {
-    /// `ring-schur` on regular meshes, `monolithic` on the boundary-fitted reference.
+    /// The default strategy: currently `monolithic` (`ring-schur` is not faster yet).
     #[default]
     Auto,
     /// The fluid operator solved by one factorisation for the whole run, CG on the rigid-ring
@@ -530,7 +533,8 @@ magnetic = "-ksp_type cg -pc_type hypre"
             c.output,
             Output {
                 dir: "out/chain".into(),
-                every: 10
+                every: 10,
+                checkpoint_every: 0
             }
         );
         assert_eq!(
@@ -556,7 +560,8 @@ magnetic = "-ksp_type cg -pc_type hypre"
             c.output,
             Output {
                 dir: "out".into(),
-                every: 1
+                every: 1,
+                checkpoint_every: 0
             }
         );
         assert_eq!(c.solver.magnetic, None);

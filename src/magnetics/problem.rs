@@ -98,6 +98,11 @@ impl<'p> Magnetostatics<'p> {
         self.system.solve()
     }
 
+    /// The potential, to restore it from a checkpoint (the next solve's initial guess).
+    pub fn potential_mut(&mut self) -> &mut Vector<'p> {
+        self.system.solution_mut()
+    }
+
     /// The distributed A (PETSc order).
     pub fn potential(&self) -> &Vector<'p> {
         self.system.solution()

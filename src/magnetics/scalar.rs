@@ -118,6 +118,11 @@ impl<'p> ScalarSystem<'p> {
         self.ghosts.local.read(f)
     }
 
+    /// The distributed solution vector (PETSc order), writable.
+    pub fn solution_mut(&mut self) -> &mut Vector<'p> {
+        &mut self.solution
+    }
+
     /// The distributed solution vector (PETSc order).
     pub fn solution(&self) -> &Vector<'p> {
         &self.solution

@@ -6,6 +6,9 @@ use std::path::Path;
 /// Errors writing HDF5 output.
 pub type H5Result<T> = std::result::Result<T, hdf5::Error>;
 
+/// A step found in an existing file: (step, time, (field name, components) per dataset).
+pub type StoredStep = (usize, f64, Vec<(String, usize)>);
+
 /// An open `fields.h5` on rank 0.
 pub struct FieldFile {
     file: hdf5::File,
@@ -46,6 +49,40 @@ impl FieldFile {
         file.create_group("steps")?;
         file.flush()?;
         Ok(FieldFile { file })
+    }
+
+    /// Open an existing file to continue it (restart).
+    pub fn open(path: &Path) -> H5Result<FieldFile> {
+        Ok(FieldFile {
+            file: hdf5::File::open_rw(path)?,
+        })
+    }
+
+    /// The steps stored, ascending: (step, time, (field name, components) per dataset).
+    pub fn stored_steps(&self) -> H5Result<Vec<StoredStep>> {
+        let steps = self.file.group("steps")?;
+        let mut out = Vec::new();
+        for name in steps.member_names()? {
+            let Ok(step) = name.parse::<usize>() else {
+                continue;
+            };
+            let g = steps.group(&name)?;
+            let time: f64 = g.attr("time")?.read_scalar()?;
+            let mut fields = Vec::new();
+            for f in g.member_names()? {
+                let shape = g.dataset(&f)?.shape();
+                fields.push((f, shape.get(1).copied().unwrap_or(1)));
+            }
+            out.push((step, time, fields));
+        }
+        out.sort_by_key(|s| s.0);
+        Ok(out)
+    }
+
+    /// Delete `/steps/<step>`.
+    pub fn remove_step(&self, step: usize) -> H5Result<()> {
+        self.file.group("steps")?.unlink(&step.to_string())?;
+        self.file.flush()
     }
 
     /// Replace the 2-D table `/name` (rows × columns) and flush.

@@ -1,5 +1,6 @@
 //! Output: `fields.h5` + `fields.xdmf` (HDF5/XDMF time series), `run.json` (run summary), a
 //! copy of the case. Only rank 0 touches the file system; fields are gathered to it first.
+pub mod checkpoint;
 pub mod hdf5;
 pub mod runinfo;
 pub mod xdmf;
@@ -8,6 +9,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub use self::hdf5::{FieldFile, NodalField};
+pub use checkpoint::Checkpoint;
 pub use runinfo::RunInfo;
 pub use xdmf::StepEntry;
 
@@ -27,6 +29,9 @@ pub enum OutputError {
         path: PathBuf,
         source: ::hdf5::Error,
     },
+    /// A file needed to restart is missing or unreadable.
+    #[error("cannot restart from {path}: {message}")]
+    Corrupt { path: PathBuf, message: String },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -70,6 +75,22 @@ impl OutputDir {
     /// `path/name`.
     pub fn file(&self, name: &str) -> PathBuf {
         self.path.join(name)
+    }
+
+    /// An existing output directory to continue (restart); it must exist.
+    pub fn existing(path: &Path) -> Result<OutputDir, OutputError> {
+        if !path.is_dir() {
+            return Err(OutputError::Corrupt {
+                path: path.to_path_buf(),
+                message:
+                    "no such output directory (--restart continues an earlier run's --output DIR)"
+                        .into(),
+            });
+        }
+        Ok(OutputDir {
+            path: path.to_path_buf(),
+            created: false,
+        })
     }
 
     /// Remove the directory if this run created it (failure before the first step).
@@ -116,6 +137,40 @@ impl TimeSeries {
             cells: cells.len(),
             steps: Vec::new(),
         })
+    }
+
+    /// Continue the series in `dir` after a restart: steps after `last` are deleted, the
+    /// XDMF index is rewritten for the rest.
+    pub fn reopen(
+        dir: &Path,
+        last: usize,
+        nodes: usize,
+        cells: usize,
+    ) -> Result<TimeSeries, OutputError> {
+        let path = dir.join("fields.h5");
+        let h5err = |source| OutputError::Hdf5 {
+            path: path.clone(),
+            source,
+        };
+        let h5 = FieldFile::open(&path).map_err(h5err)?;
+        let mut steps = Vec::new();
+        for (step, time, fields) in h5.stored_steps().map_err(h5err)? {
+            if step > last {
+                h5.remove_step(step).map_err(h5err)?;
+            } else {
+                steps.push(StepEntry { step, time, fields });
+            }
+        }
+        let series = TimeSeries {
+            h5,
+            dir: dir.to_path_buf(),
+            nodes,
+            cells,
+            steps,
+        };
+        let doc = xdmf::document("fields.h5", nodes, cells, &series.steps);
+        write_atomic(&dir.join("fields.xdmf"), doc.as_bytes())?;
+        Ok(series)
     }
 
     /// Replace `/particles` (rows × 12, columns of `particles.csv`) and flush.

@@ -2,10 +2,59 @@
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+impl RunInfo {
+    /// The end-of-run summary printed on rank 0: size, wall time, time per phase, contact.
+    pub fn report(&self) -> String {
+        let mut s = format!(
+            "magsim-mpi: {} steps on {} ranks in {:.3} s ({} magnetic DOFs)",
+            self.steps,
+            self.ranks,
+            self.wall_s,
+            self.dofs.get("magnetic").copied().unwrap_or(0)
+        );
+        if let Some(n) = self.dofs.get("stokes") {
+            let m = self.dofs.get("multipliers").copied().unwrap_or(0);
+            s += &format!(
+                "\n  Stokes DOFs {n} + {m} multipliers, {} factorisations",
+                self.factorisations
+            );
+        }
+        let total: f64 = self.phases.values().sum();
+        let mut phases: Vec<(&String, &f64)> = self.phases.iter().collect();
+        phases.sort_by(|a, b| b.1.total_cmp(a.1));
+        let list: Vec<String> = phases
+            .iter()
+            .filter(|(_, &t)| t > 0.0)
+            .map(|(n, &t)| format!("{n} {t:.2} s ({:.0} %)", 100.0 * t / total.max(1e-300)))
+            .collect();
+        s += &format!("\n  phases: {}", list.join(", "));
+        if self.steps > 0 {
+            s += &format!("; {:.3} s per step", self.wall_s / self.steps as f64);
+        }
+        if let Some(c) = &self.contact {
+            s += &format!(
+                "\n  minimum gap {:.3e}, {} overlap projections, {} chain(s) at the end",
+                c.min_gap, c.projections, c.chains
+            );
+        }
+        if !self.output.is_empty() {
+            s += &format!(
+                "\n  output: {}/ (fields.h5, fields.xdmf, particles.csv, run.json)",
+                self.output
+            );
+        }
+        s
+    }
+}
+
 /// Summary of a run, written by rank 0 at the end.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct RunInfo {
     pub case: String,
+    /// The output directory ("" for a dry run).
+    pub output: String,
+    /// Stokes factorisations over the run (the lagged LU refreshes, see `stokes::coupled`).
+    pub factorisations: usize,
     pub ranks: i32,
     pub steps: usize,
     pub wall_s: f64,

@@ -10,7 +10,7 @@ use super::{Disk, DiskBins};
 use crate::case::Domain;
 
 /// Range ρ [length] and strength F0 [force per unit length] of the repulsion.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactModel {
     pub range: f64,
     pub strength: f64,

@@ -38,7 +38,7 @@ impl RunError {
     pub fn exit_code(&self) -> i32 {
         match self {
             RunError::Case(_) | RunError::Input(_) => 2,
-            RunError::Output(OutputError::NotEmpty(_)) => 2,
+            RunError::Output(OutputError::NotEmpty(_) | OutputError::Corrupt { .. }) => 2,
             RunError::Petsc(PetscError::Options { .. }) => 2,
             RunError::Numerical { .. } | RunError::ParticleLeft { .. } => 3,
             _ => 1,
@@ -55,7 +55,7 @@ impl RunError {
                 | RunError::ParticleLeft { .. }
                 | RunError::Partition(_)
                 | RunError::Petsc(PetscError::Options { .. })
-                | RunError::Output(OutputError::NotEmpty(_))
+                | RunError::Output(OutputError::NotEmpty(_) | OutputError::Corrupt { .. })
         )
     }
 

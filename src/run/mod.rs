@@ -2,12 +2,15 @@
 //! The phases mirror the paper's time step (§3); each is timed and is a PETSc log stage.
 pub mod error;
 pub mod phases;
+pub mod plan;
+mod progress;
+mod restart;
 pub mod simulation;
 mod writer;
 
 use crate::case::{Case, Domain, MeshKind};
 use crate::mesh::{self, numbering::Distribution, partition::partition_cells, Mesh};
-use crate::output::{OutputDir, RunInfo};
+use crate::output::{Checkpoint, OutputDir, RunInfo};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{prefix_options, Petsc};
 pub use error::RunError;
@@ -31,6 +34,10 @@ pub struct RunOptions {
     pub petsc_args: Vec<String>,
     /// Stop after this many steps (overrides `time.t_end`).
     pub steps: Option<usize>,
+    /// Set up, print the plan, solve and write nothing.
+    pub dry_run: bool,
+    /// Continue from the newest checkpoint in the output directory.
+    pub restart: bool,
 }
 
 /// The mesh a case asks for and, for the boundary-fitted reference, the nodes on the
@@ -153,12 +160,27 @@ pub fn run(petsc: &Petsc, opts: &RunOptions) -> Result<RunInfo, RunError> {
     let start = Instant::now();
     let case = Case::from_file(&opts.case_path)?;
     insert_options(petsc, &case, &opts.petsc_args)?;
+    if opts.dry_run {
+        return dry_run(petsc, &case, opts, start);
+    }
     let out_path = opts
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(&case.output.dir));
-    let mut out_dir = OutputDir::check(&out_path, opts.force)?;
-    let result = simulate(petsc, &case, opts, &mut out_dir, start);
+    let (mut out_dir, resume) = match opts.restart {
+        false => (OutputDir::check(&out_path, opts.force)?, None),
+        true => {
+            let dir = OutputDir::existing(&out_path)?;
+            let cp = Checkpoint::newest(&out_path)?.ok_or_else(|| {
+                RunError::Input(format!(
+                    "--restart: no checkpoint in {}/checkpoints; the earlier run needs `output.checkpoint_every` > 0 in the case file",
+                    out_path.display()
+                ))
+            })?;
+            (dir, Some(cp))
+        }
+    };
+    let result = simulate(petsc, &case, opts, &mut out_dir, resume.as_ref(), start);
     if let Err(e) = &result {
         if petsc.rank() == 0 && !matches!(e, RunError::Numerical { .. }) {
             out_dir.abandon();
@@ -172,6 +194,7 @@ fn simulate(
     case: &Case,
     opts: &RunOptions,
     out_dir: &mut OutputDir,
+    resume: Option<&Checkpoint>,
     start: Instant,
 ) -> Result<RunInfo, RunError> {
     let mut phases = Phases::register()?;
@@ -181,6 +204,19 @@ fn simulate(
     let mut sim = Simulation::new(petsc, case, built, dist, &mut phases)?;
     let steps = opts.steps.unwrap_or_else(|| step_count(case));
     let mut writer = Writer::new(petsc, &sim)?;
+    let mut first = 0;
+    if let Some(cp) = resume {
+        restart::restore(&mut sim, cp)?;
+        if petsc.rank() == 0 {
+            writer.resume(out_dir, &sim, cp.step)?;
+            tracing::info!(
+                step = cp.step,
+                "restarting after the checkpoint of step {}",
+                cp.step
+            );
+        }
+        first = cp.step + 1;
+    }
     let looped = time_loop(
         petsc,
         case,
@@ -188,18 +224,49 @@ fn simulate(
         &mut sim,
         &mut writer,
         &mut phases,
-        steps,
+        first..=steps,
     );
     if let Err(e) = &looped {
         abort_if_local(petsc, e);
     }
     looped?;
     let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
+    info.output = out_dir.path.display().to_string();
+    info.factorisations = sim.flow.as_ref().map_or(0, |f| f.system.factorisations);
     info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;
     }
     Ok(info)
+}
+
+/// `--dry-run`: the options are in, the mesh is built and partitioned; print the plan with
+/// the cells per rank, write nothing.
+fn dry_run(
+    petsc: &Petsc,
+    case: &Case,
+    opts: &RunOptions,
+    start: Instant,
+) -> Result<RunInfo, RunError> {
+    let built = build_mesh(case);
+    let part = partition(petsc, &built.mesh)?;
+    if petsc.rank() == 0 {
+        let mut per_rank = vec![0usize; petsc.size() as usize];
+        part.iter().for_each(|&r| per_rank[r as usize] += 1);
+        let plan = plan::Plan::of(case, petsc.size() as usize, opts.steps);
+        println!(
+            "{}: dry run, nothing solved or written",
+            opts.case_path.display()
+        );
+        println!("{plan}");
+        println!("partition:   cells per rank {per_rank:?}");
+    }
+    Ok(RunInfo {
+        case: opts.case_path.display().to_string(),
+        ranks: petsc.size(),
+        wall_s: start.elapsed().as_secs_f64(),
+        ..RunInfo::default()
+    })
 }
 
 /// An error that may have happened on this rank only (I/O, a failed PETSc call) must not
@@ -215,7 +282,8 @@ fn abort_if_local(petsc: &Petsc, e: &RunError) {
     }
 }
 
-/// Steps 0..=steps: magnetics, flow, output, motion.
+/// The steps of `range` (0..=steps, or from a checkpoint on): magnetics, flow, output,
+/// motion, checkpoint.
 fn time_loop<'p>(
     petsc: &'p Petsc<'_>,
     case: &Case,
@@ -223,11 +291,14 @@ fn time_loop<'p>(
     sim: &mut Simulation<'p>,
     writer: &mut Writer<'p>,
     phases: &mut Phases,
-    steps: usize,
+    range: std::ops::RangeInclusive<usize>,
 ) -> Result<(), RunError> {
     sim.record_gap();
     let dt = case.time.dt;
-    for step in 0..=steps {
+    let steps = *range.end();
+    let progress = progress::Progress::new(petsc.rank(), steps);
+    let every = case.output.checkpoint_every;
+    for step in range {
         let t = step as f64 * dt;
         // Particles move only when there is flow; a static field is then solved once.
         let moved = step > 0 && sim.flow.is_some();
@@ -245,8 +316,15 @@ fn time_loop<'p>(
         })?;
         if step < steps {
             phases.time("particles", || sim.advance(dt));
+            if every > 0 && (step + 1) % every == 0 {
+                phases.time("output", || {
+                    restart::write_checkpoint(petsc, sim, writer, out_dir, step)
+                })?;
+            }
         }
+        progress.step(step, t);
     }
+    progress.finish();
     Ok(())
 }
 

@@ -159,6 +159,11 @@ impl<'p> Writer<'p> {
         w.flush().map_err(|e| io(&path, e))
     }
 
+    /// The nodal potential in natural order on rank 0 (collective; empty elsewhere).
+    pub fn gather_potential(&mut self, sim: &Simulation<'p>) -> Result<Vec<f64>, RunError> {
+        Ok(self.a.gather(sim.magnetics.potential())?)
+    }
+
     /// Write the fields of step `step` at time `t` (collective; rank 0 writes).
     pub fn write_step(
         &mut self,
@@ -239,6 +244,52 @@ impl<'p> Writer<'p> {
         Ok(())
     }
 
+    /// Continue the output of an earlier run after its step `last` (rank 0; restart): rows of
+    /// later steps are cut from `particles.csv` and `contacts.csv` (so none is duplicated or
+    /// lost), later HDF5 steps deleted, and the files reopened for appending.
+    pub fn resume(
+        &mut self,
+        out_dir: &OutputDir,
+        sim: &Simulation,
+        last: usize,
+    ) -> Result<(), RunError> {
+        let keep = |line: &str| {
+            line.split(',')
+                .next()
+                .and_then(|s| s.parse::<usize>().ok())
+                .is_some_and(|s| s <= last)
+        };
+        for (name, slot) in [
+            ("particles.csv", &mut self.csv),
+            ("contacts.csv", &mut self.contacts),
+        ] {
+            let path = out_dir.file(name);
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            let mut lines = text.lines();
+            let mut kept = format!("{}\n", lines.next().unwrap_or_default());
+            for l in lines.filter(|l| keep(l)) {
+                kept += l;
+                kept += "\n";
+            }
+            write_atomic(&path, kept.as_bytes())?;
+            let f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&path)
+                .map_err(|e| io(&path, e))?;
+            *slot = Some(std::io::BufWriter::new(f));
+            if name == "particles.csv" {
+                self.rows = parse_rows(&kept);
+            }
+        }
+        if out_dir.file("fields.h5").exists() {
+            let (n, c) = (sim.mesh.num_nodes(), sim.mesh.num_cells());
+            self.series = Some(TimeSeries::reopen(&out_dir.path, last, n, c)?);
+        }
+        Ok(())
+    }
+
     /// Write `run.json`, the final `/particles` table and a copy of the case (rank 0).
     pub fn finish(
         &mut self,
@@ -257,6 +308,17 @@ impl<'p> Writer<'p> {
         }
         Ok(())
     }
+}
+
+/// The rows of a `particles.csv` text (header skipped).
+fn parse_rows(text: &str) -> Vec<[f64; 12]> {
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let v: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
+            <[f64; 12]>::try_from(v).ok()
+        })
+        .collect()
 }
 
 fn io(path: &Path, source: std::io::Error) -> RunError {

@@ -368,6 +368,17 @@ impl<'p> StokesSystem<'p> {
         Ok(stats)
     }
 
+    /// Forget the lag history: the next solve refactorises, as it does after a restart, so a
+    /// run continued from a checkpoint repeats the uninterrupted one (called at checkpoints).
+    pub fn restart_point(&mut self) -> Result<()> {
+        // A restarted run has no initial guess either.
+        self.solution.set_all(0.0)?;
+        self.refresh = true;
+        self.lag_wait = 0;
+        self.lag_backoff = 1;
+        Ok(())
+    }
+
     /// Make this step's matrix the factorised one.
     fn refactorise(&mut self) -> Result<()> {
         if let Some(m) = self.matrix.take() {

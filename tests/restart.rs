@@ -1,0 +1,254 @@
+//! Checkpoint / restart (issue: reliability): a real `mpirun -n 2` run is killed with SIGKILL
+//! mid-way; its HDF5 file is still readable; `--restart` continues from the newest checkpoint
+//! and the final `particles.csv` equals the uninterrupted run's (same rows, values to 1e-12
+//! relative), also when the restart uses another rank count (to round-off).
+mod common;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+const STEPS: usize = 80;
+
+/// Two particles drawn toward a wire: slow, smooth motion, AB2 history and contact state.
+fn case() -> String {
+    format!(
+        r#"
+[domain]
+kind = "rectangle"
+x = [-10.0, 10.0]
+y = [-10.0, 10.0]
+[mesh]
+nx = 32
+ny = 32
+[field]
+kind = "wire"
+position = [20.0, 0.0]
+current = 94.24777960769379
+[[particles]]
+center = [0.0, 0.0]
+radius = 2.0
+mu_r = 2.0
+[[particles]]
+center = [-5.0, 3.0]
+radius = 1.5
+mu_r = 3.0
+[time]
+dt = 1.0
+t_end = {STEPS}.0
+[output]
+every = 5
+checkpoint_every = 10
+"#
+    )
+}
+
+/// (step, id) and the 10 value columns of every row of `particles.csv`.
+fn rows(out: &Path) -> Vec<(String, Vec<f64>)> {
+    let text = std::fs::read_to_string(out.join("particles.csv")).expect("particles.csv");
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let key = format!("{},{}", f[0], f[2]);
+            (key, f[3..].iter().map(|x| x.parse().unwrap()).collect())
+        })
+        .collect()
+}
+
+/// Largest difference relative to each column's largest magnitude; panics if the rows differ.
+fn max_difference(a: &[(String, Vec<f64>)], b: &[(String, Vec<f64>)]) -> f64 {
+    assert_eq!(
+        a.len(),
+        b.len(),
+        "row counts differ: no row duplicated or lost"
+    );
+    let keys = |r: &[(String, Vec<f64>)]| r.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(keys(a), keys(b), "(step, id) sequence differs");
+    let mut worst = 0.0f64;
+    for c in 0..a[0].1.len() {
+        let scale = a.iter().map(|r| r.1[c].abs()).fold(1e-300, f64::max);
+        for (ra, rb) in a.iter().zip(b) {
+            worst = worst.max((ra.1[c] - rb.1[c]).abs() / scale);
+        }
+    }
+    worst
+}
+
+fn last_step(out: &Path) -> Option<usize> {
+    let text = std::fs::read_to_string(out.join("particles.csv")).ok()?;
+    text.lines().last()?.split(',').next()?.parse().ok()
+}
+
+/// Start the run in its own session (`setsid`: mpirun puts its ranks in process groups of
+/// their own), SIGKILL every process of the session once step `at` is written.
+fn run_and_kill(ranks: usize, case: &Path, out: &Path, at: usize) -> usize {
+    let inner = common::magsim(ranks);
+    let mut cmd = std::process::Command::new("setsid");
+    cmd.arg(inner.get_program()).args(inner.get_args());
+    for (k, v) in inner.get_envs() {
+        if let Some(v) = v {
+            cmd.env(k, v);
+        }
+    }
+    cmd.arg(case).arg("--output").arg(out);
+    cmd.stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    let mut child = cmd.spawn().expect("spawn setsid mpirun");
+    let start = Instant::now();
+    while last_step(out).is_none_or(|s| s < at) {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "run too slow to kill"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "run ended before the kill"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let session = child.id().to_string();
+    let pkill = |signal: &str| {
+        std::process::Command::new("pkill")
+            .args([signal, "-s", &session])
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    assert!(pkill("-KILL"), "nothing to kill");
+    let _ = child.wait();
+    // pkill -0 succeeds while any process of the session (a rank holding a file lock) lives.
+    while pkill("-0") {
+        assert!(
+            start.elapsed() < Duration::from_secs(150),
+            "ranks survive SIGKILL"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    last_step(out).expect("rows written before the kill")
+}
+
+fn restart(ranks: usize, case: &Path, out: &Path) -> std::process::Output {
+    common::magsim(ranks)
+        .arg(case)
+        .arg("--output")
+        .arg(out)
+        .arg("--restart")
+        .output()
+        .expect("spawn")
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to.join("checkpoints")).unwrap();
+    for sub in ["", "checkpoints"] {
+        for e in std::fs::read_dir(from.join(sub)).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_file() {
+                std::fs::copy(e.path(), to.join(sub).join(e.file_name())).unwrap();
+            }
+        }
+    }
+}
+
+/// Kill a run on `ranks` ranks after step 45, check its HDF5 file, restart it on `ranks` and
+/// (from a copy) on `other` ranks; return the differences to the uninterrupted run `full`.
+fn kill_and_restart(
+    dir: &Path,
+    case: &Path,
+    full: &Path,
+    ranks: usize,
+    other: usize,
+) -> (f64, f64) {
+    let killed = dir.join(format!("killed-{ranks}"));
+    let at = run_and_kill(ranks, case, &killed, 45);
+    println!("{ranks} rank(s): killed after step {at} of {STEPS}");
+    assert!(at < STEPS, "the kill must come mid-way");
+    // Every step written before the kill is readable.
+    let h5 = hdf5::File::open(killed.join("fields.h5")).expect("fields.h5 readable after SIGKILL");
+    let stored = h5.group("steps").unwrap().member_names().unwrap();
+    assert!(
+        stored.len() >= 8,
+        "steps readable after the kill: {stored:?}"
+    );
+    let a: Vec<f64> = h5.dataset("steps/40/A").unwrap().read_raw().unwrap();
+    assert!(a.iter().all(|v| v.is_finite()) && !a.is_empty());
+    drop(h5);
+    let copy = dir.join(format!("killed-{ranks}-on-{other}"));
+    copy_dir(&killed, &copy);
+    let mut diffs = [0.0; 2];
+    for (k, (out, n)) in [(&killed, ranks), (&copy, other)].into_iter().enumerate() {
+        let o = restart(n, case, out);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        diffs[k] = max_difference(&rows(full), &rows(out));
+        println!(
+            "killed on {ranks}, restarted on {n} rank(s): max relative difference {:.2e}",
+            diffs[k]
+        );
+    }
+    let steps_h5 = |p: &Path| {
+        let f = hdf5::File::open(p.join("fields.h5")).unwrap();
+        let mut s = f.group("steps").unwrap().member_names().unwrap();
+        s.sort();
+        s
+    };
+    assert_eq!(
+        steps_h5(full),
+        steps_h5(&killed),
+        "HDF5 steps after restart"
+    );
+    (diffs[0], diffs[1])
+}
+
+/// On one rank every solve is deterministic, so the restarted run repeats the uninterrupted
+/// one to the last bit. On two ranks MUMPS's parallel factorisation is not bitwise
+/// reproducible (two identical runs differ by ~1e-16 at step 0), and runs on different rank
+/// counts differ by the solver tolerances (~1e-10 at step 0, amplified by the dynamics): a
+/// restart must agree with the uninterrupted run within those spreads.
+#[test]
+fn killed_run_restarts_and_matches_the_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "wire2.toml", &case());
+    let full = |ranks: usize, tag: &str| {
+        let out = dir.path().join(format!("full-{ranks}{tag}"));
+        common::run_ok(ranks, &case, &out, &[]);
+        rows(&out)
+    };
+    let (f1, f2, f2b, f3) = (full(1, ""), full(2, ""), full(2, "b"), full(3, ""));
+    let spread = |a: &[(String, Vec<f64>)], b: &[(String, Vec<f64>)], what: &str| {
+        let d = max_difference(a, b);
+        println!("uninterrupted runs, {what}: max relative difference {d:.2e}");
+        d
+    };
+    let s12 = spread(&f1, &f2, "1 vs 2 ranks");
+    let s22 = spread(&f2, &f2b, "2 vs 2 ranks");
+    let s23 = spread(&f2, &f3, "2 vs 3 ranks");
+    let (same, other) = kill_and_restart(dir.path(), &case, &dir.path().join("full-1"), 1, 2);
+    assert!(same <= 1e-12, "1 rank: restart differs by {same:e}");
+    assert!(
+        other <= 2.0 * s12 + 1e-12,
+        "restart on 2 ranks: {other:e} vs spread {s12:e}"
+    );
+    let (same, other) = kill_and_restart(dir.path(), &case, &dir.path().join("full-2"), 2, 3);
+    assert!(
+        same <= (10.0 * s22).max(1e-10),
+        "2 ranks: restart differs by {same:e}"
+    );
+    assert!(
+        other <= 2.0 * s23 + 1e-12,
+        "restart on 3 ranks: {other:e} vs spread {s23:e}"
+    );
+}
+
+#[test]
+fn restart_without_checkpoint_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = case()
+        .replace("checkpoint_every = 10", "")
+        .replace("80.0", "2.0");
+    let case = common::write_case(dir.path(), "nock.toml", &text);
+    let out = dir.path().join("out");
+    common::run_ok(1, &case, &out, &[]);
+    let o = restart(1, &case, &out);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("checkpoint_every"), "{err}");
+    let o = restart(1, &case, &dir.path().join("missing"));
+    assert_eq!(o.status.code(), Some(2));
+}
