@@ -454,8 +454,9 @@ fn key_at(text: &str, offset: usize, msg: &str) -> String {
         }
     };
     if let Some(field) = named_field(msg) {
+        // The last segment without its index: `[[a]]` naming field `a` is `a[0]`, not `a[0].a`.
         let last = key.rsplit('.').next().unwrap_or("");
-        if last != field {
+        if last.split('[').next() != Some(field) {
             key = join(&key, field);
         }
     }

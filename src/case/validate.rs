@@ -40,6 +40,11 @@ pub(super) fn validate(case: &Case, path: &Path) -> Result<(), CaseError> {
 fn check_all(case: &Case) -> Check {
     check_domain(&case.domain)?;
     check_mesh(case)?;
+    // A domain size that over- or underflows f64 leaves no usable mesh spacing.
+    let h = case.element_size();
+    let msg = format!("the element size (domain size / element count) is {h}");
+    let fix = "rescale the case's lengths, e.g. to 1e-6..1e6";
+    require(h.is_normal(), "domain", msg, fix)?;
     positive(case.fluid.viscosity, "fluid.viscosity", "the viscosity")?;
     positive(
         case.fluid.permeability,
@@ -91,6 +96,11 @@ fn check_stokes(case: &Case) -> Check {
         finite(p.torque, &format!("particles[{i}].torque"))?;
     }
     Ok(())
+}
+
+/// `Ok` if `ok`, else an issue at `key`.
+fn require(ok: bool, key: &str, message: String, fix: &str) -> Check {
+    ok.then_some(()).ok_or_else(|| issue(key, message, fix))
 }
 
 /// `v` must be a finite number.
@@ -256,14 +266,19 @@ fn check_mason(case: &Case, ma: f64, omega: f64) -> Check {
         }
     }
     let chi: Vec<f64> = case.particles.iter().map(|p| p.mu_r - 1.0).collect();
-    if chi.iter().any(|&c| c <= 0.0 || c != chi[0]) {
+    // Name the first particle with mu_r <= 1 (or not finite), else the first unlike particle 0.
+    let bad = chi.iter().position(|&c| !(c.is_finite() && c > 0.0));
+    if let Some(i) = bad.or_else(|| chi.iter().position(|&c| c != chi[0])) {
         return Err(issue(
-            "particles[0].mu_r",
+            format!("particles[{i}].mu_r"),
             format!("{nondim}: all particles need the same mu_r > 1 (χ_p = mu_r - 1 sets |B0|)"),
             "give every particle the same mu_r > 1, or use `b0` instead of `mason`",
         ));
     }
-    Ok(())
+    let b0 = case.mason_field().unwrap_or(0.0);
+    let msg = format!("the Mason number {ma} is so small that |B0| = 1/sqrt(χ_p Ma) overflows");
+    let fix = "set `field.mason` to a realistic value (cases/chain-ma*.toml use 0.0005 to 0.1)";
+    require(b0.is_finite(), "field.mason", msg, fix)
 }
 
 /// Uniform b0 finite; rotating |b0| >= 0 and omega finite; wire strictly outside the domain.
@@ -373,8 +388,8 @@ fn check_particle(i: usize, p: &ParticleSpec, domain: &Domain) -> Check {
 /// Whether particles `a` and `b` overlap; exactly touching disks do not.
 fn overlaps(a: &ParticleSpec, b: &ParticleSpec) -> bool {
     let reach = (a.radius + b.radius) * (1.0 - CONTACT_TOL);
-    let (dx, dy) = (a.center[0] - b.center[0], a.center[1] - b.center[1]);
-    dx * dx + dy * dy < reach * reach
+    // hypot, not squares: those underflow to 0 (or overflow) for lengths near 1e±160.
+    (a.center[0] - b.center[0]).hypot(a.center[1] - b.center[1]) < reach
 }
 
 /// Bin of a point in a uniform grid of cell size `cell`.

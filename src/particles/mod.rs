@@ -4,6 +4,7 @@ pub mod bins;
 pub mod contact;
 pub mod motion;
 pub mod rigid_ring;
+pub mod stability;
 
 pub use bins::DiskBins;
 

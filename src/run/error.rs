@@ -31,6 +31,13 @@ pub enum RunError {
     },
     #[error(transparent)]
     Partition(#[from] crate::mesh::partition::PartitionError),
+    /// The explicit time integration blew up (see `particles::stability`).
+    #[error("unstable time integration at step {step} (t = {time}): {message}; last good state kept in the output directory")]
+    Unstable {
+        step: usize,
+        time: f64,
+        message: String,
+    },
 }
 
 impl RunError {
@@ -40,7 +47,9 @@ impl RunError {
             RunError::Case(_) | RunError::Input(_) => 2,
             RunError::Output(OutputError::NotEmpty(_) | OutputError::Corrupt { .. }) => 2,
             RunError::Petsc(PetscError::Options { .. }) => 2,
-            RunError::Numerical { .. } | RunError::ParticleLeft { .. } => 3,
+            RunError::Numerical { .. }
+            | RunError::ParticleLeft { .. }
+            | RunError::Unstable { .. } => 3,
             _ => 1,
         }
     }
@@ -53,6 +62,7 @@ impl RunError {
                 | RunError::Input(_)
                 | RunError::Numerical { .. }
                 | RunError::ParticleLeft { .. }
+                | RunError::Unstable { .. }
                 | RunError::Partition(_)
                 | RunError::Petsc(PetscError::Options { .. })
                 | RunError::Output(OutputError::NotEmpty(_) | OutputError::Corrupt { .. })

@@ -182,7 +182,8 @@ pub fn run(petsc: &Petsc, opts: &RunOptions) -> Result<RunInfo, RunError> {
     };
     let result = simulate(petsc, &case, opts, &mut out_dir, resume.as_ref(), start);
     if let Err(e) = &result {
-        if petsc.rank() == 0 && !matches!(e, RunError::Numerical { .. }) {
+        // A numerical failure (exit code 3) keeps the steps written before it.
+        if petsc.rank() == 0 && e.exit_code() != 3 {
             out_dir.abandon();
         }
     }
@@ -304,6 +305,7 @@ fn time_loop<'p>(
         let moved = step > 0 && sim.flow.is_some();
         sim.magnetic_step(phases, step, t, moved)?;
         sim.flow_step(petsc, phases, step, t)?;
+        sim.check_motion(step, t, dt)?;
         #[cfg(debug_assertions)]
         check_replicated(petsc, &sim.particles.disks);
         phases.time("output", || -> Result<(), RunError> {

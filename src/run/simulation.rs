@@ -6,6 +6,7 @@ use super::phases::Phases;
 use super::RunError;
 use crate::case::Case;
 use crate::case::StokesMethod;
+use crate::particles::stability::BlowUpMonitor;
 use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
@@ -71,6 +72,8 @@ pub struct Simulation<'p> {
     pub time_dependent_field: bool,
     pub last_magnetic: Option<SolveStats>,
     pub last_stokes: Option<SolveStats>,
+    /// Watches the particle velocities for an unstable time step.
+    stability: BlowUpMonitor,
 }
 
 impl<'p> Simulation<'p> {
@@ -162,6 +165,7 @@ impl<'p> Simulation<'p> {
             time_dependent_field,
             last_magnetic: None,
             last_stokes: None,
+            stability: BlowUpMonitor::default(),
         })
     }
 
@@ -268,6 +272,23 @@ impl<'p> Simulation<'p> {
         p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
         flow.ring = ring;
         Ok(())
+    }
+
+    /// Stop on a blown-up time integration before its output is written (the replicated
+    /// velocities are identical on every rank, so every rank stops together).
+    pub fn check_motion(&mut self, step: usize, t: f64, dt: f64) -> Result<(), RunError> {
+        if self.flow.is_none() {
+            return Ok(());
+        }
+        let p = &self.particles;
+        let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
+        self.stability
+            .check(&p.velocity, &radii, dt)
+            .map_err(|message| RunError::Unstable {
+                step,
+                time: t,
+                message,
+            })
     }
 
     /// Consistency checks of the last coupled solve (collective), if there was one.
