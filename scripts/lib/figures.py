@@ -118,7 +118,20 @@ def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
                                                          "omega", "fx", "fy", "torque"], table.tolist())
 
 
+def magsim_plots():
+    """`magsim-mpi plot` on every run in out/ used above: trajectories, particles, |B|, speed."""
+    import subprocess
+    from common import BINARY
+    for run in sorted(os.listdir(os.path.join(ROOT, "out"))):
+        out = os.path.join(ROOT, "out", run)
+        if os.path.exists(os.path.join(out, "run.json")):
+            dest = os.path.join(FIG, "runs", run)
+            subprocess.run([BINARY, "plot", out, "--output", dest], check=True, capture_output=True)
+            print(f"magsim-mpi plot {out} -> {dest}")
+
+
 fig11()
 fig13()
 fig14()
+magsim_plots()
 print(f"figures in {FIG}")

@@ -1,0 +1,47 @@
+"""Table of scripts/bench-peer: medians per (tool, problem, ranks), ratios magsim / DOLFINx."""
+import csv
+import json
+import statistics
+import sys
+
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+load, commit = sys.argv[2], sys.argv[3]
+STEP_PHASES = ["magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes_solve", "particles", "output"]
+
+
+def times(r):
+    """(assembly, solve, dofs) of one row; a magsim chain row gives the mean coupled step."""
+    d = r["r"]
+    if r["tool"] == "dolfinx":
+        return d["assembly_s"], d["solve_s"], d["dofs"]
+    ph = d["phases"]
+    if r["problem"] == "poisson":
+        return ph["magnetic_assembly"], ph["magnetic_solve"], d["dofs"]["magnetic"]
+    solves = d["steps"] + 1
+    asm = (ph["magnetic_assembly"] + ph["stokes_assembly"]) / solves
+    rest = sum(ph.get(k, 0.0) for k in STEP_PHASES) / solves - asm
+    return asm, rest, d["dofs"]["magnetic"] + d["dofs"]["stokes"] + d["dofs"]["multipliers"]
+
+
+groups = {}
+for r in rows:
+    groups.setdefault((r["tool"], r["problem"], r["n"], r["ranks"]), []).append(times(r))
+med = {k: tuple(statistics.median(x[i] for x in v) for i in range(2)) + (v[0][2],) for k, v in groups.items()}
+out = csv.writer(open("bench/peer.csv", "w"))
+out.writerow(["comparison", "ranks", "magsim_dofs", "magsim_assembly_s", "magsim_solve_s", "peer_dofs", "peer_assembly_s", "peer_solve_s", "ratio"])
+print(f"\nmagsim vs DOLFINx 0.5.2 (same PETSc 3.18), median of {len(rows) // len(groups)} runs, commit {commit}, load average {load}\n")
+print("| comparison | ranks | magsim DOFs | magsim asm + solve [s] | DOLFINx DOFs | DOLFINx asm + solve [s] | ratio magsim/DOLFINx |")
+print("|---|---|---|---|---|---|---|")
+for ranks in (1, 2):
+    m = med[("magsim", "poisson", 256, ranks)]
+    p = med[("dolfinx", "poisson", 256, ranks)]
+    ratio = (m[0] + m[1]) / (p[0] + p[1])
+    print(f"| Q2 Poisson N = 256, CG + AMG rtol 1e-10 | {ranks} | {m[2]:,} | {m[0]:.3f} + {m[1]:.3f} | {p[2]:,} | {p[0]:.3f} + {p[1]:.3f} | {ratio:.2f} |")
+    out.writerow(["poisson-256", ranks, m[2], m[0], m[1], p[2], p[0], p[1], ratio])
+    c = med[("magsim", "chain", 136, ranks)]
+    pp = med[("dolfinx", "poisson", 128, ranks)]
+    ps = med[("dolfinx", "stokes", 128, ranks)]
+    peer = pp[0] + pp[1] + ps[0] + ps[1]
+    ratio = (c[0] + c[1]) / peer
+    print(f"| one coupled chain step vs Poisson + Stokes (MUMPS) N = 128 | {ranks} | {c[2]:,} | {c[0]:.3f} + {c[1]:.3f} | {pp[2] + ps[2]:,} | {pp[0] + ps[0]:.3f} + {pp[1] + ps[1]:.3f} | {ratio:.2f} |")
+    out.writerow(["chain-step-vs-poisson+stokes-128", ranks, c[2], c[0], c[1], pp[2] + ps[2], pp[0] + ps[0], pp[1] + ps[1], ratio])

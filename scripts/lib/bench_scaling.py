@@ -1,0 +1,136 @@
+"""Scaling of the time step (issue: performance), all on this machine in one run:
+
+(a) strong scaling: one step of the chain case and of the 200-particle suspension (> 1M DOFs)
+    on 1 and 2 ranks, plus 4 ranks oversubscribed (correctness only: the velocities must agree);
+(b) size scaling: time per step against DOFs at 10 particles, and against the particle count
+    (10, 100, 1000 at area fraction 0.1) on a fixed mesh; log–log slopes printed;
+(c) peak resident memory per rank (RSS) and per DOF.
+
+Time per step = (wall(S steps) - wall(0 steps)) / S, so set-up is excluded. Writes
+bench/scaling.csv, bench/scaling.png and prints Markdown tables."""
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import BINARY, ENV, MPIRUN, ROOT, ensure_python_packages, load_average, markdown_table, write_csv
+
+ensure_python_packages("matplotlib")
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+WORK = tempfile.mkdtemp(prefix="magsim-scaling-")
+STEPS = 2
+
+
+def suspension(n, phi, cells):
+    """A seeded random suspension of n particles on a cells x cells mesh (text)."""
+    out = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "lib", "make_suspension.py"),
+                          str(n), str(phi), "2008", "4"], capture_output=True, text=True, check=True).stdout
+    out = re.sub(r"nx = \d+\nny = \d+", f"nx = {cells}\nny = {cells}", out)
+    return out.replace("t_end = 1.0", "t_end = 100.0")
+
+
+def run(text, ranks, steps, name):
+    """(run.json, peak RSS per rank [MB]) of `steps` steps."""
+    case = os.path.join(WORK, name + ".toml")
+    out = os.path.join(WORK, f"{name}-{ranks}-{steps}")
+    open(case, "w").write(text)
+    cmd = MPIRUN + ["-n", str(ranks), "/usr/bin/time", "-f", "RSS %M", BINARY, case,
+                    "--output", out, "--force", "--steps", str(steps)]
+    r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"{name} failed:\n{r.stderr[-3000:]}")
+    rss = [int(m) / 1024 for m in re.findall(r"RSS (\d+)", r.stderr)]
+    return json.load(open(os.path.join(out, "run.json"))), rss
+
+
+def per_step(text, ranks, name):
+    """(seconds per step, DOFs, peak RSS per rank [MB], velocities of step 0)."""
+    zero, _ = run(text, ranks, 0, name)
+    some, rss = run(text, ranks, STEPS, name)
+    dofs = sum(zero["dofs"].get(k, 0) for k in ("magnetic", "stokes", "multipliers"))
+    return (some["wall_s"] - zero["wall_s"]) / STEPS, dofs, rss, [p["velocity"] for p in zero["particles"]]
+
+
+def slope(xs, ys):
+    lx, ly = [math.log(x) for x in xs], [math.log(y) for y in ys]
+    mx, my = sum(lx) / len(lx), sum(ly) / len(ly)
+    return sum((a - mx) * (b - my) for a, b in zip(lx, ly)) / sum((a - mx) ** 2 for a in lx)
+
+
+def strong(rows):
+    chain = open(os.path.join(ROOT, "cases", "chain-ma0.002.toml")).read()
+    susp = open(os.path.join(ROOT, "cases", "suspension-200.toml")).read()
+    table = []
+    for name, text in (("chain", chain), ("suspension-200", susp)):
+        base = None
+        for ranks in (1, 2, 4):
+            t, dofs, rss, vel = per_step(text, ranks, name)
+            base = base or (t, vel)
+            diff = max(abs(a - b) / max(abs(a), 1e-30) for va, vb in zip(base[1], vel)
+                       for a, b in zip(va[:2], vb[:2]) if abs(a) > 1e-12)
+            eff = base[0] / (ranks * t) if ranks <= 2 else float("nan")
+            table.append((name, ranks, f"{dofs:,}", f"{t:.3f}", "—" if ranks > 2 else f"{eff:.2f}",
+                          f"{max(rss):.0f}", f"{sum(rss) * 1e6 / dofs / 1024:.1f}", f"{diff:.1e}"))
+            rows.append(("strong", name, ranks, dofs, t, max(rss), diff))
+            print(table[-1], flush=True)
+    print("\n(a) Strong scaling, time per step (4 ranks oversubscribed on 2 cores: correctness only)\n")
+    print(markdown_table(["case", "ranks", "DOFs", "s/step", "efficiency", "peak RSS/rank [MB]",
+                          "KB per DOF (all ranks)", "max rel. diff. of U vs 1 rank"], table))
+
+
+def size(rows):
+    pts = []
+    for cells in (64, 128, 256, 384):
+        t, dofs, rss, _ = per_step(suspension(10, 0.1, cells), 2, f"size{cells}")
+        pts.append((cells, dofs, t, max(rss)))
+        rows.append(("dofs", cells, 2, dofs, t, max(rss), 0.0))
+        print(pts[-1], flush=True)
+    counts = []
+    for n in (10, 100, 1000):
+        t, dofs, rss, _ = per_step(suspension(n, 0.1, 360), 2, f"count{n}")
+        counts.append((n, dofs, t, max(rss)))
+        rows.append(("particles", n, 2, dofs, t, max(rss), 0.0))
+        print(counts[-1], flush=True)
+    s1 = slope([p[1] for p in pts], [p[2] for p in pts])
+    s2 = slope([c[0] for c in counts], [c[2] for c in counts])
+    print("\n(b) Time per step on 2 ranks against DOFs (10 particles) and particle count (360² cells)\n")
+    print(markdown_table(["mesh", "DOFs", "s/step", "peak RSS/rank [MB]"],
+                         [(f"{c}²", f"{d:,}", f"{t:.3f}", f"{r:.0f}") for c, d, t, r in pts]))
+    print(f"\nlog–log slope against DOFs: {s1:.2f}\n")
+    print(markdown_table(["particles", "DOFs", "s/step", "peak RSS/rank [MB]"],
+                         [(n, f"{d:,}", f"{t:.3f}", f"{r:.0f}") for n, d, t, r in counts]))
+    print(f"\nlog–log slope against particle count: {s2:.2f}")
+    fig, ax = plt.subplots(1, 2, figsize=(9, 4))
+    ax[0].loglog([p[1] for p in pts], [p[2] for p in pts], "o-")
+    ax[0].set(xlabel="DOFs", ylabel="s per step (2 ranks)", title=f"10 particles, slope {s1:.2f}")
+    ax[1].loglog([c[0] for c in counts], [c[2] for c in counts], "s-")
+    ax[1].set(xlabel="particles", ylabel="s per step (2 ranks)", title=f"360² cells, slope {s2:.2f}")
+    for a in ax:
+        a.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(ROOT, "bench", "scaling.png"), dpi=120)
+
+
+def main():
+    os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                            text=True).stdout.strip()
+    print(f"bench-scaling, commit {commit}, load average {load_average()}")
+    rows = []
+    strong(rows)
+    size(rows)
+    write_csv(os.path.join(ROOT, "bench", "scaling.csv"),
+              ["study", "case", "ranks", "dofs", "s_per_step", "peak_rss_mb", "rel_diff_vs_1_rank"], rows)
+    print(f"\nload average at the end {load_average()}")
+
+
+if __name__ == "__main__":
+    main()

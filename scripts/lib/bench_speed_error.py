@@ -1,0 +1,83 @@
+"""Speed against error on the paper's wire case (cases/wire-single*.toml), 2 ranks.
+
+For regular meshes M1–M4 and finer (up to > 1M Stokes DOFs) and for the boundary-fitted
+reference: the wall time of the coupled solve (magnetics + Stokes, the first solve and a later
+time step) against the relative error of U versus the finest fitted mesh, for the two Stokes
+strategies side by side: monolithic (GMRES + lagged MUMPS LU; the first solve is a fresh LU)
+and ring-schur (fluid LU once, then CG on the multipliers). Writes bench/speed-error.csv,
+bench/speed-error.png (log–log) and prints a Markdown table."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import (ROOT, ensure_python_packages, load_average, markdown_table, replace_keys,
+                    run_case, write_csv)
+
+ensure_python_packages("matplotlib")
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
+FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
+MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M6": 204, "M10": 340}
+PHASES = ("magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes_solve")
+
+
+def solve_time(info):
+    return sum(info["phases"].get(k, 0.0) for k in PHASES)
+
+
+def timed(text, method, name):
+    """(U, DOFs, first solve [s], later step [s]) of a case under a Stokes strategy."""
+    text = text.rstrip() + f'\n[solver]\nstokes_method = "{method}"\n'
+    first, _ = run_case(replace_keys(text, t_end="0.0"), name=name + "-0")
+    three, _ = run_case(replace_keys(text, t_end="0.06"), name=name + "-3")
+    later = (solve_time(three) - solve_time(first)) / 3
+    u = first["particles"][0]["velocity"][0]
+    return u, first["dofs"]["stokes"] + first["dofs"]["multipliers"], solve_time(first), later
+
+
+def main():
+    os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
+    load = load_average()
+    ref_info, _ = run_case(replace_keys(FITTED, n=128), name="fitted-ref")
+    u_ref = ref_info["particles"][0]["velocity"][0]
+    rows = []
+    for n in (16, 32, 64):
+        info, _ = run_case(replace_keys(FITTED, n=n), name=f"fitted{n}")
+        u = info["particles"][0]["velocity"][0]
+        rows.append(("fitted", f"n={n}", "monolithic", info["dofs"]["stokes"], u,
+                     abs(u - u_ref) / u_ref, solve_time(info), float("nan")))
+    for name, m in MESHES.items():
+        for method in ("monolithic", "ring-schur"):
+            u, dofs, first, later = timed(replace_keys(REGULAR, nx=m, ny=m), method, f"{name}-{method}")
+            rows.append(("regular", name, method, dofs, u, abs(u - u_ref) / u_ref, first, later))
+            print(f"{name} {method}: DOFs {dofs}, U {u:.6e}, error {abs(u - u_ref) / u_ref:.2e}, "
+                  f"first {first:.2f} s, later step {later:.2f} s", flush=True)
+    header = ["mesh", "name", "stokes_method", "dofs", "U", "rel_error", "first_solve_s", "later_step_s"]
+    write_csv(os.path.join(ROOT, "bench", "speed-error.csv"), header, rows)
+    print(f"\nSpeed against error, wire case, 2 ranks, reference U = {u_ref:.9e} (fitted n = 128), "
+          f"load average {load}\n")
+    print(markdown_table(["mesh", "", "method", "DOFs", "error of U", "first solve [s]", "later step [s]"],
+                         [(r[0], r[1], r[2], f"{r[3]:,}", f"{r[5]:.2e}", f"{r[6]:.2f}",
+                           "—" if r[7] != r[7] else f"{r[7]:.2f}") for r in rows]))
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for (mesh, method), style in {("regular", "monolithic"): "o-", ("regular", "ring-schur"): "s--",
+                                  ("fitted", "monolithic"): "^-"}.items():
+        sel = [r for r in rows if r[0] == mesh and r[2] == method]
+        ax.loglog([r[6] for r in sel], [r[5] for r in sel], style, label=f"{mesh}, {method}, first solve")
+        if mesh == "regular":
+            ax.loglog([r[7] for r in sel], [r[5] for r in sel], style, alpha=0.5,
+                      label=f"{mesh}, {method}, later step")
+    ax.set_xlabel("wall time per coupled solve on 2 ranks [s]")
+    ax.set_ylabel("relative error of U")
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(ROOT, "bench", "speed-error.png"), dpi=120)
+
+
+if __name__ == "__main__":
+    main()
