@@ -182,19 +182,35 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
         runs.push(rows(&out));
     }
     assert_eq!(runs[0].len(), 101 * 17);
-    let mut worst = 0.0f64;
+    // Largest position difference up to each step.
+    let mut worst = vec![0.0f64; 101];
     for (a, b) in runs[0].iter().zip(&runs[1]) {
         assert!(a.iter().all(|v| v.is_finite()), "NaN in particles.csv");
+        let s = a[0] as usize;
         for c in [3usize, 4] {
-            worst = worst.max((a[c] - b[c]).abs());
+            worst[s] = worst[s].max((a[c] - b[c]).abs());
         }
     }
-    println!("max |x_1 - x_2| over 100 steps: {worst:.2e}");
-    // Round-off differences between partitions grow about tenfold every 25 steps in this
-    // breaking chain (measured: 1e-13 at step 10, 2e-10 at 50, 2e-8 at 100); the bound catches
-    // any real divergence between the ranks' particle states.
+    for s in 1..=100 {
+        worst[s] = worst[s].max(worst[s - 1]);
+    }
+    println!(
+        "max |x_1 - x_2| up to step 10, 20, 50, 100: {:.1e}, {:.1e}, {:.1e}, {:.1e}",
+        worst[10], worst[20], worst[50], worst[100]
+    );
+    // The chain is pressed together and held apart by the hard-core projection every step: a
+    // non-smooth system in which round-off differences between partitions grow about twenty
+    // times every five steps (measured: 6e-14 at step 5, 6e-10 at 20, 5e-9 at 25, 3e-5 at 50,
+    // 4e-4 at 100). Up to step 20 the ranks agree to 1e-8; over 100 steps the bound only
+    // catches a real divergence (an overlap, a lost particle) between the ranks' states.
     assert!(
-        worst < 1e-7,
-        "positions differ between 1 and 2 ranks by {worst}"
+        worst[20] < 1e-8,
+        "positions differ by {} by step 20",
+        worst[20]
+    );
+    assert!(
+        worst[100] < 1e-2,
+        "positions differ by {} by step 100",
+        worst[100]
     );
 }

@@ -225,10 +225,16 @@ pub struct ContactSpec {
     /// Range ρ (length): the force acts for gaps below ρ. Default min(h/2, a_min/4).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub range: Option<f64>,
-    /// Force at zero gap F0 (force per unit length). Default 3 × the largest magnetic force
-    /// on a particle at t = 0 (printed and written to run.json).
+    /// Force at zero gap F0 (force per unit length). Default the largest magnetic force on a
+    /// particle at t = 0, capped by the time step's stability limit (printed, in run.json).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub strength: Option<f64>,
+    /// Smallest gap the overlap projection allows (length); 0 lets particles touch. Default
+    /// the range ρ: closer than about 0.1 a the resolved magnetic attraction of two particles
+    /// reverses into a spurious repulsion (measured at h = 0.29 a), so the mesh cannot
+    /// represent such gaps.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_gap: Option<f64>,
     /// Gap below which two particles count as one chain (length). Default twice the range.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub chain_gap: Option<f64>,

@@ -91,6 +91,9 @@ fn check_stokes(case: &Case) -> Check {
             positive(v, key, "this contact parameter")?;
         }
     }
+    if let Some(g) = c.min_gap {
+        non_negative(g, "contact.min_gap", "the smallest gap")?;
+    }
     for (i, p) in case.particles.iter().enumerate() {
         finite_pair(p.force, &format!("particles[{i}].force"))?;
         finite(p.torque, &format!("particles[{i}].torque"))?;

@@ -106,20 +106,21 @@ pub fn min_gap(disks: &[Disk], bins: &DiskBins, domain: &Domain, reach: f64) -> 
     g
 }
 
-/// Push overlapping pairs apart (half each, along the line of centres) and particles crossing
-/// the wall back inside, sweeping until nothing overlaps (at most 200 sweeps); returns the
-/// number of corrections. Each pair is moved 1 % past touching, so sweeps terminate.
-pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain) -> usize {
+/// Push pairs closer than `min_gap` apart (half each, along the line of centres) and particles
+/// closer than `min_gap` to the wall back inside, sweeping until none is (at most 200 sweeps);
+/// returns the number of corrections. Each pair is moved 1 % past `min_gap`, so sweeps
+/// terminate.
+pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain, min_gap: f64) -> usize {
     let mut corrections = 0;
     for _ in 0..200 {
         let bins = DiskBins::new(disks);
         let mut moves = vec![[0.0; 2]; disks.len()];
         let mut any = false;
         let tiny = 1e-12 * disks.iter().map(|d| d.radius).fold(0.0, f64::max);
-        for_each_close_pair(disks, &bins, 0.0, |i, j, gap, n| {
-            // Half the overlap each, 1 % more, and at least `tiny` so that a round-off overlap
+        for_each_close_pair(disks, &bins, min_gap, |i, j, gap, n| {
+            // Half the deficit each, 1 % more, and at least `tiny` so that a round-off overlap
             // (below one ulp of the coordinates) is resolved too.
-            let push = (0.505 * -gap).max(tiny);
+            let push = (0.505 * (min_gap - gap)).max(tiny);
             for k in 0..2 {
                 moves[i][k] += push * n[k];
                 moves[j][k] -= push * n[k];
@@ -129,9 +130,9 @@ pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain) -> usize {
         });
         for (i, d) in disks.iter().enumerate() {
             let (gap, n) = wall_gap(domain, d);
-            if gap < 0.0 {
-                moves[i][0] += 1.01 * gap * n[0];
-                moves[i][1] += 1.01 * gap * n[1];
+            if gap < min_gap {
+                moves[i][0] += 1.01 * (gap - min_gap) * n[0];
+                moves[i][1] += 1.01 * (gap - min_gap) * n[1];
                 any = true;
                 corrections += 1;
             }
@@ -211,7 +212,7 @@ mod tests {
             disk(1.5, 0.5),
             disk(1.95, 0.2),
         ];
-        let n = remove_overlaps(&mut disks, &DOMAIN);
+        let n = remove_overlaps(&mut disks, &DOMAIN, 0.0);
         assert!(n > 0);
         let bins = DiskBins::new(&disks);
         assert!(min_gap(&disks, &bins, &DOMAIN, 0.1) >= -1e-12);

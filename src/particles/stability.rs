@@ -2,7 +2,8 @@
 //! Inertialess particles have no dynamics of their own: an unstable step shows up as rigid
 //! velocities that reverse direction and grow from step to step (typically a stiff contact or
 //! near-contact magnetic force overshooting), or as a displacement per step comparable to the
-//! particle itself. Either stops the run (exit code 3) with a smaller dt proposed.
+//! particle itself (after the overlap projection, which legitimately stops particles pressed
+//! into contact). Either stops the run (exit code 3) with a smaller dt proposed.
 use super::motion::RigidVelocity;
 
 /// Displacement per step, as a fraction of the radius, beyond which a step is rejected.
@@ -22,25 +23,18 @@ pub struct BlowUpMonitor {
 }
 
 impl BlowUpMonitor {
-    /// Check this step's velocities `v` of particles with `radii`, time step `dt`. On a
-    /// blow-up, a message naming the particle and proposing a dt.
+    /// Check this step's velocities `v` of particles with `radii`: finite, and not reversing
+    /// while growing. On a blow-up, a message proposing a dt.
     pub fn check(&mut self, v: &[RigidVelocity], radii: &[f64], dt: f64) -> Result<(), String> {
         let mut growing = false;
         for (i, (u, &a)) in v.iter().zip(radii).enumerate() {
             if !u.iter().all(|c| c.is_finite()) {
                 return Err(format!("particle {i} has a non-finite velocity {u:?}; try dt = {:.3e} or check the contact settings", dt / 4.0));
             }
-            let step = dt * u[0].hypot(u[1]);
-            if step > MAX_STEP_FRACTION * a {
-                let proposal = dt * 0.25 * a / step;
-                return Err(format!(
-                    "particle {i} moved {step:.3e} in one step (more than {MAX_STEP_FRACTION} of its radius {a}): dt = {dt} is beyond the explicit stability limit; try dt = {proposal:.3e}"
-                ));
-            }
             if let Some(p) = &self.previous {
                 let reversed = u[0] * p[i][0] + u[1] * p[i][1] < 0.0;
                 let grew = u[0].hypot(u[1]) > GROWTH * p[i][0].hypot(p[i][1]);
-                growing |= reversed && grew && step > NOISE_FRACTION * a;
+                growing |= reversed && grew && dt * u[0].hypot(u[1]) > NOISE_FRACTION * a;
             }
         }
         self.streak = if growing { self.streak + 1 } else { 0 };
@@ -53,6 +47,26 @@ impl BlowUpMonitor {
         }
         Ok(())
     }
+}
+
+/// The step from `before` to `after` (positions after the overlap projection, which stops
+/// particles pressed into contact) must move no particle more than half its radius.
+pub fn check_displacement(
+    before: &[[f64; 2]],
+    after: &[[f64; 2]],
+    radii: &[f64],
+    dt: f64,
+) -> Result<(), String> {
+    for (i, ((b, x), &a)) in before.iter().zip(after).zip(radii).enumerate() {
+        let step = (x[0] - b[0]).hypot(x[1] - b[1]);
+        if step > MAX_STEP_FRACTION * a || !step.is_finite() {
+            let proposal = dt * 0.25 * a / step;
+            return Err(format!(
+                "particle {i} moved {step:.3e} in one step (more than {MAX_STEP_FRACTION} of its radius {a}): dt = {dt} is beyond the explicit stability limit; try dt = {proposal:.3e}"
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -86,8 +100,9 @@ mod tests {
     #[test]
     fn a_step_of_half_a_radius_and_nan_are_rejected_with_a_smaller_dt() {
         let mut m = BlowUpMonitor::default();
-        let e = m.check(&[[0.0, 0.6, 0.0]], &[1.0], 1.0).unwrap_err();
+        let e = check_displacement(&[[0.0; 2]], &[[0.0, 0.6]], &[1.0], 1.0).unwrap_err();
         assert!(e.contains("try dt = 4.167e-1"), "{e}");
+        assert!(check_displacement(&[[0.0; 2]], &[[0.0, 0.4]], &[1.0], 1.0).is_ok());
         let e = m.check(&[[f64::NAN, 0.0, 0.0]], &[1.0], 1.0).unwrap_err();
         assert!(e.contains("non-finite"), "{e}");
     }

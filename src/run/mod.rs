@@ -317,7 +317,7 @@ fn time_loop<'p>(
             Ok(())
         })?;
         if step < steps {
-            phases.time("particles", || sim.advance(dt));
+            phases.time("particles", || sim.advance(dt, step, t))?;
             if every > 0 && (step + 1) % every == 0 {
                 phases.time("output", || {
                     restart::write_checkpoint(petsc, sim, writer, out_dir, step)

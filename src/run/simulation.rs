@@ -6,7 +6,6 @@ use super::phases::Phases;
 use super::RunError;
 use crate::case::Case;
 use crate::case::StokesMethod;
-use crate::particles::stability::BlowUpMonitor;
 use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
@@ -16,6 +15,7 @@ use crate::particles::motion::{Kinematics, RigidVelocity};
 use crate::particles::rigid_ring::{
     boundary_node_constraints, collocation_count, rigid_ring_constraints,
 };
+use crate::particles::stability::{check_displacement, BlowUpMonitor};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Petsc, SolveStats};
 use crate::stokes::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
@@ -74,6 +74,10 @@ pub struct Simulation<'p> {
     pub last_stokes: Option<SolveStats>,
     /// Watches the particle velocities for an unstable time step.
     stability: BlowUpMonitor,
+    /// dt, η and the domain's extent: what bounds a stable contact stiffness.
+    contact_scales: [f64; 3],
+    /// The smallest gap the overlap projection allows (`contact.min_gap`).
+    pub hard_gap: f64,
 }
 
 impl<'p> Simulation<'p> {
@@ -96,8 +100,9 @@ impl<'p> Simulation<'p> {
             None => case.mesh.cut_subdivisions,
         };
         let mut disks = super::disks(case);
-        // Touching particles given to a few digits overlap by round-off (-1e-17): separate them.
-        let initial_projections = remove_overlaps(&mut disks, &case.domain);
+        let hard_gap = hard_gap(&case.contact, mesh.h, &disks);
+        // Touching particles (a chain) start `hard_gap` apart; round-off overlaps go too.
+        let initial_projections = remove_overlaps(&mut disks, &case.domain, hard_gap);
         let n = disks.len();
         let flow = if n == 0 || !case.stokes.enabled {
             None // no particles (or flow switched off): nothing moves
@@ -166,6 +171,12 @@ impl<'p> Simulation<'p> {
             last_magnetic: None,
             last_stokes: None,
             stability: BlowUpMonitor::default(),
+            hard_gap,
+            contact_scales: [
+                case.time.dt,
+                case.fluid.viscosity,
+                domain_extent(&case.domain),
+            ],
         })
     }
 
@@ -233,6 +244,7 @@ impl<'p> Simulation<'p> {
                 mesh.h,
                 &p.disks,
                 &p.magnetic,
+                self.contact_scales,
             ));
             tracing::info!(contact = ?p.contact, "contact repulsion (Glowinski et al. 2001)");
         }
@@ -323,16 +335,27 @@ impl<'p> Simulation<'p> {
         Ok(Some(d))
     }
 
-    /// Move the particles over `dt` (Euler on the first step, AB2 after).
-    pub fn advance(&mut self, dt: f64) {
+    /// Move the particles over `dt` (Euler on the first step, AB2 after); a step that moves a
+    /// particle more than half its radius is an unstable time step (`step` and `t` for the
+    /// message).
+    pub fn advance(&mut self, dt: f64, step: usize, t: f64) -> Result<(), RunError> {
         let p = &mut self.particles;
-        let mut x: Vec<[f64; 2]> = p.disks.iter().map(|d| d.center).collect();
+        let before: Vec<[f64; 2]> = p.disks.iter().map(|d| d.center).collect();
+        let mut x = before.clone();
         p.kinematics.advance(&mut x, &mut p.theta, &p.velocity, dt);
         for (d, xi) in p.disks.iter_mut().zip(x) {
             d.center = xi;
         }
-        p.projections += remove_overlaps(&mut p.disks, &self.domain);
+        p.projections += remove_overlaps(&mut p.disks, &self.domain, self.hard_gap);
         self.record_gap();
+        let p = &self.particles;
+        let after: Vec<[f64; 2]> = p.disks.iter().map(|d| d.center).collect();
+        let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
+        check_displacement(&before, &after, &radii, dt).map_err(|message| RunError::Unstable {
+            step,
+            time: t,
+            message,
+        })
     }
 
     /// Update the smallest gap seen (call after every change of positions).
@@ -359,20 +382,54 @@ impl<'p> Simulation<'p> {
 /// The repulsion's range and strength: as given, or range = min(h/2, a_min/4) and strength =
 /// 3 × the largest magnetic force at the first solve (at least a tiny positive value): strong
 /// enough to hold touching particles at a gap of about 0.4 ρ, soft enough for the explicit step.
+/// The repulsion's range ρ and strength F0 (force at zero gap), unless the case sets them:
+/// ρ = min(h/2, a/4); F0 = the largest magnetic force at t = 0, capped by the explicit stability
+/// limit of the time step. The law F0 ((ρ - g)/ρ)² has stiffness 2F0/ρ at contact; an
+/// explicit step of a particle with mobility M is stable if dt M 2F0/ρ < 1. M is bounded by a
+/// 2-D disk's mobility in a cavity of the domain's extent L, ln(L/a)/(2π η). (With F0 = 3 max
+/// |F_mag| and no cap, the chain cases' contacts oscillated and blasted the chain apart.)
 fn derive_contact(
     spec: &crate::case::ContactSpec,
     h: f64,
     disks: &[Disk],
     magnetic: &[[f64; 3]],
+    [dt, eta, extent]: [f64; 3],
 ) -> ContactModel {
     let a_min = disks.iter().map(|d| d.radius).fold(f64::INFINITY, f64::min);
     let f_max = magnetic
         .iter()
         .map(|f| f[0].hypot(f[1]))
         .fold(0.0, f64::max);
+    let range = contact_range(spec, h, disks);
+    let mobility = (extent / a_min).ln().max(1.0) / (2.0 * std::f64::consts::PI * eta);
+    let stable = range / (2.0 * dt * mobility);
     ContactModel {
-        range: spec.range.unwrap_or((0.5 * h).min(0.25 * a_min)),
-        strength: spec.strength.unwrap_or((3.0 * f_max).max(1e-12)),
+        range,
+        strength: spec.strength.unwrap_or(f_max.min(stable).max(1e-12)),
+    }
+}
+
+/// The default contact range ρ = min(h/2, a_min/4), or the case's.
+fn contact_range(spec: &crate::case::ContactSpec, h: f64, disks: &[Disk]) -> f64 {
+    let a_min = disks.iter().map(|d| d.radius).fold(f64::INFINITY, f64::min);
+    spec.range.unwrap_or((0.5 * h).min(0.25 * a_min))
+}
+
+/// `contact.min_gap`, by default the range ρ (0 without particles).
+fn hard_gap(spec: &crate::case::ContactSpec, h: f64, disks: &[Disk]) -> f64 {
+    match disks.is_empty() {
+        true => 0.0,
+        false => spec
+            .min_gap
+            .unwrap_or_else(|| contact_range(spec, h, disks)),
+    }
+}
+
+/// Largest extent of the domain (rectangle: longer side; circle: diameter).
+fn domain_extent(d: &crate::case::Domain) -> f64 {
+    match d {
+        crate::case::Domain::Rectangle { x, y } => (x[1] - x[0]).max(y[1] - y[0]),
+        crate::case::Domain::Circle { radius, .. } => 2.0 * radius,
     }
 }
 
