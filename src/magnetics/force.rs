@@ -20,6 +20,22 @@ pub fn cutoff(perm: &Permeability, i: usize, x: [f64; 2], reach: f64) -> f64 {
     }
 }
 
+/// ψ_i at the nodes of `cell`. ψ_i vanishes on the wall: with ψ_i = 1 there the volume
+/// integral would drop the wall part of the contour (∮_wall ψ T·n), which near a wall is most
+/// of the force (measured: a particle 1 a from the wall, F_y = 14.9 against a drag of 0.23).
+pub fn cell_cutoff(
+    mesh: &Mesh,
+    perm: &Permeability,
+    i: usize,
+    cell: &[usize; NN],
+    reach: f64,
+) -> [f64; NN] {
+    std::array::from_fn(|k| match mesh.on_wall[cell[k]] {
+        true => 0.0,
+        false => cutoff(perm, i, mesh.nodes[cell[k]], reach),
+    })
+}
+
 /// ∇v at `p` for the three cut-off rigid motions v = I_h(ψ w), w = e_x, e_y, e_z × (x - X):
 /// nodal values ψ_k w(x_k), so v is in the Q2 velocity space and both the magnetic force here
 /// and the hydrodynamic residual (`stokes::traction`) test eq. (33) with the same functions.
@@ -71,7 +87,7 @@ pub fn magnetic_forces<C: mpi::topology::Communicator>(
         }
         let a = dist.local_cells[lc].map(|l| local_a[l as usize]);
         for &i in &near {
-            let psi: [f64; NN] = std::array::from_fn(|k| cutoff(perm, i, coords[k], reach));
+            let psi = cell_cutoff(mesh, perm, i, &cell, reach);
             if psi.iter().all(|&v| v == psi[0]) {
                 continue; // ∇ψ = 0 in this cell
             }

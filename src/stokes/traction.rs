@@ -9,7 +9,7 @@ use crate::fem::geometry::for_each_point;
 use crate::fem::q2::shape_q1;
 use crate::fem::NN;
 use crate::magnetics::field::all_sum;
-use crate::magnetics::force::{cutoff, rigid_test_gradients};
+use crate::magnetics::force::{cell_cutoff, rigid_test_gradients};
 use crate::magnetics::permeability::Permeability;
 use crate::mesh::{numbering::Distribution, Mesh};
 use crate::petsc::{Gather, Petsc, Result, Vector};
@@ -70,7 +70,7 @@ pub fn hydrodynamic_forces<'p, C: mpi::topology::Communicator>(
             });
             let p4 = &pc[4 * lc..4 * lc + 4];
             for &i in &near {
-                let psi: [f64; NN] = std::array::from_fn(|k| cutoff(perm, i, coords[k], reach));
+                let psi = cell_cutoff(mesh, perm, i, &cell, reach);
                 if psi.iter().all(|&v| v == psi[0]) {
                     continue;
                 }
