@@ -290,6 +290,7 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
                 ("range", "0.01"),
                 ("strength", "2.0"),
                 ("chain_gap", "0.02"),
+                ("min_gap", "0.005"),
             ],
         ),
     ];
