@@ -14,7 +14,7 @@ pub enum RunError {
     Input(String),
     #[error(transparent)]
     Output(#[from] OutputError),
-    #[error("{source} at step {step} (t = {time}); last good state kept in the output directory")]
+    #[error("{source} at step {step} (t = {time}); the steps written before it stay in the output directory")]
     Numerical {
         step: usize,
         time: f64,
@@ -23,7 +23,7 @@ pub enum RunError {
     #[error(transparent)]
     Petsc(#[from] PetscError),
     /// A particle left the mesh (a numerical failure: the motion blew up or hit the wall).
-    #[error("{message} at step {step} (t = {time}); last good state kept in the output directory")]
+    #[error("{message} at step {step} (t = {time}); the steps written before it stay in the output directory")]
     ParticleLeft {
         step: usize,
         time: f64,
@@ -32,7 +32,7 @@ pub enum RunError {
     #[error(transparent)]
     Partition(#[from] crate::mesh::partition::PartitionError),
     /// The explicit time integration blew up (see `particles::stability`).
-    #[error("unstable time integration at step {step} (t = {time}): {message}; last good state kept in the output directory")]
+    #[error("unstable time integration at step {step} (t = {time}): {message}; the steps written before it stay in the output directory")]
     Unstable {
         step: usize,
         time: f64,
