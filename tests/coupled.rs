@@ -6,6 +6,7 @@
 //! - the identities every solve must satisfy (power balance, multiplier sums);
 //! - the time integration (Euler then AB2) read back from `particles.csv`.
 mod common;
+use common::f64s;
 use std::f64::consts::PI;
 
 fn disk_in_cavity(n: usize) -> String {
@@ -35,34 +36,8 @@ torque = 1.0
     )
 }
 
-pub fn exact_benchmark(n: usize) -> String {
-    format!(
-        r#"
-[domain]
-kind = "circle"
-center = [0.0, 0.0]
-radius = 4.0
-[mesh]
-n = {n}
-[field]
-kind = "wire"
-position = [6.0, 0.0]
-current = 1.0
-images = true
-[[particles]]
-center = [0.0, 0.0]
-radius = 1.0
-mu_r = 2.0
-"#
-    )
-}
-
-fn f64s(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
+fn exact_benchmark(n: usize) -> String {
+    common::exact_benchmark(2.0, n)
 }
 
 fn run(dir: &std::path::Path, name: &str, text: &str, ranks: usize) -> serde_json::Value {

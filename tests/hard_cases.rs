@@ -14,18 +14,11 @@
 //! 5. a diverged solve (magnetic, Stokes, and a ring-Schur solve that fails only at step 1);
 //! 6. (ignored, `scripts/verify-hard`) the coarse 17-particle chain for 2000 steps.
 mod common;
+use common::f64s;
 use std::path::Path;
 use std::process::Output;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn f64s(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("not an array: {v}"))
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
 
 fn num(v: &serde_json::Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
@@ -179,29 +172,6 @@ t_end = 0.0
     )
 }
 
-/// The exact coupled benchmark of tests/coupled.rs (cylinder beside a wire with its images).
-fn exact_benchmark(mu_r: f64, n: usize) -> String {
-    format!(
-        r#"
-[domain]
-kind = "circle"
-center = [0.0, 0.0]
-radius = 4.0
-[mesh]
-n = {n}
-[field]
-kind = "wire"
-position = [6.0, 0.0]
-current = 1.0
-images = true
-[[particles]]
-center = [0.0, 0.0]
-radius = 1.0
-mu_r = {mu_r}
-"#
-    )
-}
-
 /// Magnetic iterations (converged, < 100), the identities of a single particle away from
 /// walls (power balance, drag = -magnetic force, Σλ = 0) and the magnetic force F_x.
 fn contrast_solve(info: &serde_json::Value, what: &str) -> f64 {
@@ -276,7 +246,13 @@ fn permeability_contrast_exact_benchmark_force_error_is_smallest_on_the_finest_m
             .iter()
             .map(|&n| {
                 let name = format!("exact-mu{mu_r}-n{n}");
-                let info = run(dir.path(), &name, &exact_benchmark(mu_r, n), 1, None);
+                let info = run(
+                    dir.path(),
+                    &name,
+                    &common::exact_benchmark(mu_r, n),
+                    1,
+                    None,
+                );
                 let f = contrast_solve(&info, &format!("exact mu_r = {mu_r:6}, n = {n:3}"));
                 (f - exact) / exact
             })

@@ -105,3 +105,36 @@ pub fn read_dataset_i32(out: &Path, name: &str) -> Vec<i32> {
         .read_raw::<i32>()
         .expect("read")
 }
+
+/// A JSON array of numbers (from `run.json`).
+pub fn f64s(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+/// The exact coupled benchmark: circular cavity R = 4, particle a = 1 (permeability `mu_r`) at
+/// the centre, a wire I = 1 at d = 6 with its images in the cylinder (`field.images`).
+pub fn exact_benchmark(mu_r: f64, n: usize) -> String {
+    format!(
+        r#"
+[domain]
+kind = "circle"
+center = [0.0, 0.0]
+radius = 4.0
+[mesh]
+n = {n}
+[field]
+kind = "wire"
+position = [6.0, 0.0]
+current = 1.0
+images = true
+[[particles]]
+center = [0.0, 0.0]
+radius = 1.0
+mu_r = {mu_r}
+"#
+    )
+}
