@@ -36,35 +36,11 @@ t_end = 0.2
 
 const HEADER: &str = "step,t,id,x,y,theta,u,v,omega,fx,fy,torque\n";
 
-/// A structured nx × ny Q9 mesh of [x0, x1] × [y0, y1] on the (2nx+1) × (2ny+1) lattice.
+/// The solver's own structured nx × ny Q9 mesh of [x0, x1] × [y0, y1], cells as i64.
 fn q9_mesh(nx: usize, ny: usize, x: [f64; 2], y: [f64; 2]) -> (Vec<[f64; 2]>, Vec<[i64; 9]>) {
-    let (mx, my) = (2 * nx + 1, 2 * ny + 1);
-    let mut nodes = Vec::new();
-    for j in 0..my {
-        for i in 0..mx {
-            let s = [i as f64 / (mx - 1) as f64, j as f64 / (my - 1) as f64];
-            nodes.push([x[0] + s[0] * (x[1] - x[0]), y[0] + s[1] * (y[1] - y[0])]);
-        }
-    }
-    let id = |i: usize, j: usize| (j * mx + i) as i64;
-    let mut cells = Vec::new();
-    for cj in 0..ny {
-        for ci in 0..nx {
-            let (i, j) = (2 * ci, 2 * cj);
-            cells.push([
-                id(i, j),
-                id(i + 2, j),
-                id(i + 2, j + 2),
-                id(i, j + 2),
-                id(i + 1, j),
-                id(i + 2, j + 1),
-                id(i + 1, j + 2),
-                id(i, j + 1),
-                id(i + 1, j + 1),
-            ]);
-        }
-    }
-    (nodes, cells)
+    let m = magsim::mesh::rectangle(x, y, nx, ny);
+    let cells = m.cells.iter().map(|c| c.map(|n| n as i64)).collect();
+    (m.nodes, cells)
 }
 
 fn write_2d(group: &hdf5::Group, name: &str, rows: &[[f64; 2]]) {
