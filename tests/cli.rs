@@ -17,6 +17,13 @@ fn shipped_cases() -> Vec<PathBuf> {
     v
 }
 
+/// `cases/<name>` of this checkout.
+fn shipped(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("cases")
+        .join(name)
+}
+
 fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
@@ -38,7 +45,7 @@ fn check_succeeds_on_every_shipped_case_and_prints_dofs() {
         assert!(text.contains("memory"), "{text}");
     }
     // The chain case: numbers a user can check by hand (Q2 nodes, Q2/Q1 unknowns).
-    let chain = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/chain-ma0.002.toml");
+    let chain = shipped("chain-ma0.002.toml");
     let text = stdout(&common::magsim(1).arg("check").arg(&chain).output().unwrap());
     assert!(text.contains("55761 magnetic"), "{text}");
     assert!(text.contains("125531 Stokes"), "{text}");
@@ -79,8 +86,7 @@ fn help_shows_examples_and_exit_codes() {
 fn dry_run_prints_the_plan_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("never");
-    let case =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/two-particles-theta45-coarse.toml");
+    let case = shipped("two-particles-theta45-coarse.toml");
     let o = common::magsim(2)
         .arg(&case)
         .arg("--output")
@@ -119,8 +125,7 @@ print(json.dumps({"points": list(points.shape), "cell_type": cells[0].type,
 fn shipped_case_runs_end_to_end_opens_in_meshio_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let case =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/two-particles-theta45-coarse.toml");
+    let case = shipped("two-particles-theta45-coarse.toml");
     let o = common::magsim(2)
         .arg(&case)
         .arg("--output")
