@@ -125,10 +125,12 @@ impl Drop for Petsc<'_> {
 }
 
 /// Prefix every option of a PETSc option string with `prefix`: `-ksp_type cg` with prefix
-/// `magnetic_` becomes `-magnetic_ksp_type cg`. Values (including negative numbers) are kept.
+/// `magnetic_` becomes `-magnetic_ksp_type cg`. Values (including negative numbers) are kept,
+/// and a double-quoted value is one token, kept verbatim with its spaces (PETSc's option
+/// tokenizer groups double-quoted text the same way).
 pub fn prefix_options(options: &str, prefix: &str) -> String {
-    options
-        .split_whitespace()
+    option_tokens(options)
+        .into_iter()
         .map(|tok| match tok.strip_prefix('-') {
             Some(rest) if rest.starts_with(|c: char| c.is_ascii_alphabetic()) => {
                 format!("-{prefix}{rest}")
@@ -137,6 +139,29 @@ pub fn prefix_options(options: &str, prefix: &str) -> String {
         })
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// Split at whitespace outside double quotes; the quotes stay part of their token.
+fn option_tokens(options: &str) -> Vec<&str> {
+    let mut tokens = Vec::new();
+    let mut start = None;
+    let mut quoted = false;
+    for (i, c) in options.char_indices() {
+        if c == '"' {
+            quoted = !quoted;
+        }
+        if c.is_whitespace() && !quoted {
+            if let Some(s) = start.take() {
+                tokens.push(&options[s..i]);
+            }
+        } else if start.is_none() {
+            start = Some(i);
+        }
+    }
+    if let Some(s) = start {
+        tokens.push(&options[s..]);
+    }
+    tokens
 }
 
 #[cfg(test)]
@@ -149,5 +174,18 @@ mod tests {
             prefix_options("-ksp_type cg  -ksp_rtol 1e-10 -x -1.5", "magnetic_"),
             "-magnetic_ksp_type cg -magnetic_ksp_rtol 1e-10 -magnetic_x -1.5"
         );
+    }
+
+    #[test]
+    fn quoted_values_keep_their_spaces() {
+        assert_eq!(
+            prefix_options(
+                "-ksp_view \"ascii:/tmp/my run/ksp.txt\"  -ksp_monitor\t-pc_type  lu",
+                "stokes_"
+            ),
+            "-stokes_ksp_view \"ascii:/tmp/my run/ksp.txt\" -stokes_ksp_monitor -stokes_pc_type lu"
+        );
+        // An unterminated quote runs to the end instead of being split.
+        assert_eq!(prefix_options("-a \"x -b", "p_"), "-p_a \"x -b");
     }
 }
