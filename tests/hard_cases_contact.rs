@@ -1,0 +1,425 @@
+//! Hard cases of contact and time stepping (issue: hard cases). Each run must complete with
+//! finite values, no overlap, particles inside the domain and the force balance satisfied to a
+//! stated tolerance, or stop with exit code 3:
+//! 1. near contact: two particles at gap 0.02 a, one particle at gap 0.05 a from the wall
+//!    (force balance: the rigid-body rows Σλ = -F_contact to 1e-9 F0 and the power balance
+//!    with the contact power to 1e-8; the contour drag F_h is printed, not asserted, because
+//!    its cut-off reaches the wall and splits the narrow gap there);
+//! 2. a time step beyond the explicit stability limit stops with exit code 3 and keeps the
+//!    steps before it;
+//! 3. a diverged solve (magnetic, Stokes, and a ring-Schur solve that fails only at step 1);
+//! 4. (ignored, `scripts/verify-hard`) the coarse 17-particle chain for 2000 steps.
+//!
+//! The magnetic hard cases (permeability contrast, the partition boundary) are in
+//! `tests/hard_cases_magnetic.rs`.
+mod common;
+mod hard;
+use common::f64s;
+use hard::{assert_sane, gaps, launch, num, run, sci, stderr, Domain};
+use std::path::Path;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+// ---------------------------------------------------------------------------------------------
+// 1. Near contact
+
+const A: f64 = 0.025;
+const CAVITY: Domain = Domain::Circle {
+    center: [0.5, 0.5],
+    radius: 0.5,
+};
+
+/// Uniform field B0 = (30, 0) in the circular cavity of the §5.1 cases (n = 80, 4 elements
+/// per diameter), particles a = 0.025, mu_r = 2, at `centers`; `tail` appends sections.
+fn cavity_case(centers: &[[f64; 2]], tail: &str) -> String {
+    let mut s = String::from(
+        "[domain]\nkind = \"circle\"\ncenter = [0.5, 0.5]\nradius = 0.5\n[mesh]\nn = 80\n\
+         [field]\nkind = \"uniform\"\nb0 = [30.0, 0.0]\n",
+    );
+    for c in centers {
+        s += &format!(
+            "[[particles]]\ncenter = [{:?}, {:?}]\nradius = {A}\nmu_r = 2.0\n",
+            c[0], c[1]
+        );
+    }
+    s + tail
+}
+
+/// The Glowinski repulsion F0 ((ρ - g)/ρ)² (README "Contact") on every particle: pairs
+/// along the line of centres, the wall along its normal.
+fn contact_forces(centers: &[[f64; 2]], range: f64, strength: f64) -> Vec<[f64; 2]> {
+    let push = |g: f64| {
+        if g < range {
+            strength * ((range - g) / range).powi(2)
+        } else {
+            0.0
+        }
+    };
+    let mut f = vec![[0.0; 2]; centers.len()];
+    for (i, c) in centers.iter().enumerate() {
+        let (g, n) = CAVITY.wall_gap(*c, A);
+        f[i][0] -= push(g) * n[0];
+        f[i][1] -= push(g) * n[1];
+        for (j, d) in centers.iter().enumerate().skip(i + 1) {
+            let e = [d[0] - c[0], d[1] - c[1]];
+            let r = e[0].hypot(e[1]);
+            let p = push(r - 2.0 * A);
+            for k in 0..2 {
+                f[i][k] -= p * e[k] / r;
+                f[j][k] += p * e[k] / r;
+            }
+        }
+    }
+    f
+}
+
+/// Five steps (dt = 0.02) of `centers` on 2 ranks, starting at gap `gap0` (asserted from
+/// contacts.csv step 0); asserts finite values, gaps ≥ 0,
+/// particles inside, the rigid-body rows (Σλ = -F_contact, to 1e-9 F0), the power balance
+/// with the contact power (to 1e-8) and that the contact force acted.
+fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
+    let dir = tempfile::tempdir().unwrap();
+    // contact.min_gap = 0: the default hard core (ρ = 0.25 a here) would push the particles
+    // to ρ before step 0, and the near-contact solve would never happen.
+    let tail = "[contact]\nmin_gap = 0.0\n[time]\ndt = 0.02\nt_end = 0.1\n";
+    let text = cavity_case(centers, tail);
+    let info = run(dir.path(), name, &text, 2, None);
+    let out = dir.path().join(name);
+    let radii = vec![A; centers.len()];
+    let (rows, clearance, min_csv) = assert_sane(&out, CAVITY, &radii);
+    assert_eq!(rows.len(), 6 * centers.len(), "steps 0..=5");
+    let g = gaps(&out);
+    let contact = &info["contact"];
+    let min_gap = num(&contact["min_gap"]);
+    let (range, strength) = (
+        num(&contact["model"]["range"]),
+        num(&contact["model"]["strength"]),
+    );
+    println!(
+        "{name}: gap per step {}; run.json min_gap {min_gap:.3e} ({:.3} a), wall clearance {clearance:.3e}, contact range {range:.3e}, strength {strength:.4e}, projections {}",
+        sci(&g, 3),
+        min_gap / A,
+        contact["projections"]
+    );
+    assert!(
+        ((g[0] - gap0) / gap0).abs() < 1e-9,
+        "initial gap {} vs {gap0}",
+        g[0]
+    );
+    assert!(min_gap >= 0.0, "overlap: min gap {min_gap:e}");
+    assert!(
+        min_gap <= min_csv * (1.0 + 1e-12),
+        "run.json min_gap {min_gap:e} above contacts.csv {min_csv:e}"
+    );
+    // The rigid-body rows of the last solve: -Σλ_i = F_ext,i (the contact load), no torque.
+    let parts = info["particles"].as_array().unwrap();
+    let x: Vec<[f64; 2]> = parts
+        .iter()
+        .map(|p| {
+            let c = f64s(&p["center"]);
+            [c[0], c[1]]
+        })
+        .collect();
+    let fc = contact_forces(&x, range, strength);
+    let d = &info["diagnostics"];
+    let mut ext_power = 0.0;
+    let mut largest = 0.0f64;
+    for (i, p) in parts.iter().enumerate() {
+        let sum = f64s(&d["multiplier_sum"][i]);
+        let (u, fm) = (f64s(&p["velocity"]), f64s(&p["magnetic_force"]));
+        let fh = f64s(&d["hydrodynamic_force"][i]);
+        let err = (sum[0] + fc[i][0]).hypot(sum[1] + fc[i][1]) / strength;
+        // Reported, not asserted: F_h + F_mag + F_ext = 0 holds only when the cut-off ψ_i
+        // (reach 2.5 h, src/magnetics/force.rs) neither touches the wall nor splits a gap
+        // narrower than an element; here it does both (see the hard-cases report).
+        let res: Vec<f64> = (0..2).map(|k| fh[k] + fm[k] + fc[i][k]).collect();
+        println!(
+            "{name}: particle {i}: U = {}, F_contact = {}, Σλ = {} (|Σλ + F_contact|/F0 = {err:.1e}, Σr×λ = {:.1e}); F_mag = {}, F_h = {}, F_h + F_mag + F_contact = {}",
+            sci(&u, 4),
+            sci(&fc[i], 4),
+            sci(&sum[..2], 4),
+            sum[2],
+            sci(&fm[..2], 4),
+            sci(&fh[..2], 4),
+            sci(&res, 3)
+        );
+        assert!(u.iter().chain(&fm).chain(&fh).all(|v| v.is_finite()));
+        assert!(
+            err < 1e-9,
+            "{name}: Σλ {sum:?} vs contact force {:?}",
+            fc[i]
+        );
+        assert!(
+            sum[2].abs() < 1e-9 * strength * A,
+            "{name}: central contact force, no torque: {}",
+            sum[2]
+        );
+        ext_power += fc[i][0] * u[0] + fc[i][1] * u[1];
+        largest = largest.max(fc[i][0].hypot(fc[i][1]));
+    }
+    assert!(
+        largest > 1e-3 * strength,
+        "{name}: the contact force must act in the last solve (largest {largest:e})"
+    );
+    // ∫2ηD:D = -∫T:D(u) + Σ F_ext·U (eq. 33 tested with v = u).
+    let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
+    let balance = (diss - pow - ext_power) / diss;
+    println!(
+        "{name}: dissipation {diss:.10e} = magnetic power {pow:.10e} + contact power {ext_power:.4e}, relative residual {balance:.1e}"
+    );
+    assert!(balance.abs() < 1e-8, "{name}: power balance {balance:e}");
+}
+
+#[test]
+fn two_particles_at_gap_0_02a_stay_apart_and_balance() {
+    let g = 0.02 * A;
+    let dx = A + 0.5 * g;
+    near_contact("pair-0.02a", &[[0.5 - dx, 0.5], [0.5 + dx, 0.5]], g);
+}
+
+#[test]
+fn particle_at_gap_0_05a_from_the_wall_stays_inside_and_balances() {
+    let g = 0.05 * A;
+    near_contact("wall-0.05a", &[[0.5, 1.0 - A - g]], g);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Stability limit
+
+/// The pair at gap 0.5 a drawn together by B0 = (30, 0), with `contact` appended.
+fn approaching_pair(dt: f64, contact: &str) -> String {
+    let dx = A + 0.25 * A;
+    cavity_case(
+        &[[0.5 - dx, 0.5], [0.5 + dx, 0.5]],
+        &format!("{contact}[time]\ndt = {dt}\nt_end = 10.0\n"),
+    )
+}
+
+/// A stiff repulsion set by hand: F0 = 10 (≈ 3 max|F_mag|, the earlier default) and no hard
+/// core. The default contact caps F0 at the explicit limit of dt and keeps the pair a range
+/// apart, so it cannot go unstable; this one overshoots once the pair is within range.
+const STIFF: &str = "[contact]\nmin_gap = 0.0\nstrength = 10.0\n";
+
+/// The number after `key` in `text` (e.g. "at step 6" → 6).
+fn number_after(text: &str, key: &str) -> Option<f64> {
+    let rest = &text[text.find(key)? + key.len()..];
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || ".e-+".contains(c)))
+        .unwrap_or(rest.len());
+    rest[..end].trim_end_matches('.').parse().ok()
+}
+
+#[test]
+fn dt_beyond_the_stability_limit_stops_with_exit_3_and_keeps_the_earlier_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let radii = [A, A];
+    // Stable: dt = 0.02, ten steps, the pair closes smoothly.
+    let case = common::write_case(dir.path(), "stable.toml", &approaching_pair(0.02, STIFF));
+    let out = dir.path().join("stable");
+    let o = launch(2, &case, &out, Some(10), &[]);
+    assert!(
+        o.status.success(),
+        "dt = 0.02 must be stable: {}",
+        stderr(&o)
+    );
+    let (_, clearance, min_gap) = assert_sane(&out, CAVITY, &radii);
+    let g = gaps(&out);
+    println!(
+        "dt = 0.02: exit 0, gap {:.3e} → {:.3e}, min gap {min_gap:.3e}, wall clearance {clearance:.3e}",
+        g[0],
+        g[g.len() - 1]
+    );
+    // Smooth: the gap closes and never reopens by more than 1 % of the contact range (an
+    // overshooting step throws the pair apart: at dt = 0.05 the gap went 2.8e-3 → 7.4e-3).
+    let range = 0.5 / 80.0; // ρ = min(h/2, a/4)
+    assert!(
+        g[g.len() - 1] < g[0] && g.windows(2).all(|w| w[1] < w[0] + 0.01 * range),
+        "smooth approach {g:?}"
+    );
+    // Unstable: dt = 0.1 overshoots into the repulsion within a few steps.
+    let case = common::write_case(dir.path(), "unstable.toml", &approaching_pair(0.1, STIFF));
+    let out = dir.path().join("unstable");
+    let o = launch(2, &case, &out, Some(12), &[]);
+    let err = stderr(&o);
+    let msg = err
+        .lines()
+        .find(|l| l.contains("magsim-mpi: error"))
+        .unwrap_or("");
+    println!("dt = 0.1: exit {:?}: {msg}", o.status.code());
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(msg.contains("try dt"), "{err}");
+    let step = number_after(msg, "at step ").expect("step number") as usize;
+    let proposal = number_after(msg, "try dt = ").expect("proposed dt");
+    assert!(
+        (1..12).contains(&step),
+        "the failure comes after good steps: step {step}"
+    );
+    assert!(proposal > 0.0 && proposal < 0.1, "proposed dt {proposal}");
+    // The steps before the failure are kept, every one and nothing after it: the step named
+    // is either the solve that gave the runaway velocities (not written) or the step whose
+    // motion was rejected after its output (written), so the last kept row is step or step-1.
+    let (rows, _, min_gap) = assert_sane(&out, CAVITY, &radii);
+    let last = rows.last().unwrap()[0] as usize;
+    let f = hdf5::File::open(out.join("fields.h5")).expect("fields.h5 opens");
+    let u: Vec<f64> = f
+        .dataset(&format!("steps/{last}/u"))
+        .expect("last kept step")
+        .read_raw()
+        .unwrap();
+    println!(
+        "dt = 0.1: stopped at step {step}, proposed dt {proposal:.3e}; kept {} rows (steps 0..={last}), fields.h5 /steps/{last}/u ({} values), min gap {min_gap:.3e}",
+        rows.len(),
+        u.len()
+    );
+    assert!(
+        last + 1 == step || last == step,
+        "last kept step {last} vs failure at step {step}"
+    );
+    let steps: Vec<usize> = rows.iter().map(|r| r[0] as usize).collect();
+    let expected: Vec<usize> = (0..=last).flat_map(|k| [k, k]).collect();
+    assert_eq!(steps, expected, "two rows for every step 0..={last}");
+    assert!(u.iter().all(|v| v.is_finite()));
+    assert!(
+        f.group(&format!("steps/{}", last + 1)).is_err(),
+        "nothing written after the last kept step"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// 3. Solver failures
+
+/// Runs `case` on 2 ranks with `petsc`; asserts exit code 3 and a message naming `solver`,
+/// DIVERGED_ITS and the step; returns the step.
+fn diverges(case: &Path, out: &Path, steps: usize, petsc: &[&str], solver: &str) -> usize {
+    let o = launch(2, case, out, Some(steps), petsc);
+    let err = stderr(&o);
+    let msg = err
+        .lines()
+        .find(|l| l.contains("magsim-mpi: error"))
+        .unwrap_or("");
+    println!("{petsc:?}: exit {:?}: {msg}", o.status.code());
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        msg.contains(&format!("{solver} solve diverged")) && msg.contains("DIVERGED_ITS"),
+        "{err}"
+    );
+    number_after(msg, "at step ").expect("step in the message") as usize
+}
+
+#[test]
+fn diverged_solves_exit_3_with_the_reason_and_the_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "pair.toml", &approaching_pair(0.02, ""));
+    // At step 0: nothing was written, so no output directory is left.
+    for (k, (petsc, solver)) in [
+        (&["-magnetic_ksp_max_it", "1"][..], "magnetic"),
+        (
+            &[
+                "-stokes_ksp_type",
+                "gmres",
+                "-stokes_pc_type",
+                "none",
+                "-stokes_ksp_max_it",
+                "3",
+            ][..],
+            "stokes",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let out = dir.path().join(format!("step0-{k}"));
+        assert_eq!(diverges(&case, &out, 2, petsc, solver), 0);
+        assert!(!out.join("particles.csv").exists(), "nothing to keep");
+    }
+    // After step 0: the ring-Schur CG needs more iterations as the pair closes. Measure
+    // steps 0 and 1, then cap the iterations at step 0's count.
+    let text = approaching_pair(0.02, "") + "[solver]\nstokes_method = \"ring-schur\"\n";
+    let case = common::write_case(dir.path(), "ring.toml", &text);
+    let out = dir.path().join("ring-measure");
+    let o = common::magsim(2)
+        .arg(&case)
+        .arg("--output")
+        .arg(&out)
+        .args(["--steps", "1", "--", "-stokes_ring_ksp_converged_reason"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let its: Vec<usize> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter(|l| l.contains("stokes_ring_ solve converged"))
+        .map(|l| number_after(l, "iterations ").unwrap() as usize)
+        .collect();
+    println!("ring-Schur CG iterations at steps 0, 1: {its:?}");
+    assert_eq!(its.len(), 2);
+    assert!(its[1] > its[0], "step 1 must need more iterations: {its:?}");
+    let out = dir.path().join("ring-fail");
+    let cap = its[0].to_string();
+    let step = diverges(
+        &case,
+        &out,
+        3,
+        &["-stokes_ring_ksp_max_it", &cap],
+        "stokes_ring",
+    );
+    assert_eq!(step, 1, "fails at the first step needing more than {cap}");
+    let (rows, _, _) = assert_sane(&out, CAVITY, &[A, A]);
+    let u = common::read_dataset(&out, "steps/0/u");
+    println!(
+        "ring-Schur failure at step 1: kept {} rows of step 0, fields.h5 /steps/0/u finite ({} values)",
+        rows.len(),
+        u.len()
+    );
+    assert_eq!(rows.len(), 2, "step 0 kept");
+    assert!(rows.iter().all(|r| r[0] == 0.0));
+    assert!(u.iter().all(|v| v.is_finite()));
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. Long run (ignored; scripts/verify-hard)
+
+/// Environment override of a long test's parameter.
+fn env_or<T: std::str::FromStr>(key: &str, default: T) -> T {
+    std::env::var(key)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+#[test]
+#[ignore = "long: about 35 minutes on 2 ranks (1.0 s per step); run by scripts/verify-hard"]
+fn coarse_chain_for_2000_steps_stays_finite_apart_and_inside() {
+    // cases/chain-ma0.002.toml on the coarse mesh n = 80, fields every 500 steps.
+    // HARD_CHAIN_STEPS (2000) and HARD_CHAIN_DT (the case's 0.02) override.
+    let steps: usize = env_or("HARD_CHAIN_STEPS", 2000);
+    let dt: f64 = env_or("HARD_CHAIN_DT", 0.02);
+    let text = std::fs::read_to_string(Path::new(ROOT).join("cases/chain-ma0.002.toml"))
+        .unwrap()
+        .replace("n = 136", "n = 80")
+        .replace("every = 10", "every = 500")
+        .replace("dt = 0.02", &format!("dt = {dt:?}"));
+    assert!(text.contains("n = 80") && text.contains("every = 500"));
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "chain.toml", &text);
+    let out = dir.path().join("chain");
+    let start = std::time::Instant::now();
+    let o = launch(2, &case, &out, Some(steps), &[]);
+    let wall = start.elapsed().as_secs_f64();
+    assert!(
+        o.status.success(),
+        "chain (dt = {dt}) failed after {wall:.0} s, exit {:?}:\n{}",
+        o.status.code(),
+        stderr(&o)
+    );
+    let (rows, clearance, min_csv) = assert_sane(&out, CAVITY, &[A; 17]);
+    let info = common::run_json(&out);
+    let min_gap = num(&info["contact"]["min_gap"]);
+    println!(
+        "chain n = 80, dt = {dt}, {steps} steps on 2 ranks: {wall:.0} s ({:.2} s/step), min gap {min_gap:.3e} (contacts.csv {min_csv:.3e}), wall clearance {clearance:.3e}, chains at the end {}, projections {}",
+        wall / steps as f64,
+        info["contact"]["chains"],
+        info["contact"]["projections"]
+    );
+    assert_eq!(rows.len(), (steps + 1) * 17);
+    assert!(min_gap >= 0.0, "overlap: {min_gap:e}");
+}
