@@ -74,8 +74,10 @@ def strong(rows):
         for ranks in (1, 2, 4):
             t, dofs, rss, vel = per_step(text, ranks, name)
             base = base or (t, vel)
-            diff = max(abs(a - b) / max(abs(a), 1e-30) for va, vb in zip(base[1], vel)
-                       for a, b in zip(va[:2], vb[:2]) if abs(a) > 1e-12)
+            # Relative to the largest particle speed: components that vanish by symmetry
+            # (1e-11 of round-off) would make a component-wise ratio meaningless.
+            scale = max(abs(a) for va in base[1] for a in va[:2])
+            diff = max(abs(a - b) for va, vb in zip(base[1], vel) for a, b in zip(va[:2], vb[:2])) / scale
             eff = base[0] / (ranks * t) if ranks <= 2 else float("nan")
             table.append((name, ranks, f"{dofs:,}", f"{t:.3f}", "—" if ranks > 2 else f"{eff:.2f}",
                           f"{max(rss):.0f}", f"{sum(rss) * 1e6 / dofs / 1024:.1f}", f"{diff:.1e}"))
@@ -83,7 +85,7 @@ def strong(rows):
             print(table[-1], flush=True)
     print("\n(a) Strong scaling, time per step (4 ranks oversubscribed on 2 cores: correctness only)\n")
     print(markdown_table(["case", "ranks", "DOFs", "s/step", "efficiency", "peak RSS/rank [MB]",
-                          "KB per DOF (all ranks)", "max rel. diff. of U vs 1 rank"], table))
+                          "KB per DOF (all ranks)", "max |U - U(1 rank)| / max |U|"], table))
 
 
 def size(rows):
