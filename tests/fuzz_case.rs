@@ -293,9 +293,9 @@ fn unknown_array_table_is_named_once() {
     );
 }
 
+/// A Mason-number case writes `mason` without `b0` and parses back to itself.
 #[test]
-#[ignore = "known gap: `Field` serialises `b0 = 0.0` beside `mason`; fix in src/case/mod.rs"]
-fn mason_case_round_trip_is_a_known_gap() {
+fn mason_case_round_trips() {
     let case = Case::from_str(&mason("0.01", ["2", "2", "2"]), Path::new("t.toml")).unwrap();
     let text = toml::to_string(&case).unwrap();
     assert_eq!(Case::from_str(&text, Path::new("t.toml")), Ok(case));

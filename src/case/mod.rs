@@ -149,7 +149,12 @@ impl Default for Fluid {
 
 /// `[field]`: the applied magnetic field, selected by `kind`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", try_from = "parse::FieldRaw")]
+#[serde(
+    tag = "kind",
+    rename_all = "lowercase",
+    try_from = "parse::FieldRaw",
+    into = "parse::FieldOut"
+)]
 pub enum Field {
     /// Constant field `b0 = [bx, by]` (T).
     Uniform {

@@ -257,6 +257,51 @@ pub(super) struct FieldRaw {
     mason: Option<f64>,
 }
 
+/// `[field]` as written back: a Mason-number run writes `mason` and no `b0` (it has none: |B0|
+/// follows from Ma), so that a serialised case parses to the same case.
+#[derive(serde::Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub(super) enum FieldOut {
+    Uniform {
+        b0: [f64; 2],
+    },
+    Rotating {
+        #[serde(skip_serializing_if = "Option::is_none")]
+        b0: Option<f64>,
+        omega: f64,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        mason: Option<f64>,
+    },
+    Wire {
+        position: [f64; 2],
+        current: f64,
+        #[serde(skip_serializing_if = "std::ops::Not::not")]
+        images: bool,
+    },
+}
+
+impl From<Field> for FieldOut {
+    fn from(f: Field) -> Self {
+        match f {
+            Field::Uniform { b0 } => FieldOut::Uniform { b0 },
+            Field::Rotating { b0, omega, mason } => FieldOut::Rotating {
+                b0: mason.is_none().then_some(b0),
+                omega,
+                mason,
+            },
+            Field::Wire {
+                position,
+                current,
+                images,
+            } => FieldOut::Wire {
+                position,
+                current,
+                images,
+            },
+        }
+    }
+}
+
 impl TryFrom<FieldRaw> for Field {
     type Error = String;
 

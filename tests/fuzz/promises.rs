@@ -203,13 +203,7 @@ pub fn promises(case: &Case) -> Result<(), String> {
     if case.mesh.kind == MeshKind::Fitted {
         fitted_promises(case)?;
     }
-    // A valid case survives a serialise / re-read round trip unchanged. Not checked for
-    // Mason-number runs: `Field` serialises their placeholder `b0 = 0.0` next to `mason`,
-    // which the reader rejects ("give either `b0` or `mason`"); see
-    // `mason_case_round_trip_is_a_known_gap`.
-    if matches!(case.field, Field::Rotating { mason: Some(_), .. }) {
-        return Ok(());
-    }
+    // A valid case survives a serialise / re-read round trip unchanged (Mason runs too).
     let text = toml::to_string(case).map_err(|e| format!("cannot serialise: {e}"))?;
     match Case::from_str(&text, Path::new("round-trip.toml")) {
         Ok(back) if back == *case => Ok(()),
