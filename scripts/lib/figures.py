@@ -8,7 +8,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
-from chains import read_tracks  # noqa: E402
+from chains import read_chains, read_tracks  # noqa: E402
 from common import ROOT, ensure_python_packages, run_case, write_csv  # noqa: E402
 
 ensure_python_packages("h5py", "matplotlib", "scipy")
@@ -82,6 +82,21 @@ def fig13():
     plt.savefig(os.path.join(FIG, "fig13_first_particle.png"), dpi=120)
 
 
+def events(out):
+    """(break-up, reformation) times t*: the first step with two or more chains, and the first
+    later step with one chain again (else the first later drop of the count); the paper's
+    Fig. 14 shows these two moments."""
+    chains = read_chains(out)
+    split = next((i for i, (_, _, c) in enumerate(chains) if c >= 2), None)
+    if split is None:
+        return [2.4, 8.6]
+    later = range(split + 1, len(chains))
+    merge = next((i for i in later if chains[i][2] == 1), None)
+    if merge is None:
+        merge = next((i for i in later if chains[i][2] < chains[i - 1][2]), len(chains) - 1)
+    return [chains[split][0], chains[merge][0]]
+
+
 def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
     if not os.path.exists(os.path.join(out, "fields.h5")):
         print("fig14: no Ma = 0.002 chain run in out/; skipped")
@@ -90,7 +105,7 @@ def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
         nodes = f["mesh/nodes"][:]
         steps = sorted(f["steps"], key=int)
         table = f["particles"][:]
-        wanted = [2.2, 2.4, 2.6, 8.4, 8.6, 8.8]
+        wanted = [t + d for t in events(out) for d in (-0.2, 0.0, 0.2)]
         times = {s: f[f"steps/{s}"].attrs["time"] for s in steps}
         picks = [min(steps, key=lambda s: abs(times[s] - w)) for w in wanted]
         fig, axes = plt.subplots(2, 3, figsize=(10, 6.8))
@@ -111,7 +126,7 @@ def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
             ax.set_aspect("equal")
             ax.set_xticks([])
             ax.set_yticks([])
-    plt.suptitle("Fig. 14: Ma = 0.002, break-up (top) and reformation (bottom)")
+    plt.suptitle("Fig. 14: Ma = 0.002, break-up (top) and reformation into one chain (bottom)")
     plt.tight_layout()
     plt.savefig(os.path.join(FIG, "fig14_chain_snapshots.png"), dpi=110)
     write_csv(os.path.join(FIG, "fig14_particles.csv"), ["step", "t", "id", "x", "y", "theta", "u", "v",
