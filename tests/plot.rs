@@ -193,6 +193,29 @@ fn without_fields_the_particle_steps_are_used() {
     assert_png(&files[1], 4_000);
 }
 
+#[test]
+fn a_magnetostatics_only_run_without_particle_table_plots_its_fields() {
+    let run = run_dir(true, false);
+    std::fs::remove_file(run.path().join("particles.csv")).unwrap();
+    let files = plot_run(
+        run.path(),
+        &run.path().join("plots"),
+        &PlotOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        names(&files),
+        [
+            "trajectories.png",
+            "particles-step0.png",
+            "field-B-step0.png",
+            "particles-step2.png",
+            "field-B-step2.png"
+        ]
+    );
+    assert_png(&files[2], 20_000);
+}
+
 fn error_of(run: &Path) -> String {
     let e: PlotError = plot_run(run, &run.join("plots"), &PlotOptions::default()).unwrap_err();
     e.to_string()

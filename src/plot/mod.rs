@@ -76,8 +76,14 @@ impl RunData {
             });
         }
         let case = read::read_case(outdir)?;
-        let particles = ParticleTable::read(&outdir.join("particles.csv"))?;
         let h5 = outdir.join("fields.h5");
+        let table = outdir.join("particles.csv");
+        // A magnetostatics-only run (no particles, or the flow switched off) writes fields
+        // but no particle table: plot its fields with no particles.
+        let particles = match table.exists() || !h5.exists() {
+            true => ParticleTable::read(&table)?,
+            false => ParticleTable::default(),
+        };
         let fields = if h5.exists() {
             let file = FieldFile::open(&h5)?;
             let mesh = file.mesh()?;
