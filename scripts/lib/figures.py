@@ -129,8 +129,9 @@ def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
     plt.suptitle("Fig. 14: Ma = 0.002, break-up (top) and reformation into one chain (bottom)")
     plt.tight_layout()
     plt.savefig(os.path.join(FIG, "fig14_chain_snapshots.png"), dpi=110)
+    shown = table[np.isin(table[:, 0], [int(s) for s in picks])]  # the snapshots' rows only
     write_csv(os.path.join(FIG, "fig14_particles.csv"), ["step", "t", "id", "x", "y", "theta", "u", "v",
-                                                         "omega", "fx", "fy", "torque"], table.tolist())
+                                                         "omega", "fx", "fy", "torque"], shown.tolist())
 
 
 def magsim_plots():
