@@ -412,17 +412,12 @@ fn maximal_cases_parse_and_serialise_to_every_key() {
         let mut keys = BTreeSet::new();
         flatten("", &value, &mut keys);
         // Every key the text sets survives the round trip (nothing is skipped as "unset"),
-        // and serialisation adds none (e.g. `b0` of a Mason-number run is the only one).
+        // and serialisation adds none (a Mason-number run writes no `b0`).
         let set = text_keys(&tables);
         let extra: BTreeSet<String> = keys.difference(&set).cloned().collect();
         let lost: BTreeSet<String> = set.difference(&keys).cloned().collect();
-        let allowed_extra = if name.contains("mason") {
-            BTreeSet::from(["field.b0".to_string()])
-        } else {
-            BTreeSet::new()
-        };
         assert!(
-            lost.is_empty() && extra == allowed_extra,
+            lost.is_empty() && extra.is_empty(),
             "{name}: serialised keys differ from the keys set: lost {}, added {}",
             listed(&lost),
             listed(&extra)
