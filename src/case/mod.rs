@@ -149,12 +149,9 @@ impl Default for Fluid {
 
 /// `[field]`: the applied magnetic field, selected by `kind`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(
-    tag = "kind",
-    rename_all = "lowercase",
-    try_from = "parse::FieldRaw",
-    into = "parse::FieldOut"
-)]
+// Read through `parse::FieldRaw` (key-level errors) and written through `parse::FieldOut`
+// (a Mason run writes no `b0`): the TOML form of `[field]` lives there, not in attributes here.
+#[serde(try_from = "parse::FieldRaw", into = "parse::FieldOut")]
 pub enum Field {
     /// Constant field `b0 = [bx, by]` (T).
     Uniform {
@@ -164,14 +161,13 @@ pub enum Field {
     /// Field of magnitude `b0` (T) rotating counter-clockwise at `omega` (rad per time
     /// unit): B(t) = b0 (cos omega t, sin omega t).
     Rotating {
-        /// Magnitude |B0| >= 0 (T).
+        /// Magnitude |B0| >= 0 (T); 0 and unused when `mason` is given.
         b0: f64,
         /// Angular frequency (rad per time unit).
         omega: f64,
         /// Mason number Ma = η ω / (μ0 χ_p H0²) (eq. 45) in place of `b0`: the run is then
         /// nondimensional (eqs. 39–44): η = μ0 = ω = 1, |B0| = 1/sqrt(χ_p Ma) with χ_p = μ_r - 1,
         /// and times (`time.dt`, `time.t_end`, the `t` column) are t* = ω t.
-        #[serde(default, skip_serializing_if = "Option::is_none")]
         mason: Option<f64>,
     },
     /// Straight wire perpendicular to the plane at `position` carrying `current` (A):
@@ -183,7 +179,6 @@ pub enum Field {
         current: f64,
         /// Add the image currents of a cylinder centred at the first particle (the exact
         /// free-space field of a wire outside a permeable cylinder; see `magnetics::wall`).
-        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
         images: bool,
     },
 }

@@ -77,13 +77,6 @@ impl RunData {
         }
         let case = read::read_case(outdir)?;
         let h5 = outdir.join("fields.h5");
-        let table = outdir.join("particles.csv");
-        // A magnetostatics-only run (no particles, or the flow switched off) writes fields
-        // but no particle table: plot its fields with no particles.
-        let particles = match table.exists() || !h5.exists() {
-            true => ParticleTable::read(&table)?,
-            false => ParticleTable::default(),
-        };
         let fields = if h5.exists() {
             let file = FieldFile::open(&h5)?;
             let mesh = file.mesh()?;
@@ -91,6 +84,14 @@ impl RunData {
             Some(Fields { file, mesh, steps })
         } else {
             None
+        };
+        // A magnetostatics-only run (no particles, or the flow switched off) writes fields
+        // but no particle table: plot its fields with no particles.
+        let table = outdir.join("particles.csv");
+        let particles = if table.exists() || fields.is_none() {
+            ParticleTable::read(&table)?
+        } else {
+            ParticleTable::default()
         };
         Ok(RunData {
             case,
