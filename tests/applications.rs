@@ -198,18 +198,18 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
         "max |x_1 - x_2| up to step 10, 20, 50, 100: {:.1e}, {:.1e}, {:.1e}, {:.1e}",
         worst[10], worst[20], worst[50], worst[100]
     );
-    // The chain is pressed together and held apart by the hard-core projection every step: a
-    // non-smooth system in which round-off differences between partitions grow about twenty
-    // times every five steps (measured: 6e-14 at step 5, 6e-10 at 20, 5e-9 at 25, 3e-5 at 50,
-    // 4e-4 at 100). Up to step 20 the ranks agree to 1e-8; over 100 steps the bound only
-    // catches a real divergence (an overlap, a lost particle) between the ranks' states.
+    // Hard contacts hold the chain's gaps with forces solved with the flow; the partitions
+    // differ only by round-off in the solves, which the chain's break-up (7 chains by step
+    // 100 on this coarse mesh) amplifies about 1.3× per step. Measured: 5.8e-14 at step 10,
+    // 1.8e-12 at 20, 2.0e-9 at 50, 8.4e-8 at 100 (with the earlier projection-only contact:
+    // 6e-10 at 20, 4e-4 at 100).
     assert!(
-        worst[20] < 1e-8,
+        worst[20] < 1e-10,
         "positions differ by {} by step 20",
         worst[20]
     );
     assert!(
-        worst[100] < 1e-2,
+        worst[100] < 1e-6,
         "positions differ by {} by step 100",
         worst[100]
     );

@@ -81,7 +81,7 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
     let dir = tempfile::tempdir().unwrap();
     // contact.min_gap = 0: the default hard core (ρ = 0.25 a here) would push the particles
     // to ρ before step 0, and the near-contact solve would never happen.
-    let tail = "[contact]\nmin_gap = 0.0\n[time]\ndt = 0.02\nt_end = 0.1\n";
+    let tail = "[contact]\nkind = \"soft\"\nmin_gap = 0.0\n[time]\ndt = 0.02\nt_end = 0.1\n";
     let text = cavity_case(centers, tail);
     let info = run(dir.path(), name, &text, 2, None);
     let out = dir.path().join(name);
@@ -183,6 +183,66 @@ fn particle_at_gap_0_05a_from_the_wall_stays_inside_and_balances() {
     near_contact("wall-0.05a", &[[0.5, 1.0 - A - g]], g);
 }
 
+/// Hard contact (the default): the pair of `approaching_pair` closes, then is held at the
+/// target gap g* = ρ = a/4 by its contact force, solved with the flow. Asserts the gap, a
+/// compressive force, the rigid-body rows Σλ_i = -F_contact,i (1e-9) and the power balance
+/// with the contact power (1e-8).
+#[test]
+fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
+    let dir = tempfile::tempdir().unwrap();
+    let info = run(dir.path(), "hard", &approaching_pair(0.02, ""), 2, Some(15));
+    let out = dir.path().join("hard");
+    let (_, _, min_gap) = assert_sane(&out, CAVITY, &[A, A]);
+    let g = gaps(&out);
+    let target = num(&info["contact"]["hard"]["target_gap"]);
+    println!(
+        "hard contact: g* = {target:.4e}, gap per step {}",
+        sci(&g, 12)
+    );
+    assert!((target - 0.25 * A).abs() < 1e-15, "g* = ρ = a/4 on n = 80");
+    let first = g
+        .iter()
+        .position(|&x| x < target * (1.0 + 1e-6))
+        .expect("the pair closes");
+    assert!(
+        first <= 10 && g[..first].windows(2).all(|w| w[1] < w[0]),
+        "closes: {g:?}"
+    );
+    assert!(
+        g[first..]
+            .iter()
+            .all(|&x| (x - target).abs() < 1e-9 * target),
+        "held: {g:?}"
+    );
+    assert!(
+        min_gap > target * (1.0 - 1e-9),
+        "never below g*: {min_gap:e}"
+    );
+    let parts = info["particles"].as_array().unwrap();
+    let d = &info["diagnostics"];
+    let mut contact_power = 0.0;
+    for (i, p) in parts.iter().enumerate() {
+        let (fc, u) = (f64s(&p["contact_force"]), f64s(&p["velocity"]));
+        let sum = f64s(&d["multiplier_sum"][i]);
+        let err = (sum[0] + fc[0]).hypot(sum[1] + fc[1]) / fc[0].hypot(fc[1]);
+        println!(
+            "particle {i}: F_contact = {}, Σλ = {}, |Σλ + F_contact|/|F_contact| = {err:.1e}",
+            sci(&fc, 6),
+            sci(&sum, 6)
+        );
+        assert!(err < 1e-9, "Σλ {sum:?} vs contact force {fc:?}");
+        // Compressive: particle 0 (left) pushed to -x, particle 1 to +x.
+        let sign = if i == 0 { -1.0 } else { 1.0 };
+        assert!(sign * fc[0] > 0.0, "compressive contact force {fc:?}");
+        contact_power += fc[0] * u[0] + fc[1] * u[1];
+    }
+    let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
+    let balance = (diss - pow - contact_power) / diss;
+    println!("dissipation {diss:.10e} = magnetic power {pow:.10e} + contact power {contact_power:.3e} ({balance:.1e})");
+    assert!(balance.abs() < 1e-8, "power balance {balance:e}");
+    assert_eq!(info["contact"]["hard"]["releases"], 0);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Stability limit
 
@@ -195,10 +255,10 @@ fn approaching_pair(dt: f64, contact: &str) -> String {
     )
 }
 
-/// A stiff repulsion set by hand: F0 = 10 (≈ 3 max|F_mag|, the earlier default) and no hard
+/// A stiff soft repulsion set by hand: F0 = 10 (≈ 3 max|F_mag|, the earlier default) and no hard
 /// core. The default contact caps F0 at the explicit limit of dt and keeps the pair a range
 /// apart, so it cannot go unstable; this one overshoots once the pair is within range.
-const STIFF: &str = "[contact]\nmin_gap = 0.0\nstrength = 10.0\n";
+const STIFF: &str = "[contact]\nkind = \"soft\"\nmin_gap = 0.0\nstrength = 10.0\n";
 
 /// The number after `key` in `text` (e.g. "at step 6" → 6).
 fn number_after(text: &str, key: &str) -> Option<f64> {

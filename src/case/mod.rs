@@ -216,11 +216,17 @@ fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
 
-/// `[contact]`: the short-range repulsion (Glowinski et al. 2001) that keeps particles apart.
+/// `[contact]`: what keeps particles apart: hard contacts solved with the flow (default), or
+/// the short-range repulsion of Glowinski et al. (2001).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ContactSpec {
-    /// Switch the repulsion off (the overlap projection still guarantees gaps ≥ 0).
+    /// `"hard"` (default): frictionless unilateral contacts at the gap `min_gap`, their forces
+    /// solved in the coupled system (`particles::unilateral`; monolithic method only, the
+    /// others fall back to `"soft"`). `"soft"`: the repulsion of `range` and `strength`.
+    #[serde(skip_serializing_if = "ContactKind::is_hard")]
+    pub kind: ContactKind,
+    /// Switch both off (the overlap projection still guarantees gaps ≥ 0).
     pub disabled: bool,
     /// Range ρ (length): the force acts for gaps below ρ. Default min(h/2, a_min/4).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -238,6 +244,21 @@ pub struct ContactSpec {
     /// Gap below which two particles count as one chain (length). Default twice the range.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub chain_gap: Option<f64>,
+}
+
+/// `contact.kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactKind {
+    #[default]
+    Hard,
+    Soft,
+}
+
+impl ContactKind {
+    fn is_hard(&self) -> bool {
+        *self == ContactKind::Hard
+    }
 }
 
 /// `[stokes]`: the rigid-ring discretisation.

@@ -97,13 +97,20 @@ pub struct ParticleSummary {
     pub velocity: [f64; 3],
     /// Magnetic force and torque (F_x, F_y, τ) of the last solve.
     pub magnetic_force: [f64; 3],
+    /// Hard-contact force (F_x, F_y, 0) of the last solve (hard contacts only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_force: Option<[f64; 3]>,
 }
 
 /// Contact model and what it did.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct ContactSummary {
-    /// Range and strength used (None if disabled).
+    /// Range and strength of the repulsion (None if not used).
     pub model: Option<crate::particles::contact::ContactModel>,
+    /// Hard contacts: the gap they hold (None if not used), the most active at once, and the
+    /// releases (tensile contact forces).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hard: Option<crate::particles::unilateral::HardContactSummary>,
     /// Smallest particle–particle or particle–wall gap over the run.
     pub min_gap: f64,
     /// Corrections made by the overlap projection.

@@ -5,6 +5,7 @@ pub mod contact;
 pub mod motion;
 pub mod rigid_ring;
 pub mod stability;
+pub mod unilateral;
 
 pub use bins::DiskBins;
 

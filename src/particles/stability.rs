@@ -14,6 +14,10 @@ const GROWTH: f64 = 1.5;
 const STREAK: usize = 3;
 /// Velocities moving a particle less than this fraction of its radius per step are noise.
 const NOISE_FRACTION: f64 = 1e-4;
+/// So are velocities below this fraction of the fastest particle's: the centre of a rotating
+/// chain is nearly at rest, and its small velocity changes sign from step to step with the
+/// mesh-scale noise of the forces without anything growing.
+const RELATIVE_NOISE: f64 = 0.1;
 
 /// Watches the rigid velocities of successive steps.
 #[derive(Debug, Clone, Default)]
@@ -27,6 +31,7 @@ impl BlowUpMonitor {
     /// while growing. On a blow-up, a message proposing a dt.
     pub fn check(&mut self, v: &[RigidVelocity], radii: &[f64], dt: f64) -> Result<(), String> {
         let mut growing = false;
+        let fastest = v.iter().map(|u| u[0].hypot(u[1])).fold(0.0, f64::max);
         for (i, (u, &a)) in v.iter().zip(radii).enumerate() {
             if !u.iter().all(|c| c.is_finite()) {
                 return Err(format!("particle {i} has a non-finite velocity {u:?}; try dt = {:.3e} or check the contact settings", dt / 4.0));
@@ -34,7 +39,9 @@ impl BlowUpMonitor {
             if let Some(p) = &self.previous {
                 let reversed = u[0] * p[i][0] + u[1] * p[i][1] < 0.0;
                 let grew = u[0].hypot(u[1]) > GROWTH * p[i][0].hypot(p[i][1]);
-                growing |= reversed && grew && dt * u[0].hypot(u[1]) > NOISE_FRACTION * a;
+                let speed = u[0].hypot(u[1]);
+                let signal = dt * speed > NOISE_FRACTION * a && speed > RELATIVE_NOISE * fastest;
+                growing |= reversed && grew && signal;
             }
         }
         self.streak = if growing { self.streak + 1 } else { 0 };
@@ -95,6 +102,19 @@ mod tests {
             u *= -2.0;
         }
         assert_eq!(caught, Some(3));
+    }
+
+    #[test]
+    fn a_flickering_slow_particle_beside_fast_ones_is_noise() {
+        // The centre of a rotating chain: 1 % of the ends' speed, sign flipping and growing.
+        let mut m = BlowUpMonitor::default();
+        let mut u = 1e-3;
+        for _ in 0..10 {
+            let v = [[0.0, 1.0, 0.0], [u, 0.0, 0.0], [0.0, -1.0, 0.0]];
+            assert!(m.check(&v, &[1.0; 3], 1.0).is_ok());
+            u *= -1.6;
+            u = u.clamp(-0.09, 0.09);
+        }
     }
 
     #[test]

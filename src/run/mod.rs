@@ -361,6 +361,7 @@ fn summary(
         petsc.world(),
     )?;
     let p = &sim.particles;
+    let contact = p.unilateral.as_ref().map(|u| u.loads(p.disks.len()));
     info.particles = mean_b
         .iter()
         .enumerate()
@@ -370,6 +371,7 @@ fn summary(
             center: p.disks[id].center,
             velocity: p.velocity[id],
             magnetic_force: p.magnetic[id],
+            contact_force: contact.as_ref().map(|f| f[id]),
         })
         .collect();
     info.case = opts.case_path.display().to_string();
@@ -398,6 +400,7 @@ fn summary(
     if !p.disks.is_empty() {
         info.contact = Some(crate::output::runinfo::ContactSummary {
             model: p.contact,
+            hard: p.unilateral.as_ref().map(|u| u.summary()),
             min_gap: p.min_gap,
             projections: p.projections,
             chains: sim.chains(),

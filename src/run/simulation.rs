@@ -5,7 +5,7 @@
 use super::phases::Phases;
 use super::RunError;
 use crate::case::Case;
-use crate::case::StokesMethod;
+use crate::case::{ContactKind, StokesMethod};
 use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
@@ -16,8 +16,10 @@ use crate::particles::rigid_ring::{
     boundary_node_constraints, collocation_count, rigid_ring_constraints,
 };
 use crate::particles::stability::{check_displacement, BlowUpMonitor};
+use crate::particles::unilateral::{contact_slots, UnilateralContacts, MAX_ACTIVE_SET_ROUNDS};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Petsc, SolveStats};
+use crate::stokes::contact_rows::{contact_forces, set_contact_rhs};
 use crate::stokes::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
 use crate::stokes::dofs::PressureSplit;
 use crate::stokes::load::{add_external_loads, add_magnetic_load};
@@ -44,6 +46,8 @@ pub struct Particles {
     pub gap: f64,
     pub min_gap: f64,
     pub projections: usize,
+    /// Hard contacts solved with the flow (`particles::unilateral`); None: repulsion only.
+    pub unilateral: Option<UnilateralContacts>,
 }
 
 /// The Stokes part: DOF layout, system, collocation counts.
@@ -123,12 +127,16 @@ impl<'p> Simulation<'p> {
                 inside: &f.inside,
                 boundary_nodes: &f.boundary_nodes,
             });
-            let dofs = StokesDofs::new(&mesh, &dist, &counts, split);
+            let ring_schur = match case.solver.stokes_method {
+                StokesMethod::Auto | StokesMethod::Monolithic => false,
+                StokesMethod::RingSchur => true,
+            };
+            let slots = match hard_contacts(case, ring_schur, built.fitted.is_some()) {
+                true => contact_slots(n),
+                false => 0,
+            };
+            let dofs = StokesDofs::new(&mesh, &dist, &counts, split).with_contact_slots(slots);
             let system = phases.time("stokes_assembly", || {
-                let ring_schur = match case.solver.stokes_method {
-                    StokesMethod::Auto | StokesMethod::Monolithic => false,
-                    StokesMethod::RingSchur => true,
-                };
                 StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity, ring_schur)
             })?;
             let ghosts = VelocityGhosts::new(petsc, &mesh, &dist, &dofs, &system.solution)?;
@@ -147,6 +155,10 @@ impl<'p> Simulation<'p> {
             .iter()
             .map(|p| [p.force[0], p.force[1], p.torque])
             .collect();
+        let unilateral = flow
+            .as_ref()
+            .filter(|f| f.dofs.contact_slots > 0)
+            .map(|_| UnilateralContacts::new(hard_gap));
         Ok(Simulation {
             domain: case.domain.clone(),
             contact_spec: case.contact.clone(),
@@ -166,6 +178,7 @@ impl<'p> Simulation<'p> {
                 gap: f64::INFINITY,
                 min_gap: f64::INFINITY,
                 projections: initial_projections,
+                unilateral,
             },
             time_dependent_field,
             last_magnetic: None,
@@ -238,7 +251,7 @@ impl<'p> Simulation<'p> {
                 message: e.to_string(),
             })?,
         };
-        if p.contact.is_none() && !self.contact_spec.disabled {
+        if p.contact.is_none() && !self.contact_spec.disabled && p.unilateral.is_none() {
             p.contact = Some(derive_contact(
                 &self.contact_spec,
                 mesh.h,
@@ -258,6 +271,10 @@ impl<'p> Simulation<'p> {
                 l[1] += c[1];
             }
         }
+        if let Some(u) = p.unilateral.as_mut() {
+            let previous = p.kinematics.previous.as_deref();
+            u.start_step(&p.disks, &self.domain, previous, self.contact_scales[0]);
+        }
         let sys = &mut flow.system;
         let dofs = &flow.dofs;
         phases.time("stokes_assembly", || -> Result<(), RunError> {
@@ -265,23 +282,36 @@ impl<'p> Simulation<'p> {
             add_magnetic_load(&sys.rhs, mesh, dist, dofs, mag, &perm)?;
             add_external_loads(&sys.rhs, dofs, &loads)?;
             sys.rhs.assemble()?;
-            sys.assemble(petsc, dofs, mesh, dist, &ring)?;
             Ok(())
         })?;
-        let stats = phases
-            .time("stokes_solve", || {
-                let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
-                let step = RingStep {
-                    dofs,
-                    cells: &mesh.cells,
-                    points: &ring,
-                    radii: &radii,
-                };
-                sys.solve(petsc, &step)
-            })
-            .map_err(|e| RunError::at_step(e, step, t))?;
-        self.last_stokes = Some(stats);
-        p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
+        let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
+        let ring_step = RingStep {
+            dofs,
+            cells: &mesh.cells,
+            points: &ring,
+            radii: &radii,
+        };
+        // Solve, then repeat while the hard contacts' active set changes (`unilateral`).
+        for _ in 0..=MAX_ACTIVE_SET_ROUNDS {
+            let contacts = p.unilateral.as_ref().map_or(&[][..], |u| &u.active[..]);
+            phases.time("stokes_assembly", || -> Result<(), RunError> {
+                set_contact_rhs(&mut sys.rhs, dofs, contacts)?;
+                sys.assemble(petsc, dofs, mesh, dist, (&ring, contacts))?;
+                Ok(())
+            })?;
+            let stats = phases
+                .time("stokes_solve", || sys.solve(petsc, &ring_step))
+                .map_err(|e| RunError::at_step(e, step, t))?;
+            self.last_stokes = Some(stats);
+            p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
+            let Some(u) = p.unilateral.as_mut() else {
+                break;
+            };
+            let mu = contact_forces(petsc, dofs, &sys.solution, u.active.len())?;
+            if !u.update(&mu, &p.velocity) {
+                break;
+            }
+        }
         flow.ring = ring;
         Ok(())
     }
@@ -370,11 +400,10 @@ impl<'p> Simulation<'p> {
     /// Number of chains: groups of particles closer than the chain gap.
     pub fn chains(&self) -> usize {
         let p = &self.particles;
-        let gap = self
-            .contact_spec
+        let spec = &self.contact_spec;
+        let gap = spec
             .chain_gap
-            .or(p.contact.map(|c| 2.0 * c.range))
-            .unwrap_or(0.5 * self.mesh.h);
+            .unwrap_or_else(|| 2.0 * contact_range(spec, self.mesh.h, &p.disks));
         count_chains(&p.disks, &DiskBins::new(&p.disks), gap)
     }
 }
@@ -423,6 +452,13 @@ fn hard_gap(spec: &crate::case::ContactSpec, h: f64, disks: &[Disk]) -> f64 {
             .min_gap
             .unwrap_or_else(|| contact_range(spec, h, disks)),
     }
+}
+
+/// Hard contacts go into the coupled matrix: asked for, on the monolithic path of a regular
+/// mesh.
+fn hard_contacts(case: &Case, ring_schur: bool, fitted: bool) -> bool {
+    let c = &case.contact;
+    c.kind == ContactKind::Hard && !ring_schur && !fitted && !c.disabled
 }
 
 /// Largest extent of the domain (rectangle: longer side; circle: diameter).

@@ -13,11 +13,13 @@
 //! -Σ_k λ_k = F_ext, -Σ_k r_k × λ_k = T_ext (eqs. 29–30 through the combined weak form: -λ_k
 //! is the force point k of the ring exerts on the fluid). The magnetic force acts on the fluid
 //! through -∫T:D(v), so F_ext = 0 and Σ_k λ_k = 0 in the paper's problems. The matrix is rebuilt each step by copying the fluid rows and adding the ring.
+use super::contact_rows::{add_contact_rows, add_contact_sparsity};
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
 use super::ring_schur::{RingSchur, RingStep};
 use super::schur::{pressure_mass, schur_preconditioner, SchurLayout};
 use crate::particles::rigid_ring::RingPoint;
+use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::Gather;
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
 
@@ -147,12 +149,14 @@ impl<'p> StokesSystem<'p> {
         })
     }
 
-    /// Exact non-zeros per owned row of the coupled matrix for the ring `points`.
+    /// Exact non-zeros per owned row of the coupled matrix for the ring `points` and the
+    /// `contacts`.
     fn sparsity(
         &self,
         dofs: &StokesDofs,
         mesh: &crate::mesh::Mesh,
         points: &[RingPoint],
+        contacts: &[ContactConstraint],
     ) -> (Vec<i32>, Vec<i32>) {
         let (lo, hi) = dofs.my_range();
         let last = dofs.rank + 1 == dofs.size;
@@ -197,26 +201,28 @@ impl<'p> StokesSystem<'p> {
                 d[w[1] as usize - lo] += ncp + 1;
                 d[w[2] as usize - lo] += 2 * ncp + 1;
             }
+            add_contact_sparsity(&mut d, lo, dofs, contacts);
         }
         (d, o)
     }
 }
 
 impl<'p> StokesSystem<'p> {
-    /// Build this step's matrix: the fluid rows copied, then the ring rows and columns.
+    /// Build this step's matrix: the fluid rows copied, then the ring rows and columns and
+    /// the contact rows (`contact_rows`).
     pub fn assemble(
         &mut self,
         petsc: &'p Petsc<'_>,
         dofs: &StokesDofs,
         mesh: &crate::mesh::Mesh,
         dist: &crate::mesh::numbering::Distribution,
-        points: &[RingPoint],
+        (points, contacts): (&[RingPoint], &[ContactConstraint]),
     ) -> Result<()> {
         if self.ring_schur.is_some() {
             return Ok(()); // nothing to assemble: the ring is applied matrix-free
         }
         let (lo, hi) = dofs.my_range();
-        let (d, o) = self.sparsity(dofs, mesh, points);
+        let (d, o) = self.sparsity(dofs, mesh, points, contacts);
         self.matrix = None; // free last step's matrix first (unless it is the factorised one)
         let m = Matrix::aij(petsc, hi - lo, &d, &o)?;
         let mut copy = Ok(());
@@ -228,6 +234,7 @@ impl<'p> StokesSystem<'p> {
         copy?;
         self.add_ring(&m, dofs, mesh, points)?;
         self.add_rigid_diagonals(&m, dofs)?;
+        add_contact_rows(&m, dofs, contacts)?;
         m.assemble()?;
         self.ksp.replace_operator(&m)?;
         if !self.configured {

@@ -40,6 +40,9 @@ pub struct StokesDofs {
     pub owned_nodes: Vec<usize>,
     /// Rigid-ring unknowns per particle: offsets into the particle block, length N + 1.
     pub particle_offsets: Vec<usize>,
+    /// Contact-force unknowns after the rigid-ring block (see `stokes::contact_rows`): a
+    /// fixed number of slots, so the layout stays fixed while contacts open and close.
+    pub contact_slots: usize,
     /// This rank and the rank count.
     pub rank: usize,
     pub size: usize,
@@ -106,6 +109,7 @@ impl StokesDofs {
                 .map(|r| dist.offsets[r + 1] - dist.offsets[r])
                 .collect(),
             particle_offsets,
+            contact_slots: 0,
             rank: dist.rank as usize,
             size,
         }
@@ -133,9 +137,25 @@ impl StokesDofs {
         self.fluid_offsets[self.size]
     }
 
-    /// Total rigid-ring unknowns.
+    /// Total particle unknowns: the rigid-ring block plus the contact slots.
     pub fn particle_len(&self) -> usize {
+        self.ring_len() + self.contact_slots
+    }
+
+    /// Rigid-ring unknowns (λ_k, U_i, ω_i of every particle).
+    pub fn ring_len(&self) -> usize {
         *self.particle_offsets.last().unwrap()
+    }
+
+    /// Reserve `n` contact slots (last rank).
+    pub fn with_contact_slots(mut self, n: usize) -> Self {
+        self.contact_slots = n;
+        self
+    }
+
+    /// Global index of contact slot `s`.
+    pub fn contact(&self, s: usize) -> i32 {
+        (self.fluid_len() + self.ring_len() + s) as i32
     }
 
     /// Global index of particle i's first unknown (λ_0x).

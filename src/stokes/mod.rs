@@ -1,5 +1,6 @@
 //! Stokes flow with rigid inertialess particles (paper §2.3, §3.2): Taylor–Hood Q2/Q1 on the
 //! fixed mesh, fictitious domain with rigid-ring multipliers, Maxwell-stress forcing.
+pub mod contact_rows;
 pub mod coupled;
 pub mod diagnostics;
 pub mod dofs;

@@ -109,7 +109,7 @@ impl<'p> RingSchur<'p> {
         ring_ksp.configure()?;
         let (flo, fhi) = dofs.my_fluid_range();
         let f = Vector::mpi(petsc, fhi - flo)?;
-        let npts = (dofs.particle_len() - 3 * (dofs.particle_offsets.len() - 1)) / 2;
+        let npts = (dofs.ring_len() - 3 * (dofs.particle_offsets.len() - 1)) / 2;
         let last = dofs.rank + 1 == dofs.size;
         let rhs_ring = Vector::mpi(petsc, if last { 2 * npts } else { 0 })?;
         Ok(RingSchur {

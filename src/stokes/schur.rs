@@ -223,6 +223,11 @@ fn ring_entries(
             out.push((ci(w), ci(w), 0.0));
         }
     }
+    // Contact slots: identity (an unused slot's own row; a rough scale for a used one).
+    for s in 0..dofs.contact_slots {
+        let mu = ci(dofs.contact(s));
+        out.push((mu, mu, 1.0));
+    }
     // Merge duplicates ((λ, ω) pairs appear once per point; (W, W) once): sum by key.
     let mut merged: HashMap<(i32, i32), f64> = HashMap::new();
     for (r, c, v) in out {
