@@ -286,6 +286,7 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
         table(
             "contact",
             &[
+                ("kind", "\"soft\""),
                 ("disabled", "true"),
                 ("range", "0.01"),
                 ("strength", "2.0"),

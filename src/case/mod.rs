@@ -235,8 +235,8 @@ pub struct ContactSpec {
     /// particle at t = 0, capped by the time step's stability limit (printed, in run.json).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub strength: Option<f64>,
-    /// Smallest gap the overlap projection allows (length); 0 lets particles touch. Default
-    /// the range ρ: closer than about 0.1 a the resolved magnetic attraction of two particles
+    /// The gap g* hard contacts hold, and the smallest the overlap projection allows
+    /// (length); 0 lets particles touch. Default the range ρ: closer than about 0.1 a the resolved magnetic attraction of two particles
     /// reverses into a spurious repulsion (measured at h = 0.29 a), so the mesh cannot
     /// represent such gaps.
     #[serde(skip_serializing_if = "Option::is_none")]

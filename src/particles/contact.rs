@@ -168,17 +168,18 @@ pub fn count_chains(disks: &[Disk], bins: &DiskBins, contact: f64) -> usize {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn disk(x: f64, y: f64) -> Disk {
+    /// A disk of radius 0.1 at (x, y) (shared by the contact unit tests).
+    pub(crate) fn disk(x: f64, y: f64) -> Disk {
         Disk {
             center: [x, y],
             radius: 0.1,
             mu_r: 2.0,
         }
     }
-    const DOMAIN: Domain = Domain::Rectangle {
+    pub(crate) const DOMAIN: Domain = Domain::Rectangle {
         x: [0.0, 2.0],
         y: [0.0, 1.0],
     };

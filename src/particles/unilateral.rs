@@ -234,19 +234,8 @@ pub fn contact_slots(n: usize) -> usize {
 
 #[cfg(test)]
 mod tests {
+    use super::super::contact::tests::{disk, DOMAIN};
     use super::*;
-
-    fn disk(x: f64, y: f64) -> Disk {
-        Disk {
-            center: [x, y],
-            radius: 0.1,
-            mu_r: 2.0,
-        }
-    }
-    const DOMAIN: Domain = Domain::Rectangle {
-        x: [0.0, 2.0],
-        y: [0.0, 1.0],
-    };
 
     #[test]
     fn closing_pairs_are_active_with_the_rate_that_lands_on_the_target_gap() {
