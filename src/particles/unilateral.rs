@@ -85,7 +85,7 @@ pub struct HardContactSummary {
     pub resolves: usize,
 }
 
-/// Re-solves of one step at most; the last active set stands after that.
+/// Re-solves of one step at most; the last solve stands after that.
 pub const MAX_ACTIVE_SET_ROUNDS: usize = 8;
 
 impl UnilateralContacts {

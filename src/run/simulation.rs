@@ -284,34 +284,8 @@ impl<'p> Simulation<'p> {
             sys.rhs.assemble()?;
             Ok(())
         })?;
-        let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
-        let ring_step = RingStep {
-            dofs,
-            cells: &mesh.cells,
-            points: &ring,
-            radii: &radii,
-        };
-        // Solve, then repeat while the hard contacts' active set changes (`unilateral`).
-        for _ in 0..=MAX_ACTIVE_SET_ROUNDS {
-            let contacts = p.unilateral.as_ref().map_or(&[][..], |u| &u.active[..]);
-            phases.time("stokes_assembly", || -> Result<(), RunError> {
-                set_contact_rhs(&mut sys.rhs, dofs, contacts)?;
-                sys.assemble(petsc, dofs, mesh, dist, (&ring, contacts))?;
-                Ok(())
-            })?;
-            let stats = phases
-                .time("stokes_solve", || sys.solve(petsc, &ring_step))
-                .map_err(|e| RunError::at_step(e, step, t))?;
-            self.last_stokes = Some(stats);
-            p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
-            let Some(u) = p.unilateral.as_mut() else {
-                break;
-            };
-            let mu = contact_forces(petsc, dofs, &sys.solution, u.active.len())?;
-            if !u.update(&mu, &p.velocity) {
-                break;
-            }
-        }
+        let stats = solve_coupled(petsc, phases, flow, p, (mesh, dist), &ring, (step, t))?;
+        self.last_stokes = Some(stats);
         flow.ring = ring;
         Ok(())
     }
@@ -470,6 +444,48 @@ fn domain_extent(d: &crate::case::Domain) -> f64 {
 }
 
 /// (U_x, U_y, ω) of every particle, read on the last rank and broadcast to all.
+/// Solve this step's coupled system for the rigid velocities (the right-hand side already
+/// holds the magnetic and external loads), and solve it again while the hard contacts' active
+/// set changes (`particles::unilateral`). Collective.
+fn solve_coupled<'p>(
+    petsc: &'p Petsc<'_>,
+    phases: &mut Phases,
+    flow: &mut Flow<'p>,
+    p: &mut Particles,
+    (mesh, dist): (&Mesh, &Distribution),
+    ring: &[crate::particles::rigid_ring::RingPoint],
+    (step, t): (usize, f64),
+) -> Result<SolveStats, RunError> {
+    let (sys, dofs) = (&mut flow.system, &flow.dofs);
+    let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
+    let ring_step = RingStep {
+        dofs,
+        cells: &mesh.cells,
+        points: ring,
+        radii: &radii,
+    };
+    let mut round = 0;
+    loop {
+        let contacts = p.unilateral.as_ref().map_or(&[][..], |u| &u.active[..]);
+        phases.time("stokes_assembly", || -> crate::petsc::Result<()> {
+            set_contact_rhs(&mut sys.rhs, dofs, contacts)?;
+            sys.assemble(petsc, dofs, mesh, dist, (ring, contacts))
+        })?;
+        let stats = phases
+            .time("stokes_solve", || sys.solve(petsc, &ring_step))
+            .map_err(|e| RunError::at_step(e, step, t))?;
+        p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
+        let Some(u) = p.unilateral.as_mut() else {
+            return Ok(stats);
+        };
+        let mu = contact_forces(petsc, dofs, &sys.solution, u.active.len())?;
+        round += 1;
+        if !u.update(&mu, &p.velocity) || round > MAX_ACTIVE_SET_ROUNDS {
+            return Ok(stats);
+        }
+    }
+}
+
 fn rigid_velocities(
     petsc: &Petsc,
     dofs: &StokesDofs,
