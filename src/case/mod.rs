@@ -236,8 +236,8 @@ pub struct ContactSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub strength: Option<f64>,
     /// The gap g* hard contacts hold, and the smallest the overlap projection allows
-    /// (length); 0 lets particles touch. Default the range ρ: closer than about 0.1 a the resolved magnetic attraction of two particles
-    /// reverses into a spurious repulsion (measured at h = 0.29 a), so the mesh cannot
+    /// (length); 0 lets particles touch. Default the range ρ: closer than about 0.1 a the
+    /// resolved magnetic attraction of two particles reverses into a spurious repulsion (measured at h = 0.29 a), so the mesh cannot
     /// represent such gaps.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_gap: Option<f64>,

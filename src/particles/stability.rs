@@ -37,9 +37,9 @@ impl BlowUpMonitor {
                 return Err(format!("particle {i} has a non-finite velocity {u:?}; try dt = {:.3e} or check the contact settings", dt / 4.0));
             }
             if let Some(p) = &self.previous {
-                let reversed = u[0] * p[i][0] + u[1] * p[i][1] < 0.0;
-                let grew = u[0].hypot(u[1]) > GROWTH * p[i][0].hypot(p[i][1]);
                 let speed = u[0].hypot(u[1]);
+                let reversed = u[0] * p[i][0] + u[1] * p[i][1] < 0.0;
+                let grew = speed > GROWTH * p[i][0].hypot(p[i][1]);
                 let signal = dt * speed > NOISE_FRACTION * a && speed > RELATIVE_NOISE * fastest;
                 growing |= reversed && grew && signal;
             }

@@ -68,6 +68,8 @@ pub struct UnilateralContacts {
     candidates: Vec<Candidate>,
     dt: f64,
     euler: bool,
+    /// Solves of the current step so far.
+    rounds: usize,
     /// Largest number of active contacts in one step, contacts dropped as tensile and
     /// re-solves over the run.
     most_active: usize,
@@ -123,7 +125,7 @@ impl UnilateralContacts {
                 found.push((i, None, gap, [-n[0], -n[1]]));
             }
         }
-        (self.dt, self.euler) = (dt, previous.is_none());
+        (self.dt, self.euler, self.rounds) = (dt, previous.is_none(), 0);
         self.candidates = found
             .into_iter()
             .map(|(i, j, gap, n)| {
@@ -174,8 +176,14 @@ impl UnilateralContacts {
 
     /// After a solve with forces `forces` (of `active`, in order) and rigid velocities `v`:
     /// drop tensile contacts, add candidates the step would carry below g* (1e-3 g* slack).
-    /// Returns true if the active set changed (solve again).
+    /// Returns true if the active set changed (solve again); after
+    /// [`MAX_ACTIVE_SET_ROUNDS`] re-solves it only records the forces.
     pub fn update(&mut self, forces: &[f64], v: &[RigidVelocity]) -> bool {
+        self.rounds += 1;
+        if self.rounds > MAX_ACTIVE_SET_ROUNDS {
+            self.forces = forces.to_vec();
+            return false;
+        }
         let mut changed = false;
         let mut k = 0;
         let slack = 1e-3 * self.target_gap;

@@ -16,16 +16,16 @@ use crate::particles::rigid_ring::{
     boundary_node_constraints, collocation_count, rigid_ring_constraints,
 };
 use crate::particles::stability::{check_displacement, BlowUpMonitor};
-use crate::particles::unilateral::{contact_slots, UnilateralContacts, MAX_ACTIVE_SET_ROUNDS};
+use crate::particles::unilateral::{contact_slots, UnilateralContacts};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Petsc, SolveStats};
 use crate::stokes::contact_rows::{contact_forces, set_contact_rhs};
+use crate::stokes::coupled::particle_values;
 use crate::stokes::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
 use crate::stokes::dofs::PressureSplit;
 use crate::stokes::load::{add_external_loads, add_magnetic_load};
 use crate::stokes::ring_schur::RingStep;
 use crate::stokes::{StokesDofs, StokesSystem};
-use mpi::traits::*;
 
 /// Replicated state of all particles.
 #[derive(Debug, Clone)]
@@ -443,7 +443,6 @@ fn domain_extent(d: &crate::case::Domain) -> f64 {
     }
 }
 
-/// (U_x, U_y, ω) of every particle, read on the last rank and broadcast to all.
 /// Solve this step's coupled system for the rigid velocities (the right-hand side already
 /// holds the magnetic and external loads), and solve it again while the hard contacts' active
 /// set changes (`particles::unilateral`). Collective.
@@ -464,7 +463,6 @@ fn solve_coupled<'p>(
         points: ring,
         radii: &radii,
     };
-    let mut round = 0;
     loop {
         let contacts = p.unilateral.as_ref().map_or(&[][..], |u| &u.active[..]);
         phases.time("stokes_assembly", || -> crate::petsc::Result<()> {
@@ -479,34 +477,20 @@ fn solve_coupled<'p>(
             return Ok(stats);
         };
         let mu = contact_forces(petsc, dofs, &sys.solution, u.active.len())?;
-        round += 1;
-        if !u.update(&mu, &p.velocity) || round > MAX_ACTIVE_SET_ROUNDS {
+        if !u.update(&mu, &p.velocity) {
             return Ok(stats);
         }
     }
 }
 
+/// (U_x, U_y, ω) of every particle, read on the last rank and broadcast to all.
 fn rigid_velocities(
     petsc: &Petsc,
     dofs: &StokesDofs,
     solution: &crate::petsc::Vector,
     n: usize,
 ) -> Result<Vec<RigidVelocity>, RunError> {
-    let mut flat = vec![0.0; 3 * n];
-    let last = dofs.size - 1;
-    if dofs.rank == last {
-        let (lo, _) = dofs.my_range();
-        solution.read(|v| {
-            for i in 0..n {
-                for (c, g) in dofs.rigid(i).iter().enumerate() {
-                    flat[3 * i + c] = v[*g as usize - lo];
-                }
-            }
-        })?;
-    }
-    petsc
-        .world()
-        .process_at_rank(last as i32)
-        .broadcast_into(&mut flat[..]);
+    let idx: Vec<i32> = (0..n).flat_map(|i| dofs.rigid(i)).collect();
+    let flat = particle_values(petsc, dofs, solution, &idx)?;
     Ok(flat.chunks(3).map(|c| [c[0], c[1], c[2]]).collect())
 }

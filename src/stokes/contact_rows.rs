@@ -11,7 +11,6 @@
 use super::dofs::StokesDofs;
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::{Matrix, Petsc, Result, Vector};
-use mpi::traits::*;
 
 /// Extra diagonal-block non-zeros of the last rank's rows `lo..` for `contacts`.
 pub fn add_contact_sparsity(
@@ -88,19 +87,6 @@ pub fn contact_forces(
     solution: &Vector,
     n: usize,
 ) -> Result<Vec<f64>> {
-    let mut mu = vec![0.0; n];
-    let last = dofs.size - 1;
-    if dofs.rank == last {
-        let (lo, _) = dofs.my_range();
-        solution.read(|v| {
-            for (s, m) in mu.iter_mut().enumerate() {
-                *m = v[dofs.contact(s) as usize - lo];
-            }
-        })?;
-    }
-    petsc
-        .world()
-        .process_at_rank(last as i32)
-        .broadcast_into(&mut mu[..]);
-    Ok(mu)
+    let idx: Vec<i32> = (0..n).map(|s| dofs.contact(s)).collect();
+    super::coupled::particle_values(petsc, dofs, solution, &idx)
 }

@@ -22,6 +22,7 @@ use crate::particles::rigid_ring::RingPoint;
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::Gather;
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
+use mpi::traits::*;
 
 /// Options prefix of the Stokes solver.
 pub const PREFIX: &str = "stokes_";
@@ -402,6 +403,31 @@ impl<'p> StokesSystem<'p> {
     pub fn ring_stats(&self) -> Option<super::ring_schur::RingStats> {
         self.ring_schur.as_ref().map(|r| r.stats)
     }
+}
+
+/// The entries `idx` of the particle block of `solution` (rigid motions, multipliers, contact
+/// forces: all on the last rank), read there and broadcast to every rank (collective).
+pub fn particle_values(
+    petsc: &Petsc,
+    dofs: &StokesDofs,
+    solution: &Vector,
+    idx: &[i32],
+) -> Result<Vec<f64>> {
+    let mut out = vec![0.0; idx.len()];
+    let last = dofs.size - 1;
+    if dofs.rank == last {
+        let (lo, _) = dofs.my_range();
+        solution.read(|v| {
+            for (o, &g) in out.iter_mut().zip(idx) {
+                *o = v[g as usize - lo];
+            }
+        })?;
+    }
+    petsc
+        .world()
+        .process_at_rank(last as i32)
+        .broadcast_into(&mut out[..]);
+    Ok(out)
 }
 
 /// A's diagonal at every velocity dof in natural node order, on the last rank (collective).
