@@ -32,11 +32,12 @@ pub const FLUID_PREFIX: &str = "stokes_fluid_";
 /// Options prefix of the multiplier (Schur complement) iteration.
 pub const RING_PREFIX: &str = "stokes_ring_";
 
-/// Default fluid solver: one MUMPS LU of K for the whole run.
+/// Default fluid solver: one MUMPS LDLᵀ of K for the whole run (K is symmetric, see
+/// [`super::coupled::defaults`]).
 pub fn fluid_defaults() -> KspDefaults {
     KspDefaults {
         ksp_type: "preonly",
-        pc_type: "lu",
+        pc_type: "cholesky",
         rtol: 1e-12,
         atol: 1e-50,
         max_it: 10_000,
