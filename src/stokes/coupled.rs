@@ -27,7 +27,7 @@ use mpi::traits::*;
 /// Options prefix of the Stokes solver.
 pub const PREFIX: &str = "stokes_";
 
-/// Default: GMRES preconditioned by a MUMPS factorisation of the system of an earlier step (a
+/// Default: FGMRES preconditioned by a MUMPS factorisation of the system of an earlier step (a
 /// lagged factorisation, see [`StokesSystem::solve`]). `-stokes_ksp_type preonly` gives a fresh
 /// direct solve every step.
 ///
@@ -35,12 +35,14 @@ pub const PREFIX: &str = "stokes_";
 /// rows beside their columns, the pinned pressure eliminated symmetrically. So the factorisation
 /// is MUMPS's LDLᵀ (`cholesky`, MUMPS SYM = 2), measured on the 17-particle chain on 2 ranks at
 /// 0.45 s numeric + 0.15 s symbolic per step against 0.86 + 0.22 s for its LU, and each
-/// triangular solve 56 ms against 71 ms. GMRES runs on the full matrix, so a factor of a matrix
+/// triangular solve 56 ms against 71 ms. FGMRES runs on the full matrix, so a factor of a matrix
 /// that were not exactly symmetric would cost iterations, never accuracy; `-stokes_pc_type lu`
-/// restores the LU.
+/// restores the LU. FGMRES rather than GMRES: it keeps the preconditioned directions, so
+/// forming the solution costs no extra triangular solve (41 against 55 solves in the first 10
+/// chain steps: one per fresh factorisation instead of two).
 pub fn defaults() -> KspDefaults {
     KspDefaults {
-        ksp_type: "gmres",
+        ksp_type: "fgmres",
         pc_type: "cholesky",
         rtol: 1e-12,
         atol: 1e-50,
@@ -352,7 +354,7 @@ impl<'p> StokesSystem<'p> {
 
     /// The mesh never moves and the particles move little per step, so this step's matrix
     /// differs from an earlier one only in the rigid-ring rows, by O(|U| dt / h). The earlier
-    /// matrix's LU is then an excellent preconditioner: GMRES, warm-started from the last
+    /// matrix's factorisation is then an excellent preconditioner: FGMRES, warm-started from the last
     /// solution, converges in a few iterations, each one triangular solve instead of a new
     /// factorisation. The LU is refreshed when a step needed more than
     /// [`REFRESH_ITERATIONS`], and at once if the lagged solve fails to converge.
