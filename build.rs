@@ -36,7 +36,9 @@ fn main() {
         .allowlist_function("Petsc(Initialize|Finalize|Initialized|Finalized)")
         .allowlist_function("Petsc(PushErrorHandler|PopErrorHandler|ReturnErrorHandler)")
         .allowlist_function("Petsc(ErrorMessage|GetVersion|GetVersionNumber)")
-        .allowlist_function("PetscOptions(InsertString|SetValue|ClearValue|HasName|Left|Clear)")
+        .allowlist_function(
+            "PetscOptions(InsertString|SetValue|ClearValue|HasName|GetReal|Left|Clear)",
+        )
         .allowlist_function("PetscLogStage(Register|Push|Pop)|PetscLogDefaultBegin")
         .allowlist_var("PETSC_COMM_WORLD")
         .allowlist_type("KSPConvergedReason|InsertMode|MatAssemblyType|MatOption|NormType")

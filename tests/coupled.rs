@@ -301,3 +301,31 @@ fn ring_schur_method_matches_the_monolithic_solve() {
         assert!(rel < 1e-8, "{name}: rotation rate differs by {rel:e}");
     }
 }
+
+/// The ring-Schur CG with the patch preconditioner (`ring_patch`) needs the same number of
+/// iterations on every mesh: the patches carry the mesh-scale part of S exactly. Measured 5 at
+/// 8, 16 and 32 elements per diameter (cold start, step 0); the per-particle averaged blocks
+/// (`-stokes_ring_patch_margin 0`) needed 26, 29, 35, and grow.
+#[test]
+fn ring_schur_iterations_stay_bounded_under_refinement() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut its = Vec::new();
+    for n in [32, 64, 128] {
+        let text = format!(
+            "{}[solver]\nstokes_method = \"ring-schur\"\n",
+            exact_benchmark(n)
+        );
+        let case = common::write_case(dir.path(), &format!("w{n}.toml"), &text);
+        let out = dir.path().join(format!("w{n}"));
+        common::run_ok(2, &case, &out, &[]);
+        let info = common::run_json(&out);
+        assert_eq!(info["steps"].as_u64(), Some(0), "one static solve");
+        its.push(info["ksp"]["stokes"]["iterations"].as_i64().unwrap());
+    }
+    println!("ring-Schur CG iterations at n = 32, 64, 128: {its:?}");
+    assert!(its.iter().all(|&k| (1..=8).contains(&k)), "{its:?}");
+    assert!(
+        its.iter().max().unwrap() - its.iter().min().unwrap() <= 1,
+        "{its:?}"
+    );
+}

@@ -392,8 +392,9 @@ fn diverged_solves_exit_3_with_the_reason_and_the_step() {
         assert_eq!(diverges(&case, &out, 2, petsc, solver), 0);
         assert!(!out.join("particles.csv").exists(), "nothing to keep");
     }
-    // After step 0: the ring-Schur CG needs more iterations as the pair closes. Measure
-    // steps 0 and 1, then cap the iterations at step 0's count.
+    // After step 0: with the per-particle block preconditioner (patch margin 0; the patch
+    // default needs the same count every step) the ring-Schur CG needs more iterations as
+    // the pair closes. Measure steps 0 and 1, then cap the iterations at step 0's count.
     let text = approaching_pair(0.02, "") + "[solver]\nstokes_method = \"ring-schur\"\n";
     let case = common::write_case(dir.path(), "ring.toml", &text);
     let out = dir.path().join("ring-measure");
@@ -402,6 +403,7 @@ fn diverged_solves_exit_3_with_the_reason_and_the_step() {
         .arg("--output")
         .arg(&out)
         .args(["--steps", "1", "--", "-stokes_ring_ksp_converged_reason"])
+        .args(["-stokes_ring_patch_margin", "0"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
@@ -419,7 +421,12 @@ fn diverged_solves_exit_3_with_the_reason_and_the_step() {
         &case,
         &out,
         3,
-        &["-stokes_ring_ksp_max_it", &cap],
+        &[
+            "-stokes_ring_ksp_max_it",
+            &cap,
+            "-stokes_ring_patch_margin",
+            "0",
+        ],
         "stokes_ring",
     );
     assert_eq!(step, 1, "fails at the first step needing more than {cap}");

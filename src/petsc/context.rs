@@ -102,6 +102,22 @@ impl<'u> Petsc<'u> {
         ))
     }
 
+    /// The value of a real option (e.g. "-stokes_ring_patch_margin"), if the case file or the
+    /// command line set it.
+    pub fn option_real(&self, name: &str) -> Result<Option<f64>> {
+        let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
+        let mut set = sys::PetscBool_PETSC_FALSE;
+        let mut value = 0.0;
+        petsc_call!(PetscOptionsGetReal(
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            n.as_ptr(),
+            &mut value,
+            &mut set
+        ))?;
+        Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value))
+    }
+
     /// PETSc's version string, e.g. "PETSc Release Version 3.18.5, ...".
     pub fn version(&self) -> String {
         let mut buf = vec![0 as std::os::raw::c_char; 256];

@@ -46,11 +46,21 @@ impl<'p> Ksp<'p> {
     /// Create a solver with options prefix `prefix` (e.g. "magnetic_"), apply `defaults`, then
     /// let the options database (case file, then command line) override anything.
     pub fn new(petsc: &'p Petsc<'_>, prefix: &str, defaults: &KspDefaults) -> Result<Self> {
+        Self::on(petsc.world().as_raw(), prefix, defaults)
+    }
+
+    /// As [`Ksp::new`], for a solver of this rank alone (sequential matrices and vectors).
+    pub fn new_local(_petsc: &'p Petsc<'_>, prefix: &str, defaults: &KspDefaults) -> Result<Self> {
+        // SAFETY: RSMPI_COMM_SELF is a valid communicator after MPI initialisation.
+        Self::on(unsafe { sys::RSMPI_COMM_SELF }, prefix, defaults)
+    }
+
+    fn on(comm: sys::MPI_Comm, prefix: &str, defaults: &KspDefaults) -> Result<Self> {
         let mut raw = std::ptr::null_mut();
-        petsc_call!(KSPCreate(petsc.world().as_raw(), &mut raw))?;
+        petsc_call!(KSPCreate(comm, &mut raw))?;
         let ksp = Ksp {
             raw,
-            comm: petsc.world().as_raw(),
+            comm,
             prefix: prefix.to_string(),
             _petsc: PhantomData,
         };

@@ -63,6 +63,41 @@ impl<'p> Matrix<'p> {
         Ok(m)
     }
 
+    /// Sequential AIJ matrix of this rank alone (`n` × `n`) from compressed rows: `ptr`
+    /// (n + 1 offsets), sorted `cols` and `vals` per row. Used for small local problems.
+    pub fn seq_csr(
+        _petsc: &'p Petsc<'_>,
+        ptr: &[usize],
+        cols: &[i32],
+        vals: &[f64],
+    ) -> Result<Self> {
+        let n = ptr.len() - 1;
+        let nnz: Vec<sys::PetscInt> = ptr.windows(2).map(|w| (w[1] - w[0]) as i32).collect();
+        let mut raw = std::ptr::null_mut();
+        // SAFETY: RSMPI_COMM_SELF is a valid communicator after MPI initialisation.
+        let comm = unsafe { sys::RSMPI_COMM_SELF };
+        let ni = n as sys::PetscInt;
+        petsc_call!(MatCreateSeqAIJ(comm, ni, ni, 0, nnz.as_ptr(), &mut raw))?;
+        let m = Matrix {
+            raw,
+            _petsc: PhantomData,
+        };
+        for r in 0..n {
+            let (a, b) = (ptr[r], ptr[r + 1]);
+            petsc_call!(MatSetValues(
+                m.raw,
+                1,
+                &(r as sys::PetscInt),
+                (b - a) as sys::PetscInt,
+                cols[a..b].as_ptr(),
+                vals[a..b].as_ptr(),
+                sys::InsertMode::INSERT_VALUES
+            ))?;
+        }
+        m.assemble()?;
+        Ok(m)
+    }
+
     /// Add a dense block `values` (row-major, rows × cols) at global `rows`, `cols`.
     pub fn add_block(
         &self,

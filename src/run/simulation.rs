@@ -457,10 +457,13 @@ fn solve_coupled<'p>(
 ) -> Result<SolveStats, RunError> {
     let (sys, dofs) = (&mut flow.system, &flow.dofs);
     let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
+    let centres: Vec<[f64; 2]> = p.disks.iter().map(|d| d.center).collect();
     let ring_step = RingStep {
         dofs,
+        mesh,
         cells: &mesh.cells,
         points: ring,
+        centres: &centres,
         radii: &radii,
     };
     loop {

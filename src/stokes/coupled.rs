@@ -118,7 +118,7 @@ impl<'p> StokesSystem<'p> {
             petsc.default_option(&format!("-{prefix}mat_mumps_icntl_7"), "2")?;
         }
         let ring_schur = match ring_schur {
-            true => Some(RingSchur::new(petsc, &fluid.operator, dofs)?),
+            true => Some(RingSchur::new(petsc, &fluid.operator, mesh, dofs, eta)?),
             false => None,
         };
         let (lo, hi) = dofs.my_range();

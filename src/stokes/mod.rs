@@ -8,6 +8,7 @@ pub mod fluid;
 pub mod load;
 pub mod post;
 pub mod ring_ops;
+pub mod ring_patch;
 pub mod ring_precond;
 pub mod ring_schur;
 pub mod schur;

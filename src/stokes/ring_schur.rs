@@ -11,7 +11,9 @@
 //!
 //! Writing λ = λ₀ + δ with Gᵀλ₀ = -F_ext (λ₀ from the previous step: a warm start) and
 //! δ = Pδ, this is P S P δ = P C K⁻¹(f - Cᵀλ₀), solved by PETSc CG (prefix `stokes_ring_`) on a
-//! matrix-free operator with the per-particle preconditioner of `ring_precond`. Each CG
+//! matrix-free operator preconditioned by local Stokes problems on patches around clusters of
+//! particles (`ring_patch`, the default) or by the per-particle averaged blocks of
+//! `ring_precond` (`-stokes_ring_patch_margin 0`). Each CG
 //! iteration costs one fluid solve (prefix `stokes_fluid_`). Afterwards x = K⁻¹(f - Cᵀλ) and
 //! W is the rigid motion that the fluid velocity at the points matches.
 //!
@@ -19,7 +21,9 @@
 //! not to the (warm-started, already small) initial residual.
 use super::dofs::StokesDofs;
 use super::ring_ops::{sample, spread, RigidProjector};
+use super::ring_patch::{PatchScene, RingPatches, DEFAULT_MARGIN};
 use super::ring_precond::{apply_ring_block, probe_points, ring_block_inverse};
+use crate::mesh::Mesh;
 use crate::particles::rigid_ring::RingPoint;
 use crate::petsc::shell::LinearMap;
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
@@ -87,6 +91,10 @@ pub struct RingSchur<'p> {
     /// Last step's multipliers (replicated), the warm start.
     lambda: Vec<f64>,
     classes: Vec<RingClass>,
+    /// The patch preconditioner (`ring_patch`) and its width in radii; `None` selects the
+    /// per-particle averaged blocks (`-stokes_ring_patch_margin 0`).
+    patches: Option<(RingPatches<'p>, f64)>,
+    eta: f64,
     /// Work of the last step.
     pub stats: RingStats,
 }
@@ -94,14 +102,26 @@ pub struct RingSchur<'p> {
 /// What one step needs besides the solver: layout, mesh cells, points, radii.
 pub struct RingStep<'a> {
     pub dofs: &'a StokesDofs,
+    pub mesh: &'a Mesh,
     pub cells: &'a [[usize; 9]],
     pub points: &'a [RingPoint],
+    pub centres: &'a [[f64; 2]],
     pub radii: &'a [f64],
 }
 
 impl<'p> RingSchur<'p> {
     /// Solvers for the fixed fluid operator `k` (factorised on the first solve).
-    pub fn new(petsc: &'p Petsc<'_>, k: &Matrix<'p>, dofs: &StokesDofs) -> Result<Self> {
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        k: &Matrix<'p>,
+        mesh: &Mesh,
+        dofs: &StokesDofs,
+        eta: f64,
+    ) -> Result<Self> {
+        let margin = petsc
+            .option_real(&format!("-{RING_PREFIX}patch_margin"))?
+            .unwrap_or(DEFAULT_MARGIN);
+        let patches = (margin > 0.0).then(|| (RingPatches::new(mesh), margin));
         let fluid_ksp = Ksp::new(petsc, FLUID_PREFIX, &fluid_defaults())?;
         fluid_ksp.set_operator(k)?;
         let ring_ksp = Ksp::new(petsc, RING_PREFIX, &ring_defaults())?;
@@ -123,6 +143,8 @@ impl<'p> RingSchur<'p> {
             ring_ksp,
             lambda: vec![0.0; 2 * npts],
             classes: Vec::new(),
+            patches,
+            eta,
             stats: RingStats::default(),
         })
     }
@@ -233,27 +255,39 @@ fn pass_inactive(proj: &RigidProjector, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// P M⁺ P with M the per-particle reference blocks (last rank only: no communication).
-struct RingPreconditioner<'a> {
+/// What approximates S⁻¹ on the rigid-free subspace (last rank only: no communication).
+enum RingInverse<'a, 'p> {
+    /// Per particle: point range in the list and its class's averaged block inverse.
+    Blocks(Vec<(std::ops::Range<usize>, &'a DMatrix<f64>)>),
+    /// This step's factorised cluster patches.
+    Patches(&'a mut RingPatches<'p>),
+}
+
+/// P M P with M ≈ S⁻¹ (`RingInverse`).
+struct RingPreconditioner<'a, 'p> {
     proj: &'a RigidProjector,
-    /// Per particle: point range in the list and its class inverse.
-    blocks: Vec<(std::ops::Range<usize>, &'a DMatrix<f64>)>,
+    inverse: RingInverse<'a, 'p>,
     points: &'a [RingPoint],
 }
 
-impl LinearMap for RingPreconditioner<'_> {
+impl LinearMap for RingPreconditioner<'_, '_> {
     fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
         if x.is_empty() {
             return Ok(());
         }
         let mut px = x.to_vec();
         self.proj.project(&mut px);
-        for (range, inv) in &self.blocks {
-            let pts = &self.points[range.clone()];
-            let levers: Vec<[f64; 2]> = pts.iter().map(|p| p.r).collect();
-            let active: Vec<bool> = pts.iter().map(|p| p.active).collect();
-            let (a, b) = (2 * range.start, 2 * range.end);
-            apply_ring_block(inv, &levers, &active, &px[a..b], &mut y[a..b]);
+        match &mut self.inverse {
+            RingInverse::Patches(patches) => patches.apply(&px, y)?,
+            RingInverse::Blocks(blocks) => {
+                for (range, inv) in blocks.iter() {
+                    let pts = &self.points[range.clone()];
+                    let levers: Vec<[f64; 2]> = pts.iter().map(|p| p.r).collect();
+                    let active: Vec<bool> = pts.iter().map(|p| p.active).collect();
+                    let (a, b) = (2 * range.start, 2 * range.end);
+                    apply_ring_block(inv, &levers, &active, &px[a..b], &mut y[a..b]);
+                }
+            }
         }
         self.proj.project(y);
         pass_inactive(self.proj, x, y);
@@ -374,7 +408,10 @@ impl<'p> RingSchur<'p> {
         let last = dofs.rank + 1 == dofs.size;
         let target = self.load_rhs(world, dofs, n, rhs)?;
         let ranges = particle_ranges(points, n);
-        let class_of = self.classes_of(world, step, &ranges)?;
+        let class_of = match self.patches {
+            Some(_) => Vec::new(),
+            None => self.classes_of(world, step, &ranges)?,
+        };
         let proj = RigidProjector::new(n, points);
         // Warm start λ₀ with the force and torque balance Gᵀλ₀ = -F_ext.
         let mut lam0 = self.lambda.clone();
@@ -397,17 +434,33 @@ impl<'p> RingSchur<'p> {
         let (rtol, _) = self.ring_ksp.tolerances()?;
         self.ring_ksp.set_atol(rtol * scale[0])?;
         self.delta.set_all(0.0)?;
-        let blocks = match last {
-            true => ranges
-                .iter()
-                .zip(&class_of)
-                .map(|(r, &k)| (r.clone(), &self.classes[k].inverse))
-                .collect(),
-            false => Vec::new(),
+        let inverse = match &mut self.patches {
+            Some((patches, margin)) => {
+                if last {
+                    let scene = PatchScene {
+                        mesh: step.mesh,
+                        dofs,
+                        points,
+                        centres: step.centres,
+                        radii: step.radii,
+                        eta: self.eta,
+                    };
+                    patches.update(petsc, &scene, *margin)?;
+                }
+                RingInverse::Patches(patches)
+            }
+            None => RingInverse::Blocks(match last {
+                true => ranges
+                    .iter()
+                    .zip(&class_of)
+                    .map(|(r, &k)| (r.clone(), &self.classes[k].inverse))
+                    .collect(),
+                false => Vec::new(),
+            }),
         };
         let mut pc = RingPreconditioner {
             proj: &proj,
-            blocks,
+            inverse,
             points,
         };
         let mut op = ProjectedSchur {

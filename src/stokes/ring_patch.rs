@@ -1,0 +1,465 @@
+//! Patch preconditioner for the rigid-ring Schur complement S = C K⁻¹ Cᵀ (`ring_schur`).
+//!
+//! Why: S is a first-kind (single-layer-like) operator. Its mesh-scale part depends on where
+//! each collocation point sits in its cell, and touching particles couple through it strongly.
+//! A rotation-averaged block per particle (`ring_precond`) misses both, so CG needs more
+//! iterations under refinement (29, 35, 46 at 16, 32, 64 elements per diameter) and many in a
+//! touching chain (80–136). Here the particles are grouped into clusters (gaps below one mean
+//! radius), and each cluster gets the coupled Stokes problem of eqs. 33–35 restricted to a patch
+//! of cells within `margin` radii of its particles, with no-slip on the patch boundary:
+//!
+//! ```text
+//! [ K_p  C_pᵀ  0  ] [u]   [ 0 ]
+//! [ C_p  0    -G  ] [λ] = [-r ]      ⇒  λ = (C_p K_p⁻¹ C_pᵀ)⁻¹ r on Gᵀλ = 0
+//! [ 0   -Gᵀ    0  ] [W]   [ 0 ]
+//! ```
+//!
+//! Its Schur complement has the near field of S exactly (the same cells, the same points);
+//! what it misses, the far field beyond the patch, is smooth on the rings, so the preconditioned
+//! spectrum has a few outliers per cluster and no mesh-scale ones. Each patch is factorised
+//! (MUMPS LDLᵀ, options prefix `stokes_patch_`) once per step on the last rank, which holds
+//! the multipliers.
+use super::dofs::StokesDofs;
+use crate::fem::geometry::for_each_point;
+use crate::fem::stokes::{StokesElement, NP, NU};
+use crate::mesh::Mesh;
+use crate::particles::rigid_ring::RingPoint;
+use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, Vector};
+use std::collections::HashMap;
+
+/// Options prefix of the patch solves.
+pub const PATCH_PREFIX: &str = "stokes_patch_";
+
+/// Default patch width beyond each particle, in radii.
+pub const DEFAULT_MARGIN: f64 = 2.0;
+
+/// Particles whose gap is below this many mean radii share a patch (their near fields couple).
+const CLUSTER_GAP: f64 = 1.0;
+
+fn patch_defaults() -> KspDefaults {
+    KspDefaults {
+        ksp_type: "preonly",
+        pc_type: "cholesky",
+        rtol: 1e-12,
+        atol: 1e-50,
+        max_it: 1,
+        factor_solver: Some("mumps"),
+    }
+}
+
+/// What the patches are built from.
+pub struct PatchScene<'a> {
+    pub mesh: &'a Mesh,
+    pub dofs: &'a StokesDofs,
+    pub points: &'a [RingPoint],
+    pub centres: &'a [[f64; 2]],
+    pub radii: &'a [f64],
+    pub eta: f64,
+}
+
+/// One factorised patch problem.
+struct Patch<'p> {
+    /// Global point indices j of the patch's active points, in local λ order.
+    points: Vec<usize>,
+    /// First λ row of the local system (after velocities and pressures).
+    lam0: usize,
+    ksp: Ksp<'p>,
+    _matrix: Matrix<'p>,
+    rhs: Vector<'p>,
+    sol: Vector<'p>,
+}
+
+/// The patches of one step (empty on ranks other than the last).
+pub struct RingPatches<'p> {
+    patches: Vec<Patch<'p>>,
+    /// Cells around each node (`Mesh::node_cells`), computed once.
+    node_cells: (Vec<usize>, Vec<usize>),
+    /// Cell centres binned on a uniform grid of `bin` wide buckets, computed once.
+    bins: CellBins,
+    /// Local system sizes of the last step (largest), for the log.
+    pub largest: usize,
+}
+
+/// Uniform buckets of cell centres (node 8) for "cells within a distance of x" queries.
+struct CellBins {
+    origin: [f64; 2],
+    bin: f64,
+    dims: [usize; 2],
+    cells: Vec<Vec<usize>>,
+}
+
+impl CellBins {
+    fn new(mesh: &Mesh) -> Self {
+        let centres: Vec<[f64; 2]> = mesh.cells.iter().map(|c| mesh.nodes[c[8]]).collect();
+        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        for x in &centres {
+            for d in 0..2 {
+                lo[d] = lo[d].min(x[d]);
+                hi[d] = hi[d].max(x[d]);
+            }
+        }
+        let bin = 4.0 * mesh.h;
+        let dims = [0, 1].map(|d| ((hi[d] - lo[d]) / bin) as usize + 1);
+        let mut cells = vec![Vec::new(); dims[0] * dims[1]];
+        for (c, x) in centres.iter().enumerate() {
+            let [i, j] = [0, 1].map(|d| ((x[d] - lo[d]) / bin) as usize);
+            cells[j * dims[0] + i].push(c);
+        }
+        CellBins {
+            origin: lo,
+            bin,
+            dims,
+            cells,
+        }
+    }
+
+    /// Cells whose centre lies within `r` of `x`.
+    fn within(&self, mesh: &Mesh, x: [f64; 2], r: f64, out: &mut Vec<usize>) {
+        let idx = |v: f64, d: usize| ((v - self.origin[d]) / self.bin).floor();
+        let range = |d: usize| {
+            let a = idx(x[d] - r, d).max(0.0) as usize;
+            let b = (idx(x[d] + r, d).max(0.0) as usize).min(self.dims[d] - 1);
+            a..=b
+        };
+        for j in range(1) {
+            for i in range(0) {
+                for &c in &self.cells[j * self.dims[0] + i] {
+                    let y = mesh.nodes[mesh.cells[c][8]];
+                    if (y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2) <= r * r {
+                        out.push(c);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Group particles whose gap is below `CLUSTER_GAP` mean radii (union–find, all pairs: the
+/// particle counts of a ring-Schur run are small beside the mesh).
+fn clusters(centres: &[[f64; 2]], radii: &[f64]) -> Vec<Vec<usize>> {
+    let n = centres.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let d = (centres[i][0] - centres[j][0]).hypot(centres[i][1] - centres[j][1]);
+            let gap = d - radii[i] - radii[j];
+            if gap < CLUSTER_GAP * 0.5 * (radii[i] + radii[j]) {
+                let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                parent[a] = b;
+            }
+        }
+    }
+    let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
+    for i in 0..n {
+        let r = root(&mut parent, i);
+        groups.entry(r).or_default().push(i);
+    }
+    let mut out: Vec<Vec<usize>> = groups.into_values().collect();
+    out.sort();
+    out
+}
+
+/// The local system of one patch, as (row, column, value) triplets in local numbering:
+/// free velocities (2 per node, interleaved), pressures, λ (2 per active point), W (3 per
+/// particle).
+struct LocalSystem {
+    size: usize,
+    triplets: Vec<(usize, usize, f64)>,
+    points: Vec<usize>,
+    lam0: usize,
+}
+
+impl LocalSystem {
+    fn add_sym(&mut self, i: usize, j: usize, v: f64) {
+        self.triplets.push((i, j, v));
+        self.triplets.push((j, i, v));
+    }
+
+    /// Compressed rows with duplicates summed (row pointers, columns, values).
+    fn csr(mut self) -> (Vec<usize>, Vec<i32>, Vec<f64>) {
+        self.triplets.sort_unstable_by_key(|t| (t.0, t.1));
+        let mut ptr = vec![0usize; self.size + 1];
+        let (mut cols, mut vals): (Vec<i32>, Vec<f64>) = (Vec::new(), Vec::new());
+        let mut last = (usize::MAX, usize::MAX);
+        for (r, c, v) in self.triplets {
+            if (r, c) == last {
+                *vals.last_mut().expect("a previous entry") += v;
+                continue;
+            }
+            last = (r, c);
+            ptr[r + 1] += 1;
+            cols.push(c as i32);
+            vals.push(v);
+        }
+        for r in 0..self.size {
+            ptr[r + 1] += ptr[r];
+        }
+        (ptr, cols, vals)
+    }
+}
+
+/// Cells of the patch of `cluster`: centres within max((1 + margin) a_i, a_i + 3h) of each
+/// particle's centre; sorted, without repeats.
+fn patch_cells(scene: &PatchScene, bins: &CellBins, cluster: &[usize], margin: f64) -> Vec<usize> {
+    let h = scene.mesh.h;
+    let mut cells = Vec::new();
+    for &i in cluster {
+        let a = scene.radii[i];
+        let reach = ((1.0 + margin) * a).max(a + 3.0 * h);
+        bins.within(scene.mesh, scene.centres[i], reach, &mut cells);
+    }
+    cells.sort_unstable();
+    cells.dedup();
+    cells
+}
+
+/// Local numbers of the free velocity nodes (not on the wall, all cells around them in the
+/// patch: nodes on the patch boundary carry no-slip) and of the pressures.
+fn number_unknowns(
+    scene: &PatchScene,
+    node_cells: &(Vec<usize>, Vec<usize>),
+    cells: &[usize],
+) -> (HashMap<usize, usize>, HashMap<i32, usize>) {
+    let (ptr, around) = node_cells;
+    let mut vel = HashMap::new();
+    for &c in cells {
+        for &n in &scene.mesh.cells[c] {
+            if scene.dofs.wall[n] || vel.contains_key(&n) {
+                continue;
+            }
+            let inside = around[ptr[n]..ptr[n + 1]]
+                .iter()
+                .all(|k| cells.binary_search(k).is_ok());
+            if inside {
+                vel.insert(n, 2 * vel.len());
+            }
+        }
+    }
+    let base = 2 * vel.len();
+    let mut pres = HashMap::new();
+    for &c in cells {
+        for g in scene.dofs.cell_pressure(c, &scene.mesh.cells[c]) {
+            let next = base + pres.len();
+            pres.entry(g).or_insert(next);
+        }
+    }
+    (vel, pres)
+}
+
+/// [K_p] of the patch: the element blocks of eqs. 33–34 on free unknowns, one pressure pinned
+/// (the global pin if it lies in the patch: the patch's pressure is otherwise free up to a
+/// constant, since every patch boundary velocity is zero).
+fn add_fluid(
+    sys: &mut LocalSystem,
+    scene: &PatchScene,
+    cells: &[usize],
+    vel: &HashMap<usize, usize>,
+    pres: &HashMap<i32, usize>,
+) {
+    let pin = pres
+        .iter()
+        .filter(|(g, _)| scene.dofs.is_pinned(**g))
+        .map(|(_, &l)| l)
+        .next()
+        .unwrap_or_else(|| *pres.values().min().expect("a patch has pressures"));
+    for &c in cells {
+        let cell = scene.mesh.cells[c];
+        let coords = cell.map(|n| scene.mesh.nodes[n]);
+        let mut e = StokesElement::zero();
+        for_each_point(&coords, 1, |p| e.add_point(p, scene.eta));
+        let mut idx = [None; NU + NP];
+        for (a, n) in cell.iter().enumerate() {
+            if let Some(&l) = vel.get(n) {
+                idx[2 * a] = Some(l);
+                idx[2 * a + 1] = Some(l + 1);
+            }
+        }
+        for (q, g) in scene.dofs.cell_pressure(c, &cell).into_iter().enumerate() {
+            idx[NU + q] = pres.get(&g).copied().filter(|&l| l != pin);
+        }
+        for i in 0..NU {
+            let Some(li) = idx[i] else { continue };
+            for j in 0..NU {
+                if let Some(lj) = idx[j] {
+                    sys.triplets.push((li, lj, e.a[i][j]));
+                }
+            }
+            for q in 0..NP {
+                if let Some(lq) = idx[NU + q] {
+                    sys.add_sym(li, lq, e.b[q][i]);
+                }
+            }
+        }
+    }
+    sys.triplets.push((pin, pin, 1.0));
+}
+
+/// C_p and G of the cluster's active points (rows as in `StokesSystem::add_ring`), and the
+/// explicit zero diagonals of every non-velocity row that MUMPS's LDLᵀ pivots on.
+fn add_rings(
+    sys: &mut LocalSystem,
+    scene: &PatchScene,
+    cluster: &[usize],
+    vel: &HashMap<usize, usize>,
+    first_pressure: usize,
+) {
+    let w0 = sys.lam0 + 2 * sys.points.len();
+    for (l, &j) in sys.points.clone().iter().enumerate() {
+        let p = &scene.points[j];
+        let q = cluster
+            .iter()
+            .position(|&i| i == p.particle)
+            .expect("own particle");
+        let lam = sys.lam0 + 2 * l;
+        for (a, n) in scene.mesh.cells[p.cell].iter().enumerate() {
+            if let Some(&v) = vel.get(n) {
+                sys.add_sym(lam, v, p.n[a]);
+                sys.add_sym(lam + 1, v + 1, p.n[a]);
+            }
+        }
+        let w = w0 + 3 * q;
+        sys.add_sym(lam, w, -1.0);
+        sys.add_sym(lam + 1, w + 1, -1.0);
+        sys.add_sym(lam, w + 2, p.r[1]);
+        sys.add_sym(lam + 1, w + 2, -p.r[0]);
+    }
+    for r in first_pressure..sys.size {
+        sys.triplets.push((r, r, 0.0));
+    }
+}
+
+impl<'p> RingPatches<'p> {
+    /// The mesh-fixed parts (node–cell adjacency, cell bins); patches come with `update`.
+    pub fn new(mesh: &Mesh) -> Self {
+        RingPatches {
+            patches: Vec::new(),
+            node_cells: mesh.node_cells(),
+            bins: CellBins::new(mesh),
+            largest: 0,
+        }
+    }
+
+    /// Build and factorise this step's patches (call on the rank that holds λ only).
+    pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &PatchScene, margin: f64) -> Result<()> {
+        self.patches.clear();
+        self.largest = 0;
+        let mut of_particle: Vec<Vec<usize>> = vec![Vec::new(); scene.radii.len()];
+        for (j, p) in scene.points.iter().enumerate() {
+            if p.active {
+                of_particle[p.particle].push(j);
+            }
+        }
+        for cluster in clusters(scene.centres, scene.radii) {
+            let cells = patch_cells(scene, &self.bins, &cluster, margin);
+            let (vel, pres) = number_unknowns(scene, &self.node_cells, &cells);
+            let points: Vec<usize> = cluster
+                .iter()
+                .flat_map(|&i| of_particle[i].clone())
+                .collect();
+            let first_pressure = 2 * vel.len();
+            let lam0 = first_pressure + pres.len();
+            let mut sys = LocalSystem {
+                size: lam0 + 2 * points.len() + 3 * cluster.len(),
+                triplets: Vec::new(),
+                points,
+                lam0,
+            };
+            add_fluid(&mut sys, scene, &cells, &vel, &pres);
+            add_rings(&mut sys, scene, &cluster, &vel, first_pressure);
+            self.largest = self.largest.max(sys.size);
+            self.patches.push(Patch::factorise(petsc, sys)?);
+        }
+        Ok(())
+    }
+
+    /// y = (block-diagonal over clusters) S_p⁻¹ x on the rigid-free subspace; entries of
+    /// points in no patch (inactive) are left zero.
+    pub fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        y.fill(0.0);
+        for p in &mut self.patches {
+            let (lam0, pts) = (p.lam0, &p.points);
+            p.rhs.write(|v| {
+                v.fill(0.0);
+                for (l, &j) in pts.iter().enumerate() {
+                    v[lam0 + 2 * l] = -x[2 * j];
+                    v[lam0 + 2 * l + 1] = -x[2 * j + 1];
+                }
+            })?;
+            p.ksp.solve(&p.rhs, &mut p.sol)?;
+            p.sol.read(|v| {
+                for (l, &j) in pts.iter().enumerate() {
+                    y[2 * j] = v[lam0 + 2 * l];
+                    y[2 * j + 1] = v[lam0 + 2 * l + 1];
+                }
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Number of patches (clusters) of the last step.
+    pub fn len(&self) -> usize {
+        self.patches.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.patches.is_empty()
+    }
+}
+
+impl<'p> Patch<'p> {
+    fn factorise(petsc: &'p Petsc<'_>, sys: LocalSystem) -> Result<Self> {
+        let (points, lam0, size) = (sys.points.clone(), sys.lam0, sys.size);
+        let (ptr, cols, vals) = sys.csr();
+        let matrix = Matrix::seq_csr(petsc, &ptr, &cols, &vals)?;
+        let ksp = Ksp::new_local(petsc, PATCH_PREFIX, &patch_defaults())?;
+        ksp.set_operator(&matrix)?;
+        Ok(Patch {
+            points,
+            lam0,
+            ksp,
+            _matrix: matrix,
+            rhs: Vector::seq(petsc, size)?,
+            sol: Vector::seq(petsc, size)?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clusters_join_near_particles_only() {
+        // Gaps: 0 → 1 is 0.5a (joined), 1 → 2 is 3a (apart).
+        let centres = [[0.0, 0.0], [2.5, 0.0], [7.5, 0.0]];
+        let groups = clusters(&centres, &[1.0; 3]);
+        assert_eq!(groups, vec![vec![0, 1], vec![2]]);
+    }
+
+    #[test]
+    fn csr_sums_repeated_entries_and_keeps_rows_sorted() {
+        let sys = LocalSystem {
+            size: 3,
+            triplets: vec![
+                (2, 0, 1.0),
+                (0, 1, 2.0),
+                (0, 1, 0.5),
+                (1, 1, 4.0),
+                (0, 0, 3.0),
+            ],
+            points: Vec::new(),
+            lam0: 0,
+        };
+        let (ptr, cols, vals) = sys.csr();
+        assert_eq!(ptr, vec![0, 2, 3, 4]);
+        assert_eq!(cols, vec![0, 1, 1, 0]);
+        assert_eq!(vals, vec![3.0, 2.5, 4.0, 1.0]);
+    }
+}
