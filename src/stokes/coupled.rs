@@ -118,7 +118,14 @@ impl<'p> StokesSystem<'p> {
             petsc.default_option(&format!("-{prefix}mat_mumps_icntl_7"), "2")?;
         }
         let ring_schur = match ring_schur {
-            true => Some(RingSchur::new(petsc, &fluid.operator, mesh, dofs, eta)?),
+            true => Some(RingSchur::new(
+                petsc,
+                &fluid.operator,
+                mesh,
+                dist,
+                dofs,
+                eta,
+            )?),
             false => None,
         };
         let (lo, hi) = dofs.my_range();

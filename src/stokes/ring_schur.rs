@@ -23,7 +23,8 @@ use super::dofs::StokesDofs;
 use super::ring_ops::{sample, spread, RigidProjector};
 use super::ring_patch::{PatchScene, RingPatches, DEFAULT_MARGIN};
 use super::ring_precond::{apply_ring_block, probe_points, ring_block_inverse};
-use crate::mesh::Mesh;
+use super::schur::{pressure_mass, SchurLayout};
+use crate::mesh::{numbering::Distribution, Mesh};
 use crate::particles::rigid_ring::RingPoint;
 use crate::petsc::shell::LinearMap;
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
@@ -115,6 +116,7 @@ impl<'p> RingSchur<'p> {
         petsc: &'p Petsc<'_>,
         k: &Matrix<'p>,
         mesh: &Mesh,
+        dist: &Distribution,
         dofs: &StokesDofs,
         eta: f64,
     ) -> Result<Self> {
@@ -124,6 +126,9 @@ impl<'p> RingSchur<'p> {
         let patches = (margin > 0.0).then(|| (RingPatches::new(mesh), margin));
         let fluid_ksp = Ksp::new(petsc, FLUID_PREFIX, &fluid_defaults())?;
         fluid_ksp.set_operator(k)?;
+        if fluid_ksp.pc_type()? == "fieldsplit" {
+            iterative_fluid(petsc, &fluid_ksp, mesh, dist, dofs, eta)?;
+        }
         let ring_ksp = Ksp::new(petsc, RING_PREFIX, &ring_defaults())?;
         // Tolerances are velocities [m/s]: measure the true residual, not M⁺r.
         ring_ksp.set_unpreconditioned_norm()?;
@@ -148,6 +153,44 @@ impl<'p> RingSchur<'p> {
             stats: RingStats::default(),
         })
     }
+}
+
+/// Defaults of the iterative fluid solve (`-stokes_fluid_pc_type fieldsplit`): FGMRES to
+/// 1e-10 on K, fields "u" and "p", the Schur factorisation preconditioned by the pressure mass
+/// matrix -M_p/η (spectrally equivalent to B A⁻¹ Bᵀ), BoomerAMG on the velocity block. The
+/// iterations still grow (about ×1.3–1.5 per refinement), from the scalar AMG on the coupled
+/// velocity block. Every default can be overridden under `-stokes_fluid_`.
+fn iterative_fluid<'p>(
+    petsc: &'p Petsc<'_>,
+    ksp: &Ksp<'p>,
+    mesh: &Mesh,
+    dist: &Distribution,
+    dofs: &StokesDofs,
+    eta: f64,
+) -> Result<()> {
+    for (name, value) in [
+        ("ksp_type", "fgmres"),
+        ("ksp_rtol", "1e-10"),
+        // Measured on the exact benchmark: restarts at 30 stall; 61, 77, 115 iterations at
+        // 8, 16, 32 elements per diameter with these two settings.
+        ("ksp_gmres_restart", "150"),
+        ("fieldsplit_u_pc_hypre_boomeramg_strong_threshold", "0.5"),
+        ("pc_fieldsplit_type", "schur"),
+        ("pc_fieldsplit_schur_fact_type", "upper"),
+        ("fieldsplit_u_ksp_type", "preonly"),
+        ("fieldsplit_u_pc_type", "hypre"),
+        ("fieldsplit_p_ksp_type", "preonly"),
+        ("fieldsplit_p_pc_type", "jacobi"),
+    ] {
+        petsc.default_option(&format!("-{FLUID_PREFIX}{name}"), value)?;
+    }
+    ksp.configure()?;
+    let (flo, fhi) = dofs.my_fluid_range();
+    let (p, u): (Vec<i32>, Vec<i32>) =
+        (flo as i32..fhi as i32).partition(|&g| dofs.is_pressure(g as usize));
+    ksp.set_fields(&[("u", &u), ("p", &p)])?;
+    let mass = pressure_mass(petsc, mesh, dist, dofs, &SchurLayout::pressures(dofs), eta)?;
+    ksp.set_schur_preconditioner(&mass)
 }
 
 /// Everything a product with S needs: the fluid solver and its work vectors.

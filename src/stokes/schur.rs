@@ -25,12 +25,21 @@ pub struct SchurLayout {
 impl SchurLayout {
     /// Layout for `dofs`.
     pub fn new(dofs: &StokesDofs) -> Self {
+        Self::build(dofs, true)
+    }
+
+    /// The pressures alone (the "p" field of the fluid operator K = [A Bᵀ; B 0]).
+    pub fn pressures(dofs: &StokesDofs) -> Self {
+        Self::build(dofs, false)
+    }
+
+    fn build(dofs: &StokesDofs, ring: bool) -> Self {
         let mut offsets = vec![0usize; dofs.size + 1];
         let mut p_first = vec![0usize; dofs.size];
         for r in 0..dofs.size {
             p_first[r] = dofs.fluid_offsets[r] + 2 * dofs.owned_nodes[r];
             let mut n = dofs.fluid_offsets[r + 1] - p_first[r];
-            if r + 1 == dofs.size {
+            if ring && r + 1 == dofs.size {
                 n += dofs.particle_len();
             }
             offsets[r + 1] = offsets[r] + n;
