@@ -329,3 +329,31 @@ fn ring_schur_iterations_stay_bounded_under_refinement() {
         "{its:?}"
     );
 }
+
+/// The fully iterative path (ring-Schur CG outside, FGMRES + fieldsplit with BoomerAMG on the
+/// velocity and the pressure mass matrix on the Schur complement inside) solves the same
+/// system as the direct one.
+#[test]
+fn iterative_fluid_solve_matches_the_direct_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}[solver]\nstokes_method = \"ring-schur\"\n",
+        exact_benchmark(32)
+    );
+    let case = common::write_case(dir.path(), "w.toml", &text);
+    let mut u = Vec::new();
+    for (name, petsc) in [
+        ("direct", &[][..]),
+        ("iterative", &["-stokes_fluid_pc_type", "fieldsplit"][..]),
+    ] {
+        let out = dir.path().join(name);
+        common::run_ok(2, &case, &out, petsc);
+        u.push(f64s(&common::run_json(&out)["particles"][0]["velocity"])[0]);
+    }
+    let rel = (u[1] - u[0]).abs() / u[0].abs();
+    println!(
+        "U direct {:.12e}, iterative {:.12e}, difference {rel:.1e}",
+        u[0], u[1]
+    );
+    assert!(rel < 1e-8, "iterative fluid solve differs by {rel:e}");
+}
