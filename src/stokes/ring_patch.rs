@@ -57,8 +57,17 @@ pub struct PatchScene<'a> {
     pub eta: f64,
 }
 
+/// A patch is kept for later steps while its cluster and active points stay the same and no
+/// point has moved more than this fraction of h since it was factorised: CG needs only a fixed
+/// SPD preconditioner, and a point that moved a fifth of a cell changes its row of C little.
+const REUSE_SHIFT: f64 = 0.2;
+
 /// One factorised patch problem.
 struct Patch<'p> {
+    /// The cluster's particles.
+    cluster: Vec<usize>,
+    /// Positions x_k = X_i + r_k of the active points when the patch was factorised.
+    built_at: Vec<[f64; 2]>,
     /// Global point indices j of the patch's active points, in local λ order.
     points: Vec<usize>,
     /// First λ row of the local system (after velocities and pressures).
@@ -78,6 +87,9 @@ pub struct RingPatches<'p> {
     bins: CellBins,
     /// Local system sizes of the last step (largest), for the log.
     pub largest: usize,
+    /// Patches factorised and patches kept from an earlier step, over the run.
+    pub factorised: usize,
+    pub reused: usize,
 }
 
 /// Uniform buckets of cell centres (node 8) for "cells within a distance of x" queries.
@@ -335,6 +347,46 @@ fn add_rings(
     }
 }
 
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Current positions x_k = X_i + r_k of `points`.
+fn positions(scene: &PatchScene, points: &[usize]) -> Vec<[f64; 2]> {
+    points
+        .iter()
+        .map(|&j| {
+            let p = &scene.points[j];
+            let c = scene.centres[p.particle];
+            [c[0] + p.r[0], c[1] + p.r[1]]
+        })
+        .collect()
+}
+
+/// The local system of one cluster's patch (cells, numbering, K_p, C_p, G).
+fn local_system(
+    scene: &PatchScene,
+    bins: &CellBins,
+    node_cells: &(Vec<usize>, Vec<usize>),
+    cluster: &[usize],
+    points: Vec<usize>,
+    margin: f64,
+) -> LocalSystem {
+    let cells = patch_cells(scene, bins, cluster, margin);
+    let (vel, pres) = number_unknowns(scene, node_cells, &cells);
+    let first_pressure = 2 * vel.len();
+    let lam0 = first_pressure + pres.len();
+    let mut sys = LocalSystem {
+        size: lam0 + 2 * points.len() + 3 * cluster.len(),
+        triplets: Vec::new(),
+        points,
+        lam0,
+    };
+    add_fluid(&mut sys, scene, &cells, &vel, &pres);
+    add_rings(&mut sys, scene, cluster, &vel, first_pressure);
+    sys
+}
+
 impl<'p> RingPatches<'p> {
     /// The mesh-fixed parts (node–cell adjacency, cell bins); patches come with `update`.
     pub fn new(mesh: &Mesh) -> Self {
@@ -343,12 +395,14 @@ impl<'p> RingPatches<'p> {
             node_cells: mesh.node_cells(),
             bins: CellBins::new(mesh),
             largest: 0,
+            factorised: 0,
+            reused: 0,
         }
     }
 
     /// Build and factorise this step's patches (call on the rank that holds λ only).
     pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &PatchScene, margin: f64) -> Result<()> {
-        self.patches.clear();
+        let mut old = std::mem::take(&mut self.patches);
         self.largest = 0;
         let mut of_particle: Vec<Vec<usize>> = vec![Vec::new(); scene.radii.len()];
         for (j, p) in scene.points.iter().enumerate() {
@@ -356,25 +410,38 @@ impl<'p> RingPatches<'p> {
                 of_particle[p.particle].push(j);
             }
         }
+        let limit = REUSE_SHIFT * scene.mesh.h;
         for cluster in clusters(scene.centres, scene.radii) {
-            let cells = patch_cells(scene, &self.bins, &cluster, margin);
-            let (vel, pres) = number_unknowns(scene, &self.node_cells, &cells);
             let points: Vec<usize> = cluster
                 .iter()
                 .flat_map(|&i| of_particle[i].clone())
                 .collect();
-            let first_pressure = 2 * vel.len();
-            let lam0 = first_pressure + pres.len();
-            let mut sys = LocalSystem {
-                size: lam0 + 2 * points.len() + 3 * cluster.len(),
-                triplets: Vec::new(),
+            let at = positions(scene, &points);
+            let keep = old.iter().position(|p| {
+                p.cluster == cluster
+                    && p.points == points
+                    && p.built_at
+                        .iter()
+                        .zip(&at)
+                        .all(|(a, b)| dist(*a, *b) < limit)
+            });
+            if let Some(k) = keep {
+                self.patches.push(old.swap_remove(k));
+                self.reused += 1;
+                continue;
+            }
+            let sys = local_system(
+                scene,
+                &self.bins,
+                &self.node_cells,
+                &cluster,
                 points,
-                lam0,
-            };
-            add_fluid(&mut sys, scene, &cells, &vel, &pres);
-            add_rings(&mut sys, scene, &cluster, &vel, first_pressure);
+                margin,
+            );
             self.largest = self.largest.max(sys.size);
-            self.patches.push(Patch::factorise(petsc, sys)?);
+            self.patches
+                .push(Patch::factorise(petsc, sys, cluster, at)?);
+            self.factorised += 1;
         }
         Ok(())
     }
@@ -414,13 +481,20 @@ impl<'p> RingPatches<'p> {
 }
 
 impl<'p> Patch<'p> {
-    fn factorise(petsc: &'p Petsc<'_>, sys: LocalSystem) -> Result<Self> {
+    fn factorise(
+        petsc: &'p Petsc<'_>,
+        sys: LocalSystem,
+        cluster: Vec<usize>,
+        built_at: Vec<[f64; 2]>,
+    ) -> Result<Self> {
         let (points, lam0, size) = (sys.points.clone(), sys.lam0, sys.size);
         let (ptr, cols, vals) = sys.csr();
         let matrix = Matrix::seq_csr(petsc, &ptr, &cols, &vals)?;
         let ksp = Ksp::new_local(petsc, PATCH_PREFIX, &patch_defaults())?;
         ksp.set_operator(&matrix)?;
         Ok(Patch {
+            cluster,
+            built_at,
             points,
             lam0,
             ksp,
