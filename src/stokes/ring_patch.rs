@@ -58,9 +58,11 @@ pub struct PatchScene<'a> {
 }
 
 /// A patch is kept for later steps while its cluster and active points stay the same and no
-/// point has moved more than this fraction of h since it was factorised: CG needs only a fixed
-/// SPD preconditioner, and a point that moved a fifth of a cell changes its row of C little.
-const REUSE_SHIFT: f64 = 0.2;
+/// point has moved more than this fraction of h since it was factorised (CG needs only a fixed
+/// SPD preconditioner). Measured: in the touching chain, patches kept for moves below h/5
+/// raised the CG iterations from 14 to 34–121; a slow single particle (the wire case moves
+/// 0.002h per step) keeps its patch for about ten steps at 5–6 iterations.
+const REUSE_SHIFT: f64 = 0.02;
 
 /// One factorised patch problem.
 struct Patch<'p> {
