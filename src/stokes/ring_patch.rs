@@ -445,6 +445,13 @@ impl<'p> RingPatches<'p> {
                 .push(Patch::factorise(petsc, sys, cluster, at)?);
             self.factorised += 1;
         }
+        tracing::debug!(
+            patches = self.patches.len(),
+            largest = self.largest,
+            factorised = self.factorised,
+            reused = self.reused,
+            "ring-Schur patches"
+        );
         Ok(())
     }
 

@@ -124,6 +124,16 @@ impl<'p> RingSchur<'p> {
             .option_real(&format!("-{RING_PREFIX}patch_margin"))?
             .unwrap_or(DEFAULT_MARGIN);
         let patches = (margin > 0.0).then(|| (RingPatches::new(mesh), margin));
+        // No matching-based scaling and compressed ordering in the patches' LDLᵀ: on the chain's
+        // 22,700-unknown patch the analysis took 0.5 s with them and 0.2 s without, and the
+        // CG iterations did not change.
+        for (icntl, value) in [("6", "0"), ("12", "1")] {
+            let name = format!(
+                "-{}mat_mumps_icntl_{icntl}",
+                super::ring_patch::PATCH_PREFIX
+            );
+            petsc.default_option(&name, value)?;
+        }
         let fluid_ksp = Ksp::new(petsc, FLUID_PREFIX, &fluid_defaults())?;
         fluid_ksp.set_operator(k)?;
         if fluid_ksp.pc_type()? == "fieldsplit" {
