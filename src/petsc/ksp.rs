@@ -202,15 +202,23 @@ impl<'p> Ksp<'p> {
     /// Define the fields of a PCFIELDSPLIT by index sets of global rows (no effect unless
     /// the preconditioner is a fieldsplit). Call after `configure`, before the first solve.
     pub fn set_fields(&self, fields: &[(&str, &[i32])]) -> Result<()> {
+        let blocked: Vec<(&str, &[i32], i32)> = fields.iter().map(|(n, r)| (*n, *r, 1)).collect();
+        self.set_blocked_fields(&blocked)
+    }
+
+    /// As [`Ksp::set_fields`], each field with a block size (e.g. 2 for interleaved velocity
+    /// components, which BoomerAMG then coarsens as a system of two unknowns).
+    pub fn set_blocked_fields(&self, fields: &[(&str, &[i32], i32)]) -> Result<()> {
         let pc = self.pc()?;
-        for (name, rows) in fields {
+        for (name, rows, bs) in fields {
             let n = cstring(name, "field name")?;
             let mut is = std::ptr::null_mut();
             let world = self.comm;
             let copy = sys::PetscCopyMode::PETSC_COPY_VALUES;
             let len = rows.len() as sys::PetscInt;
             petsc_call!(ISCreateGeneral(world, len, rows.as_ptr(), copy, &mut is))?;
-            let r = petsc_call!(PCFieldSplitSetIS(pc, n.as_ptr(), is));
+            let r = petsc_call!(ISSetBlockSize(is, *bs))
+                .and_then(|_| petsc_call!(PCFieldSplitSetIS(pc, n.as_ptr(), is)));
             petsc_call!(ISDestroy(&mut is))?;
             r?;
         }

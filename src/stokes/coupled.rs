@@ -117,6 +117,15 @@ impl<'p> StokesSystem<'p> {
         for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX] {
             petsc.default_option(&format!("-{prefix}mat_mumps_icntl_7"), "2")?;
         }
+        // No matching-based scaling (ICNTL(6)) and compressed ordering (ICNTL(12)) in MUMPS's
+        // LDLᵀ of these saddle-point systems: on one rank the analysis of the chain system took
+        // 7.3 s with them and 0.15 s without (numeric 0.9 against 1.0 s); on two ranks it made
+        // no difference (±5 %); the ring-Schur patches' analysis fell from 0.5 to 0.2 s.
+        let patch = super::ring_patch::PATCH_PREFIX;
+        for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX, patch] {
+            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_6"), "0")?;
+            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_12"), "1")?;
+        }
         let ring_schur = match ring_schur {
             true => Some(RingSchur::new(
                 petsc,

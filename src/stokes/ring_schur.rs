@@ -124,16 +124,6 @@ impl<'p> RingSchur<'p> {
             .option_real(&format!("-{RING_PREFIX}patch_margin"))?
             .unwrap_or(DEFAULT_MARGIN);
         let patches = (margin > 0.0).then(|| (RingPatches::new(mesh), margin));
-        // No matching-based scaling and compressed ordering in the patches' LDLᵀ: on the chain's
-        // 22,700-unknown patch the analysis took 0.5 s with them and 0.2 s without, and the
-        // CG iterations did not change.
-        for (icntl, value) in [("6", "0"), ("12", "1")] {
-            let name = format!(
-                "-{}mat_mumps_icntl_{icntl}",
-                super::ring_patch::PATCH_PREFIX
-            );
-            petsc.default_option(&name, value)?;
-        }
         let fluid_ksp = Ksp::new(petsc, FLUID_PREFIX, &fluid_defaults())?;
         fluid_ksp.set_operator(k)?;
         if fluid_ksp.pc_type()? == "fieldsplit" {
@@ -198,7 +188,8 @@ fn iterative_fluid<'p>(
     let (flo, fhi) = dofs.my_fluid_range();
     let (p, u): (Vec<i32>, Vec<i32>) =
         (flo as i32..fhi as i32).partition(|&g| dofs.is_pressure(g as usize));
-    ksp.set_fields(&[("u", &u), ("p", &p)])?;
+    // Velocities are interleaved (x, y per node), so "u" has block size 2.
+    ksp.set_blocked_fields(&[("u", &u, 2), ("p", &p, 1)])?;
     let mass = pressure_mass(petsc, mesh, dist, dofs, &SchurLayout::pressures(dofs), eta)?;
     ksp.set_schur_preconditioner(&mass)
 }
