@@ -157,9 +157,10 @@ impl<'p> RingSchur<'p> {
 
 /// Defaults of the iterative fluid solve (`-stokes_fluid_pc_type fieldsplit`): FGMRES to
 /// 1e-10 on K, fields "u" and "p", the Schur factorisation preconditioned by the pressure mass
-/// matrix -M_p/η (spectrally equivalent to B A⁻¹ Bᵀ), BoomerAMG on the velocity block. The
-/// iterations still grow (about ×1.3–1.5 per refinement), from the scalar AMG on the coupled
-/// velocity block. Every default can be overridden under `-stokes_fluid_`.
+/// matrix -M_p/η (spectrally equivalent to B A⁻¹ Bᵀ), BoomerAMG on the velocity block as a
+/// system of two unknowns (block size 2). Measured on the exact benchmark at 8, 16, 32
+/// elements per diameter: 49, 52, 56 iterations per fluid solve; scalar AMG on the same block
+/// (block size 1) needed 61, 77, 115. Every default can be overridden under `-stokes_fluid_`.
 fn iterative_fluid<'p>(
     petsc: &'p Petsc<'_>,
     ksp: &Ksp<'p>,
@@ -171,10 +172,8 @@ fn iterative_fluid<'p>(
     for (name, value) in [
         ("ksp_type", "fgmres"),
         ("ksp_rtol", "1e-10"),
-        // Measured on the exact benchmark: restarts at 30 stall; 61, 77, 115 iterations at
-        // 8, 16, 32 elements per diameter with these two settings.
+        // Restarts at 30 stalled on the exact benchmark.
         ("ksp_gmres_restart", "150"),
-        ("fieldsplit_u_pc_hypre_boomeramg_strong_threshold", "0.5"),
         ("pc_fieldsplit_type", "schur"),
         ("pc_fieldsplit_schur_fact_type", "upper"),
         ("fieldsplit_u_ksp_type", "preonly"),
