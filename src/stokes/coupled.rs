@@ -112,10 +112,14 @@ impl<'p> StokesSystem<'p> {
         ring_schur: bool,
     ) -> Result<Self> {
         let fluid = FluidBlocks::assemble(petsc, mesh, dist, dofs, eta)?;
-        // MUMPS with the AMF ordering: measured 0.76 s against 1.06 s (METIS, the default)
-        // per factorisation of the 17-particle chain system on 2 ranks.
+        // MUMPS ordering. Regular meshes: AMF (0.76 s against 1.06 s with METIS per LU of the
+        // 17-particle chain system on 2 ranks; METIS's analysis 4–5× longer with the LDLᵀ).
+        // The fitted O-grid (the only mesh with a pressure split): METIS (LDLᵀ of the wire
+        // reference at n = 64 and 128: 0.51 and 1.9 s against 2.1 and 13 s with AMF).
+        let fitted = dofs.inside.iter().any(|&c| c);
+        let ordering = if fitted { "5" } else { "2" };
         for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX] {
-            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_7"), "2")?;
+            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_7"), ordering)?;
         }
         // No matching-based scaling (ICNTL(6)) and compressed ordering (ICNTL(12)) in MUMPS's
         // LDLᵀ of these saddle-point systems: on one rank the analysis of the chain system took
