@@ -139,7 +139,7 @@ fn shipped_case_runs_end_to_end_opens_in_meshio_and_plots() {
         "run summary: {}",
         stdout(&o)
     );
-    let o = Command::new("python3")
+    let o = Command::new(common::system_python())
         .arg("-c")
         .arg(MESHIO_READER)
         .arg(out.join("fields.xdmf"))
@@ -214,7 +214,7 @@ fn distinct_colours(png: &Path) -> usize {
     let script = "import sys, numpy as np, matplotlib.image as m\n\
                   a = (m.imread(sys.argv[1])[..., :3] * 255).astype(int)\n\
                   print(len(np.unique(a.reshape(-1, 3), axis=0)))";
-    let o = Command::new("python3")
+    let o = Command::new(common::system_python())
         .arg("-c")
         .arg(script)
         .arg(png)

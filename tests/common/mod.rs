@@ -138,3 +138,13 @@ mu_r = {mu_r}
 "#
     )
 }
+
+/// The Python that has Debian's python3-meshio/h5py/numpy (installed by `scripts/setup`):
+/// `/usr/bin/python3`, not a `python3` of another installation earlier on PATH (pyenv).
+pub fn system_python() -> &'static str {
+    if Path::new("/usr/bin/python3").exists() {
+        "/usr/bin/python3"
+    } else {
+        "python3"
+    }
+}
