@@ -125,10 +125,15 @@ impl<'p> StokesSystem<'p> {
         // LDLᵀ of these saddle-point systems: on one rank the analysis of the chain system took
         // 7.3 s with them and 0.15 s without (numeric 0.9 against 1.0 s); on two ranks it made
         // no difference (±5 %); the ring-Schur patches' analysis fell from 0.5 to 0.2 s.
+        // ICNTL(14): 100 % more working space than the analysis estimates. The LDLᵀ pivots
+        // (2×2 and delayed pivots) can outgrow the default 20 %: the full Ma = 0.002 chain run
+        // stopped with MUMPS INFOG(1) = -9 (workspace too small) at step 163 or 207; from the
+        // step-150 checkpoint it runs on with 50 % or 100 %.
         let patch = super::ring_patch::PATCH_PREFIX;
         for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX, patch] {
             petsc.default_option(&format!("-{prefix}mat_mumps_icntl_6"), "0")?;
             petsc.default_option(&format!("-{prefix}mat_mumps_icntl_12"), "1")?;
+            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_14"), "100")?;
         }
         let ring_schur = match ring_schur {
             true => Some(RingSchur::new(

@@ -338,6 +338,44 @@ impl LinearMap for RingPreconditioner<'_, '_> {
     }
 }
 
+/// This step's approximation of S⁻¹: the cluster patches, factorised (or kept) on the last
+/// rank, or the per-particle class blocks.
+fn ring_inverse<'a, 'p>(
+    petsc: &'p Petsc<'_>,
+    patches: &'a mut Option<(RingPatches<'p>, f64)>,
+    classes: &'a [RingClass],
+    step: &RingStep,
+    eta: f64,
+    ranges: &[std::ops::Range<usize>],
+    class_of: &[usize],
+) -> Result<RingInverse<'a, 'p>> {
+    let last = step.dofs.rank + 1 == step.dofs.size;
+    Ok(match patches {
+        Some((patches, margin)) => {
+            if last {
+                let scene = PatchScene {
+                    mesh: step.mesh,
+                    dofs: step.dofs,
+                    points: step.points,
+                    centres: step.centres,
+                    radii: step.radii,
+                    eta,
+                };
+                patches.update(petsc, &scene, *margin)?;
+            }
+            RingInverse::Patches(patches)
+        }
+        None => RingInverse::Blocks(match last {
+            true => ranges
+                .iter()
+                .zip(class_of)
+                .map(|(r, &k)| (r.clone(), &classes[k].inverse))
+                .collect(),
+            false => Vec::new(),
+        }),
+    })
+}
+
 /// Contiguous point range of each particle (points come particle by particle, k in order).
 fn particle_ranges(points: &[RingPoint], n: usize) -> Vec<std::ops::Range<usize>> {
     let mut ranges = vec![0..0; n];
@@ -477,30 +515,15 @@ impl<'p> RingSchur<'p> {
         let (rtol, _) = self.ring_ksp.tolerances()?;
         self.ring_ksp.set_atol(rtol * scale[0])?;
         self.delta.set_all(0.0)?;
-        let inverse = match &mut self.patches {
-            Some((patches, margin)) => {
-                if last {
-                    let scene = PatchScene {
-                        mesh: step.mesh,
-                        dofs,
-                        points,
-                        centres: step.centres,
-                        radii: step.radii,
-                        eta: self.eta,
-                    };
-                    patches.update(petsc, &scene, *margin)?;
-                }
-                RingInverse::Patches(patches)
-            }
-            None => RingInverse::Blocks(match last {
-                true => ranges
-                    .iter()
-                    .zip(&class_of)
-                    .map(|(r, &k)| (r.clone(), &self.classes[k].inverse))
-                    .collect(),
-                false => Vec::new(),
-            }),
-        };
+        let inverse = ring_inverse(
+            petsc,
+            &mut self.patches,
+            &self.classes,
+            step,
+            self.eta,
+            &ranges,
+            &class_of,
+        )?;
         let mut pc = RingPreconditioner {
             proj: &proj,
             inverse,
