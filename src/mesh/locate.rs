@@ -91,6 +91,24 @@ impl CellLocator {
         }
         best
     }
+
+    /// Append to `out` every cell whose centre (node 8) lies within `r` of `x`. A cell spans
+    /// several bins, so it may be appended more than once: callers sort and dedup.
+    pub fn cells_near(&self, mesh: &Mesh, x: [f64; 2], r: f64, out: &mut Vec<usize>) {
+        let (i0, i1) = (self.bin(x[0] - r, 0), self.bin(x[0] + r, 0));
+        let (j0, j1) = (self.bin(x[1] - r, 1), self.bin(x[1] + r, 1));
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let b = j * self.dims[0] + i;
+                for &c in &self.items[self.start[b]..self.start[b + 1]] {
+                    let y = mesh.nodes[mesh.cells[c][8]];
+                    if (y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2) <= r * r {
+                        out.push(c);
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -114,6 +132,26 @@ mod tests {
                 assert!((fxi[0] - xi[0]).abs() < 1e-10 && (fxi[1] - xi[1]).abs() < 1e-10);
             }
             assert!(loc.locate(&mesh, [10.0, 10.0]).is_none());
+        }
+    }
+
+    #[test]
+    fn cells_near_matches_a_scan_of_every_cell() {
+        let mesh = crate::mesh::circle([0.5, 0.5], 0.5, 24);
+        let loc = CellLocator::new(&mesh);
+        for (x, r) in [([0.5, 0.5], 0.1), ([0.1, 0.45], 0.07), ([0.95, 0.5], 0.2)] {
+            let mut near = Vec::new();
+            loc.cells_near(&mesh, x, r, &mut near);
+            near.sort_unstable();
+            near.dedup();
+            let scan: Vec<usize> = (0..mesh.cells.len())
+                .filter(|&c| {
+                    let y = mesh.nodes[mesh.cells[c][8]];
+                    (y[0] - x[0]).hypot(y[1] - x[1]) <= r
+                })
+                .collect();
+            assert!(!scan.is_empty());
+            assert_eq!(near, scan, "x = {x:?}, r = {r}");
         }
     }
 

@@ -284,7 +284,8 @@ impl<'p> Simulation<'p> {
             sys.rhs.assemble()?;
             Ok(())
         })?;
-        let stats = solve_coupled(petsc, phases, flow, p, (mesh, dist), &ring, (step, t))?;
+        let space = (mesh, dist, &self.locator, &bins);
+        let stats = solve_coupled(petsc, phases, flow, p, space, &ring, (step, t))?;
         self.last_stokes = Some(stats);
         flow.ring = ring;
         Ok(())
@@ -451,20 +452,18 @@ fn solve_coupled<'p>(
     phases: &mut Phases,
     flow: &mut Flow<'p>,
     p: &mut Particles,
-    (mesh, dist): (&Mesh, &Distribution),
+    (mesh, dist, locator, bins): (&Mesh, &Distribution, &CellLocator, &DiskBins),
     ring: &[crate::particles::rigid_ring::RingPoint],
     (step, t): (usize, f64),
 ) -> Result<SolveStats, RunError> {
     let (sys, dofs) = (&mut flow.system, &flow.dofs);
-    let radii: Vec<f64> = p.disks.iter().map(|d| d.radius).collect();
-    let centres: Vec<[f64; 2]> = p.disks.iter().map(|d| d.center).collect();
     let ring_step = RingStep {
         dofs,
         mesh,
-        cells: &mesh.cells,
+        locator,
         points: ring,
-        centres: &centres,
-        radii: &radii,
+        disks: &p.disks,
+        bins,
     };
     loop {
         let contacts = p.unilateral.as_ref().map_or(&[][..], |u| &u.active[..]);

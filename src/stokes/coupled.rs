@@ -379,9 +379,9 @@ impl<'p> StokesSystem<'p> {
 
     /// The mesh never moves and the particles move little per step, so this step's matrix
     /// differs from an earlier one only in the rigid-ring rows, by O(|U| dt / h). The earlier
-    /// matrix's factorisation is then an excellent preconditioner: FGMRES, warm-started from the last
-    /// solution, converges in a few iterations, each one triangular solve instead of a new
-    /// factorisation. The LU is refreshed when a step needed more than
+    /// matrix's factorisation is then an excellent preconditioner: FGMRES, warm-started from
+    /// the last solution, converges in a few iterations, each one triangular solve instead of
+    /// a new factorisation. The factorisation is refreshed when a step needed more than
     /// [`REFRESH_ITERATIONS`], and at once if the lagged solve fails to converge.
     fn solve_lagged(&mut self) -> Result<SolveStats> {
         match (&self.factored, &self.matrix) {
@@ -482,16 +482,8 @@ fn velocity_diagonal(petsc: &Petsc, fluid: &FluidBlocks, dofs: &StokesDofs) -> R
 /// the constraints "c" = pressure (incompressibility) + rigid-ring unknowns (λ, U, ω). With
 /// `-stokes_pc_fieldsplit_type schur` the Schur complement lives on "c".
 fn field_rows(dofs: &StokesDofs) -> Vec<(&'static str, Vec<i32>)> {
-    let (flo, fhi) = dofs.my_fluid_range();
-    let (_, hi) = dofs.my_range();
-    let (mut u, mut c) = (Vec::new(), Vec::new());
-    for g in flo..fhi {
-        if dofs.is_pressure(g) {
-            c.push(g as i32)
-        } else {
-            u.push(g as i32)
-        }
-    }
+    let (fhi, hi) = (dofs.my_fluid_range().1, dofs.my_range().1);
+    let (u, mut c) = dofs.my_velocity_pressure_rows();
     c.extend((fhi..hi).map(|g| g as i32));
     vec![("u", u), ("c", c)]
 }

@@ -127,6 +127,14 @@ impl StokesDofs {
         })
     }
 
+    /// This rank's fluid rows split into velocities and pressures (the fields of a
+    /// PCFIELDSPLIT), in increasing order.
+    pub fn my_velocity_pressure_rows(&self) -> (Vec<i32>, Vec<i32>) {
+        let (lo, hi) = self.my_fluid_range();
+        let (p, u) = (lo as i32..hi as i32).partition(|&g| self.is_pressure(g as usize));
+        (u, p)
+    }
+
     /// True if pressure `g` is pinned.
     pub fn is_pinned(&self, g: i32) -> bool {
         self.pinned.contains(&g)

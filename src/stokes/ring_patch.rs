@@ -22,8 +22,9 @@
 use super::dofs::StokesDofs;
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{StokesElement, NP, NU};
-use crate::mesh::Mesh;
+use crate::mesh::{locate::CellLocator, Mesh};
 use crate::particles::rigid_ring::RingPoint;
+use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, Vector};
 use std::collections::HashMap;
 
@@ -47,13 +48,14 @@ fn patch_defaults() -> KspDefaults {
     }
 }
 
-/// What the patches are built from.
+/// What the patches are built from: the run's cell locator and this step's disk bins.
 pub struct PatchScene<'a> {
     pub mesh: &'a Mesh,
+    pub locator: &'a CellLocator,
     pub dofs: &'a StokesDofs,
     pub points: &'a [RingPoint],
-    pub centres: &'a [[f64; 2]],
-    pub radii: &'a [f64],
+    pub disks: &'a [Disk],
+    pub bins: &'a DiskBins,
     pub eta: f64,
 }
 
@@ -85,8 +87,6 @@ pub struct RingPatches<'p> {
     patches: Vec<Patch<'p>>,
     /// Cells around each node (`Mesh::node_cells`), computed once.
     node_cells: (Vec<usize>, Vec<usize>),
-    /// Cell centres binned on a uniform grid of `bin` wide buckets, computed once.
-    bins: CellBins,
     /// Local system sizes of the last step (largest), for the log.
     pub largest: usize,
     /// Patches factorised and patches kept from an earlier step, over the run.
@@ -94,64 +94,10 @@ pub struct RingPatches<'p> {
     pub reused: usize,
 }
 
-/// Uniform buckets of cell centres (node 8) for "cells within a distance of x" queries.
-struct CellBins {
-    origin: [f64; 2],
-    bin: f64,
-    dims: [usize; 2],
-    cells: Vec<Vec<usize>>,
-}
-
-impl CellBins {
-    fn new(mesh: &Mesh) -> Self {
-        let centres: Vec<[f64; 2]> = mesh.cells.iter().map(|c| mesh.nodes[c[8]]).collect();
-        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
-        for x in &centres {
-            for d in 0..2 {
-                lo[d] = lo[d].min(x[d]);
-                hi[d] = hi[d].max(x[d]);
-            }
-        }
-        let bin = 4.0 * mesh.h;
-        let dims = [0, 1].map(|d| ((hi[d] - lo[d]) / bin) as usize + 1);
-        let mut cells = vec![Vec::new(); dims[0] * dims[1]];
-        for (c, x) in centres.iter().enumerate() {
-            let [i, j] = [0, 1].map(|d| ((x[d] - lo[d]) / bin) as usize);
-            cells[j * dims[0] + i].push(c);
-        }
-        CellBins {
-            origin: lo,
-            bin,
-            dims,
-            cells,
-        }
-    }
-
-    /// Cells whose centre lies within `r` of `x`.
-    fn within(&self, mesh: &Mesh, x: [f64; 2], r: f64, out: &mut Vec<usize>) {
-        let idx = |v: f64, d: usize| ((v - self.origin[d]) / self.bin).floor();
-        let range = |d: usize| {
-            let a = idx(x[d] - r, d).max(0.0) as usize;
-            let b = (idx(x[d] + r, d).max(0.0) as usize).min(self.dims[d] - 1);
-            a..=b
-        };
-        for j in range(1) {
-            for i in range(0) {
-                for &c in &self.cells[j * self.dims[0] + i] {
-                    let y = mesh.nodes[mesh.cells[c][8]];
-                    if (y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2) <= r * r {
-                        out.push(c);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Group particles whose gap is below `CLUSTER_GAP` mean radii (union–find, all pairs: the
-/// particle counts of a ring-Schur run are small beside the mesh).
-fn clusters(centres: &[[f64; 2]], radii: &[f64]) -> Vec<Vec<usize>> {
-    let n = centres.len();
+/// Group particles whose gap is below `CLUSTER_GAP` mean radii (union–find over the pairs
+/// that `bins` finds near each disk).
+fn clusters(disks: &[Disk], bins: &DiskBins) -> Vec<Vec<usize>> {
+    let n = disks.len();
     let mut parent: Vec<usize> = (0..n).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {
         while p[i] != i {
@@ -160,15 +106,18 @@ fn clusters(centres: &[[f64; 2]], radii: &[f64]) -> Vec<Vec<usize>> {
         }
         i
     }
-    for i in 0..n {
-        for j in i + 1..n {
-            let d = (centres[i][0] - centres[j][0]).hypot(centres[i][1] - centres[j][1]);
-            let gap = d - radii[i] - radii[j];
-            if gap < CLUSTER_GAP * 0.5 * (radii[i] + radii[j]) {
-                let (a, b) = (root(&mut parent, i), root(&mut parent, j));
-                parent[a] = b;
+    let largest = disks.iter().map(|d| d.radius).fold(0.0, f64::max);
+    for (i, a) in disks.iter().enumerate() {
+        // Boundaries of the partners within a_i + gap of X_i, gap ≤ CLUSTER_GAP (a_i + a_max)/2.
+        let reach = a.radius + 0.5 * CLUSTER_GAP * (a.radius + largest);
+        bins.for_each_near(a.center, reach, |j| {
+            let b = &disks[j];
+            let d = (a.center[0] - b.center[0]).hypot(a.center[1] - b.center[1]);
+            if j > i && d - a.radius - b.radius < CLUSTER_GAP * 0.5 * (a.radius + b.radius) {
+                let (ra, rb) = (root(&mut parent, i), root(&mut parent, j));
+                parent[ra] = rb;
             }
-        }
+        });
     }
     let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
     for i in 0..n {
@@ -221,13 +170,16 @@ impl LocalSystem {
 
 /// Cells of the patch of `cluster`: centres within max((1 + margin) a_i, a_i + 3h) of each
 /// particle's centre; sorted, without repeats.
-fn patch_cells(scene: &PatchScene, bins: &CellBins, cluster: &[usize], margin: f64) -> Vec<usize> {
+fn patch_cells(scene: &PatchScene, cluster: &[usize], margin: f64) -> Vec<usize> {
     let h = scene.mesh.h;
     let mut cells = Vec::new();
     for &i in cluster {
-        let a = scene.radii[i];
+        let a = scene.disks[i].radius;
         let reach = ((1.0 + margin) * a).max(a + 3.0 * h);
-        bins.within(scene.mesh, scene.centres[i], reach, &mut cells);
+        let centre = scene.disks[i].center;
+        scene
+            .locator
+            .cells_near(scene.mesh, centre, reach, &mut cells);
     }
     cells.sort_unstable();
     cells.dedup();
@@ -325,12 +277,11 @@ fn add_rings(
     first_pressure: usize,
 ) {
     let w0 = sys.lam0 + 2 * sys.points.len();
-    for (l, &j) in sys.points.clone().iter().enumerate() {
+    let slot: HashMap<usize, usize> = cluster.iter().enumerate().map(|(q, &i)| (i, q)).collect();
+    let points = std::mem::take(&mut sys.points);
+    for (l, &j) in points.iter().enumerate() {
         let p = &scene.points[j];
-        let q = cluster
-            .iter()
-            .position(|&i| i == p.particle)
-            .expect("own particle");
+        let q = slot[&p.particle];
         let lam = sys.lam0 + 2 * l;
         for (a, n) in scene.mesh.cells[p.cell].iter().enumerate() {
             if let Some(&v) = vel.get(n) {
@@ -344,6 +295,7 @@ fn add_rings(
         sys.add_sym(lam, w + 2, p.r[1]);
         sys.add_sym(lam + 1, w + 2, -p.r[0]);
     }
+    sys.points = points;
     for r in first_pressure..sys.size {
         sys.triplets.push((r, r, 0.0));
     }
@@ -359,7 +311,7 @@ fn positions(scene: &PatchScene, points: &[usize]) -> Vec<[f64; 2]> {
         .iter()
         .map(|&j| {
             let p = &scene.points[j];
-            let c = scene.centres[p.particle];
+            let c = scene.disks[p.particle].center;
             [c[0] + p.r[0], c[1] + p.r[1]]
         })
         .collect()
@@ -368,13 +320,12 @@ fn positions(scene: &PatchScene, points: &[usize]) -> Vec<[f64; 2]> {
 /// The local system of one cluster's patch (cells, numbering, K_p, C_p, G).
 fn local_system(
     scene: &PatchScene,
-    bins: &CellBins,
     node_cells: &(Vec<usize>, Vec<usize>),
     cluster: &[usize],
     points: Vec<usize>,
     margin: f64,
 ) -> LocalSystem {
-    let cells = patch_cells(scene, bins, cluster, margin);
+    let cells = patch_cells(scene, cluster, margin);
     let (vel, pres) = number_unknowns(scene, node_cells, &cells);
     let first_pressure = 2 * vel.len();
     let lam0 = first_pressure + pres.len();
@@ -390,12 +341,11 @@ fn local_system(
 }
 
 impl<'p> RingPatches<'p> {
-    /// The mesh-fixed parts (node–cell adjacency, cell bins); patches come with `update`.
+    /// The mesh-fixed part (node–cell adjacency); patches come with `update`.
     pub fn new(mesh: &Mesh) -> Self {
         RingPatches {
             patches: Vec::new(),
             node_cells: mesh.node_cells(),
-            bins: CellBins::new(mesh),
             largest: 0,
             factorised: 0,
             reused: 0,
@@ -406,14 +356,14 @@ impl<'p> RingPatches<'p> {
     pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &PatchScene, margin: f64) -> Result<()> {
         let mut old = std::mem::take(&mut self.patches);
         self.largest = 0;
-        let mut of_particle: Vec<Vec<usize>> = vec![Vec::new(); scene.radii.len()];
+        let mut of_particle: Vec<Vec<usize>> = vec![Vec::new(); scene.disks.len()];
         for (j, p) in scene.points.iter().enumerate() {
             if p.active {
                 of_particle[p.particle].push(j);
             }
         }
         let limit = REUSE_SHIFT * scene.mesh.h;
-        for cluster in clusters(scene.centres, scene.radii) {
+        for cluster in clusters(scene.disks, scene.bins) {
             let points: Vec<usize> = cluster
                 .iter()
                 .flat_map(|&i| of_particle[i].clone())
@@ -432,14 +382,7 @@ impl<'p> RingPatches<'p> {
                 self.reused += 1;
                 continue;
             }
-            let sys = local_system(
-                scene,
-                &self.bins,
-                &self.node_cells,
-                &cluster,
-                points,
-                margin,
-            );
+            let sys = local_system(scene, &self.node_cells, &cluster, points, margin);
             self.largest = self.largest.max(sys.size);
             self.patches
                 .push(Patch::factorise(petsc, sys, cluster, at)?);
@@ -521,9 +464,21 @@ mod tests {
     #[test]
     fn clusters_join_near_particles_only() {
         // Gaps: 0 → 1 is 0.5a (joined), 1 → 2 is 3a (apart).
-        let centres = [[0.0, 0.0], [2.5, 0.0], [7.5, 0.0]];
-        let groups = clusters(&centres, &[1.0; 3]);
-        assert_eq!(groups, vec![vec![0, 1], vec![2]]);
+        // 3 → 4: radii 1 and 0.5, gap 0.7 < 0.75 (joined).
+        let disk = |x: f64, radius: f64| Disk {
+            center: [x, 0.0],
+            radius,
+            mu_r: 2.0,
+        };
+        let disks = [
+            disk(0.0, 1.0),
+            disk(2.5, 1.0),
+            disk(7.5, 1.0),
+            disk(12.0, 1.0),
+            disk(13.7, 0.5),
+        ];
+        let groups = clusters(&disks, &DiskBins::new(&disks));
+        assert_eq!(groups, vec![vec![0, 1], vec![2], vec![3, 4]]);
     }
 
     #[test]

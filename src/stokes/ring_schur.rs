@@ -24,8 +24,9 @@ use super::ring_ops::{sample, spread, RigidProjector};
 use super::ring_patch::{PatchScene, RingPatches, DEFAULT_MARGIN};
 use super::ring_precond::{apply_ring_block, probe_points, ring_block_inverse};
 use super::schur::{pressure_mass, SchurLayout};
-use crate::mesh::{numbering::Distribution, Mesh};
+use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
 use crate::particles::rigid_ring::RingPoint;
+use crate::particles::{Disk, DiskBins};
 use crate::petsc::shell::LinearMap;
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
 use mpi::collective::SystemOperation;
@@ -100,14 +101,15 @@ pub struct RingSchur<'p> {
     pub stats: RingStats,
 }
 
-/// What one step needs besides the solver: layout, mesh cells, points, radii.
+/// What one step needs besides the solver: layout, mesh, points, disks.
 pub struct RingStep<'a> {
     pub dofs: &'a StokesDofs,
     pub mesh: &'a Mesh,
-    pub cells: &'a [[usize; 9]],
+    pub locator: &'a CellLocator,
     pub points: &'a [RingPoint],
-    pub centres: &'a [[f64; 2]],
-    pub radii: &'a [f64],
+    pub disks: &'a [Disk],
+    /// This step's bins of `disks`.
+    pub bins: &'a DiskBins,
 }
 
 impl<'p> RingSchur<'p> {
@@ -184,9 +186,7 @@ fn iterative_fluid<'p>(
         petsc.default_option(&format!("-{FLUID_PREFIX}{name}"), value)?;
     }
     ksp.configure()?;
-    let (flo, fhi) = dofs.my_fluid_range();
-    let (p, u): (Vec<i32>, Vec<i32>) =
-        (flo as i32..fhi as i32).partition(|&g| dofs.is_pressure(g as usize));
+    let (u, p) = dofs.my_velocity_pressure_rows();
     // Velocities are interleaved (x, y per node), so "u" has block size 2.
     ksp.set_blocked_fields(&[("u", &u, 2), ("p", &p, 1)])?;
     let mass = pressure_mass(petsc, mesh, dist, dofs, &SchurLayout::pressures(dofs), eta)?;
@@ -221,7 +221,7 @@ impl<'p> FluidSolve<'_, 'p> {
             } else {
                 v.copy_from_slice(&base)
             }
-            spread(step.dofs, step.cells, points, lambda, -1.0, v);
+            spread(step.dofs, &step.mesh.cells, points, lambda, -1.0, v);
         })?;
         let s = self.ksp.solve(self.t, self.z)?;
         self.stats.fluid_solves += 1;
@@ -231,7 +231,9 @@ impl<'p> FluidSolve<'_, 'p> {
 
     /// C z summed over ranks, on the last rank (empty elsewhere).
     fn sample_to_last(&mut self, step: &RingStep, points: &[RingPoint]) -> Result<Vec<f64>> {
-        let partial = self.z.read(|v| sample(step.dofs, step.cells, points, v))?;
+        let partial = self
+            .z
+            .read(|v| sample(step.dofs, &step.mesh.cells, points, v))?;
         let root = self.world.process_at_rank(step.dofs.size as i32 - 1);
         if step.dofs.rank + 1 == step.dofs.size {
             let mut full = vec![0.0; partial.len()];
@@ -355,10 +357,11 @@ fn ring_inverse<'a, 'p>(
             if last {
                 let scene = PatchScene {
                     mesh: step.mesh,
+                    locator: step.locator,
                     dofs: step.dofs,
                     points: step.points,
-                    centres: step.centres,
-                    radii: step.radii,
+                    disks: step.disks,
+                    bins: step.bins,
                     eta,
                 };
                 patches.update(petsc, &scene, *margin)?;
@@ -434,7 +437,7 @@ impl<'p> RingSchur<'p> {
     ) -> Result<Vec<usize>> {
         let mut of = Vec::with_capacity(ranges.len());
         for (i, range) in ranges.iter().enumerate() {
-            let (radius, count) = (step.radii[i], range.len());
+            let (radius, count) = (step.disks[i].radius, range.len());
             let same =
                 |c: &RingClass| c.points == count && (c.radius - radius).abs() <= 1e-12 * radius;
             if let Some(k) = self.classes.iter().position(same) {
@@ -485,7 +488,7 @@ impl<'p> RingSchur<'p> {
         self.stats = RingStats::default();
         let world = petsc.world();
         let (dofs, points) = (step.dofs, step.points);
-        let n = step.radii.len();
+        let n = step.disks.len();
         let last = dofs.rank + 1 == dofs.size;
         let target = self.load_rhs(world, dofs, n, rhs)?;
         let ranges = particle_ranges(points, n);
