@@ -19,11 +19,10 @@
 //! spectrum has a few outliers per cluster and no mesh-scale ones. Each patch is factorised
 //! (MUMPS LDLᵀ, options prefix `stokes_patch_`) once per step on the last rank, which holds
 //! the multipliers.
-use super::dofs::StokesDofs;
+use super::ring_schur::RingStep;
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{StokesElement, NP, NU};
-use crate::mesh::{locate::CellLocator, Mesh};
-use crate::particles::rigid_ring::RingPoint;
+use crate::mesh::Mesh;
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, Vector};
 use std::collections::HashMap;
@@ -46,17 +45,6 @@ fn patch_defaults() -> KspDefaults {
         max_it: 1,
         factor_solver: Some("mumps"),
     }
-}
-
-/// What the patches are built from: the run's cell locator and this step's disk bins.
-pub struct PatchScene<'a> {
-    pub mesh: &'a Mesh,
-    pub locator: &'a CellLocator,
-    pub dofs: &'a StokesDofs,
-    pub points: &'a [RingPoint],
-    pub disks: &'a [Disk],
-    pub bins: &'a DiskBins,
-    pub eta: f64,
 }
 
 /// A patch is kept for later steps while its cluster and active points stay the same and no
@@ -87,6 +75,8 @@ pub struct RingPatches<'p> {
     patches: Vec<Patch<'p>>,
     /// Cells around each node (`Mesh::node_cells`), computed once.
     node_cells: (Vec<usize>, Vec<usize>),
+    /// Viscosity η of the fluid operator.
+    eta: f64,
     /// Local system sizes of the last step (largest), for the log.
     pub largest: usize,
     /// Patches factorised and patches kept from an earlier step, over the run.
@@ -170,7 +160,7 @@ impl LocalSystem {
 
 /// Cells of the patch of `cluster`: centres within max((1 + margin) a_i, a_i + 3h) of each
 /// particle's centre; sorted, without repeats.
-fn patch_cells(scene: &PatchScene, cluster: &[usize], margin: f64) -> Vec<usize> {
+fn patch_cells(scene: &RingStep, cluster: &[usize], margin: f64) -> Vec<usize> {
     let h = scene.mesh.h;
     let mut cells = Vec::new();
     for &i in cluster {
@@ -189,7 +179,7 @@ fn patch_cells(scene: &PatchScene, cluster: &[usize], margin: f64) -> Vec<usize>
 /// Local numbers of the free velocity nodes (not on the wall, all cells around them in the
 /// patch: nodes on the patch boundary carry no-slip) and of the pressures.
 fn number_unknowns(
-    scene: &PatchScene,
+    scene: &RingStep,
     node_cells: &(Vec<usize>, Vec<usize>),
     cells: &[usize],
 ) -> (HashMap<usize, usize>, HashMap<i32, usize>) {
@@ -224,10 +214,10 @@ fn number_unknowns(
 /// constant, since every patch boundary velocity is zero).
 fn add_fluid(
     sys: &mut LocalSystem,
-    scene: &PatchScene,
+    scene: &RingStep,
     cells: &[usize],
-    vel: &HashMap<usize, usize>,
-    pres: &HashMap<i32, usize>,
+    (vel, pres): (&HashMap<usize, usize>, &HashMap<i32, usize>),
+    eta: f64,
 ) {
     let pin = pres
         .iter()
@@ -239,7 +229,7 @@ fn add_fluid(
         let cell = scene.mesh.cells[c];
         let coords = cell.map(|n| scene.mesh.nodes[n]);
         let mut e = StokesElement::zero();
-        for_each_point(&coords, 1, |p| e.add_point(p, scene.eta));
+        for_each_point(&coords, 1, |p| e.add_point(p, eta));
         let mut idx = [None; NU + NP];
         for (a, n) in cell.iter().enumerate() {
             if let Some(&l) = vel.get(n) {
@@ -271,7 +261,7 @@ fn add_fluid(
 /// explicit zero diagonals of every non-velocity row that MUMPS's LDLᵀ pivots on.
 fn add_rings(
     sys: &mut LocalSystem,
-    scene: &PatchScene,
+    scene: &RingStep,
     cluster: &[usize],
     vel: &HashMap<usize, usize>,
     first_pressure: usize,
@@ -306,7 +296,7 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// Current positions x_k = X_i + r_k of `points`.
-fn positions(scene: &PatchScene, points: &[usize]) -> Vec<[f64; 2]> {
+fn positions(scene: &RingStep, points: &[usize]) -> Vec<[f64; 2]> {
     points
         .iter()
         .map(|&j| {
@@ -319,11 +309,11 @@ fn positions(scene: &PatchScene, points: &[usize]) -> Vec<[f64; 2]> {
 
 /// The local system of one cluster's patch (cells, numbering, K_p, C_p, G).
 fn local_system(
-    scene: &PatchScene,
+    scene: &RingStep,
     node_cells: &(Vec<usize>, Vec<usize>),
     cluster: &[usize],
     points: Vec<usize>,
-    margin: f64,
+    (margin, eta): (f64, f64),
 ) -> LocalSystem {
     let cells = patch_cells(scene, cluster, margin);
     let (vel, pres) = number_unknowns(scene, node_cells, &cells);
@@ -335,17 +325,19 @@ fn local_system(
         points,
         lam0,
     };
-    add_fluid(&mut sys, scene, &cells, &vel, &pres);
+    add_fluid(&mut sys, scene, &cells, (&vel, &pres), eta);
     add_rings(&mut sys, scene, cluster, &vel, first_pressure);
     sys
 }
 
 impl<'p> RingPatches<'p> {
-    /// The mesh-fixed part (node–cell adjacency); patches come with `update`.
-    pub fn new(mesh: &Mesh) -> Self {
+    /// The mesh-fixed part (node–cell adjacency) for viscosity `eta`; patches come with
+    /// `update`.
+    pub fn new(mesh: &Mesh, eta: f64) -> Self {
         RingPatches {
             patches: Vec::new(),
             node_cells: mesh.node_cells(),
+            eta,
             largest: 0,
             factorised: 0,
             reused: 0,
@@ -353,7 +345,7 @@ impl<'p> RingPatches<'p> {
     }
 
     /// Build and factorise this step's patches (call on the rank that holds λ only).
-    pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &PatchScene, margin: f64) -> Result<()> {
+    pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &RingStep, margin: f64) -> Result<()> {
         let mut old = std::mem::take(&mut self.patches);
         self.largest = 0;
         let mut of_particle: Vec<Vec<usize>> = vec![Vec::new(); scene.disks.len()];
@@ -382,7 +374,13 @@ impl<'p> RingPatches<'p> {
                 self.reused += 1;
                 continue;
             }
-            let sys = local_system(scene, &self.node_cells, &cluster, points, margin);
+            let sys = local_system(
+                scene,
+                &self.node_cells,
+                &cluster,
+                points,
+                (margin, self.eta),
+            );
             self.largest = self.largest.max(sys.size);
             self.patches
                 .push(Patch::factorise(petsc, sys, cluster, at)?);

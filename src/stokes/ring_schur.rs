@@ -21,7 +21,7 @@
 //! not to the (warm-started, already small) initial residual.
 use super::dofs::StokesDofs;
 use super::ring_ops::{sample, spread, RigidProjector};
-use super::ring_patch::{PatchScene, RingPatches, DEFAULT_MARGIN};
+use super::ring_patch::{RingPatches, DEFAULT_MARGIN};
 use super::ring_precond::{apply_ring_block, probe_points, ring_block_inverse};
 use super::schur::{pressure_mass, SchurLayout};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
@@ -96,7 +96,6 @@ pub struct RingSchur<'p> {
     /// The patch preconditioner (`ring_patch`) and its width in radii; `None` selects the
     /// per-particle averaged blocks (`-stokes_ring_patch_margin 0`).
     patches: Option<(RingPatches<'p>, f64)>,
-    eta: f64,
     /// Work of the last step.
     pub stats: RingStats,
 }
@@ -125,7 +124,7 @@ impl<'p> RingSchur<'p> {
         let margin = petsc
             .option_real(&format!("-{RING_PREFIX}patch_margin"))?
             .unwrap_or(DEFAULT_MARGIN);
-        let patches = (margin > 0.0).then(|| (RingPatches::new(mesh), margin));
+        let patches = (margin > 0.0).then(|| (RingPatches::new(mesh, eta), margin));
         let fluid_ksp = Ksp::new(petsc, FLUID_PREFIX, &fluid_defaults())?;
         fluid_ksp.set_operator(k)?;
         if fluid_ksp.pc_type()? == "fieldsplit" {
@@ -151,7 +150,6 @@ impl<'p> RingSchur<'p> {
             lambda: vec![0.0; 2 * npts],
             classes: Vec::new(),
             patches,
-            eta,
             stats: RingStats::default(),
         })
     }
@@ -347,7 +345,6 @@ fn ring_inverse<'a, 'p>(
     patches: &'a mut Option<(RingPatches<'p>, f64)>,
     classes: &'a [RingClass],
     step: &RingStep,
-    eta: f64,
     ranges: &[std::ops::Range<usize>],
     class_of: &[usize],
 ) -> Result<RingInverse<'a, 'p>> {
@@ -355,16 +352,7 @@ fn ring_inverse<'a, 'p>(
     Ok(match patches {
         Some((patches, margin)) => {
             if last {
-                let scene = PatchScene {
-                    mesh: step.mesh,
-                    locator: step.locator,
-                    dofs: step.dofs,
-                    points: step.points,
-                    disks: step.disks,
-                    bins: step.bins,
-                    eta,
-                };
-                patches.update(petsc, &scene, *margin)?;
+                patches.update(petsc, step, *margin)?;
             }
             RingInverse::Patches(patches)
         }
@@ -523,7 +511,6 @@ impl<'p> RingSchur<'p> {
             &mut self.patches,
             &self.classes,
             step,
-            self.eta,
             &ranges,
             &class_of,
         )?;
