@@ -129,6 +129,76 @@ fn reassembly_keeps_the_pattern(petsc: &Petsc) {
     }
 }
 
+/// The peer's Poisson problem (bench-peer): κ = 1/2 in a disk of radius 0.1 at the centre of
+/// the unit square, 1 outside, u = y on the wall.
+struct Inclusion;
+impl Coefficients for Inclusion {
+    fn at(&self, p: &Point) -> (f64, f64) {
+        let r2 = (p.x[0] - 0.5).powi(2) + (p.x[1] - 0.5).powi(2);
+        (if r2 < 0.01 { 0.5 } else { 1.0 }, 0.0)
+    }
+}
+
+/// The magnetic solver's default, CG with the two-level preconditioner (`mesh::coarse`), needs
+/// a bounded number of iterations under refinement (at most 13 on the finest mesh, at most one
+/// more per refinement) on the square with the jump coefficient and on the O-grid, and agrees
+/// with BoomerAMG on the whole Q2 matrix to the solver tolerance.
+fn two_level_iterations_stay_bounded(petsc: &Petsc) {
+    let defaults = KspDefaults {
+        rtol: 1e-10,
+        ..magsim::magnetics::problem::defaults()
+    };
+    let amg = KspDefaults {
+        rtol: 1e-10,
+        ..SOLVER
+    };
+    let y = |x: [f64; 2]| x[1];
+    for (name, meshes) in [
+        (
+            "square",
+            [32, 64, 128, 256].map(|n| mesh::rectangle([0.0, 1.0], [0.0, 1.0], n, n)),
+        ),
+        (
+            "O-grid",
+            [16, 32, 64, 128].map(|n| mesh::circle([0.5, 0.5], 0.5, n)),
+        ),
+    ] {
+        let (mut its, mut amg_its) = (Vec::new(), Vec::new());
+        for m in &meshes {
+            let dist = distribute(petsc, m);
+            let fixed = m.on_wall.clone();
+            let mut two =
+                ScalarSystem::new(petsc, m, &dist, fixed.clone(), "tl_", &defaults).unwrap();
+            two.assemble(m, &dist, &Inclusion, y).unwrap();
+            its.push(two.solve().unwrap().iterations);
+            let mut reference = ScalarSystem::new(petsc, m, &dist, fixed, "amg_", &amg).unwrap();
+            reference.assemble(m, &dist, &Inclusion, y).unwrap();
+            amg_its.push(reference.solve().unwrap().iterations);
+            let mut d = [0.0, 0.0];
+            two.local_values(|a| {
+                reference.local_values(|b| {
+                    for (u, v) in a.iter().zip(b) {
+                        d[0] = f64::max(d[0], (u - v).abs());
+                        d[1] = f64::max(d[1], v.abs());
+                    }
+                })
+            })
+            .unwrap()
+            .unwrap();
+            assert!(
+                d[0] <= 1e-7 * d[1],
+                "{name}: two-level and AMG differ by {}",
+                d[0]
+            );
+        }
+        if petsc.rank() == 0 {
+            println!("CG iterations, {name}: two-level {its:?}, BoomerAMG {amg_its:?}");
+        }
+        let grows = its.windows(2).all(|w| w[1] - w[0] <= 1);
+        assert!(its[3] <= 13 && grows, "{name}: iterations {its:?}");
+    }
+}
+
 fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
     let mut ok = true;
     for w in errors.windows(2) {
@@ -174,6 +244,7 @@ fn main() {
         .collect();
     check_rates("wire A = -C ln r, square", rank, &wire);
     reassembly_keeps_the_pattern(&petsc);
+    two_level_iterations_stay_bounded(&petsc);
     if rank == 0 {
         println!("poisson_convergence: all rates >= 2.8");
     }

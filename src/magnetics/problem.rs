@@ -1,6 +1,7 @@
 //! The magnetostatic problem of one time step (paper §2.2, §3.1): assemble eq. (31) with
-//! κ = 1/μ_r from the particles, A from eq. (15) or (38) on the wall, solve with CG + BoomerAMG
-//! (overridable with `-magnetic_*` options), and derive B, H and the Maxwell stress.
+//! κ = 1/μ_r from the particles, A from eq. (15) or (38) on the wall, solve with CG and a
+//! two-level preconditioner (BoomerAMG on the Q1 vertex space; overridable with `-magnetic_*`),
+//! and derive B, H and the Maxwell stress.
 use super::field::{all_sum, flux_density, for_each_local_point, maxwell_stress};
 use super::permeability::Permeability;
 use super::scalar::{Coefficients, ScalarSystem};
@@ -18,15 +19,18 @@ pub const CUT_CELL_SUBDIVISIONS: usize = 4;
 /// Options prefix of the magnetic solver.
 pub const PREFIX: &str = "magnetic_";
 
-/// Solver defaults before `-magnetic_*` options apply: CG + hypre BoomerAMG, rtol 1e-12.
+/// Solver defaults before `-magnetic_*` options apply: CG + the two-level preconditioner of
+/// `scalar` (`-magnetic_pc_type hypre` for BoomerAMG on the whole Q2 matrix), rtol 1e-13.
 /// The magnetic force is a small difference of O(B²) Maxwell stresses (about 100× smaller
-/// than B² times the particle area in the wire benchmark), so the potential is solved two
-/// digits tighter than the 1e-10 the particle velocities are expected to hold.
+/// than B² times the particle area in the wire benchmark), so the potential is solved well
+/// below the 1e-10 the particle velocities are expected to hold. The two-level residual is a
+/// looser bound on that error than BoomerAMG's: on `wire-single-fitted` U is off by 4.4e-10 at
+/// rtol 1e-12 (BoomerAMG 2.6e-11) and by 4e-12 at 1e-13, one iteration more (13 against 12).
 pub fn defaults() -> KspDefaults {
     KspDefaults {
         ksp_type: "cg",
-        pc_type: "hypre",
-        rtol: 1e-12,
+        pc_type: "mg",
+        rtol: 1e-13,
         atol: 1e-50,
         max_it: 10_000,
         factor_solver: None,

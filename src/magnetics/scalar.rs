@@ -4,7 +4,7 @@
 use crate::fem::geometry::for_each_point;
 use crate::fem::poisson::ElementSystem;
 use crate::fem::{Point, NN};
-use crate::mesh::{numbering::Distribution, Mesh};
+use crate::mesh::{coarse::VertexSpace, numbering::Distribution, Mesh};
 use crate::petsc::{Gather, Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
 
 /// Coefficients of one assembly: κ and f at a point, and the quadrature sub-division per cell.
@@ -27,6 +27,36 @@ pub struct ScalarSystem<'p> {
     fixed: Vec<bool>,
     /// PETSc indices of each local cell's nodes, cached for assembly.
     cell_rows: Vec<[i32; NN]>,
+    /// Q2 ← Q1 interpolation of the two-level preconditioner (held for the solver's life).
+    _interpolation: Option<Matrix<'p>>,
+}
+
+/// Make `ksp`'s preconditioner two-level: the Q1 vertex space of the same mesh as the coarse
+/// level (`mesh::coarse`), solved by one BoomerAMG cycle, under the fine-level smoother.
+fn two_level<'p>(
+    petsc: &'p Petsc<'_>,
+    ksp: &Ksp<'p>,
+    mesh: &Mesh,
+    dist: &Distribution,
+    fixed: &[bool],
+) -> Result<Matrix<'p>> {
+    let space = VertexSpace::new(mesh, dist);
+    let rows = space.interpolation_rows(mesh, dist, fixed);
+    let (d_nnz, o_nnz) = space.row_sparsity(dist.rank, &rows);
+    let p = Matrix::aij_rect(
+        petsc,
+        dist.owned_len(),
+        space.owned_len(dist.rank),
+        &d_nnz,
+        &o_nnz,
+    )?;
+    for (row, cols) in &rows {
+        let (c, w): (Vec<i32>, Vec<f64>) = cols.iter().copied().unzip();
+        p.add_block(&[*row], &c, &w)?;
+    }
+    p.assemble()?;
+    ksp.set_two_level(&p, "hypre")?;
+    Ok(p)
 }
 
 impl<'p> ScalarSystem<'p> {
@@ -49,6 +79,10 @@ impl<'p> ScalarSystem<'p> {
         let solution = rhs.duplicate()?;
         let ghosts = Gather::new(petsc, &solution, &dist.local_petsc_indices())?;
         let ksp = Ksp::new(petsc, prefix, defaults)?;
+        let interpolation = match defaults.pc_type {
+            "mg" => Some(two_level(petsc, &ksp, mesh, dist, &fixed)?),
+            _ => None,
+        };
         ksp.set_operator(&matrix)?;
         ksp.set_initial_guess_nonzero(true)?;
         let cell_rows = dist
@@ -64,6 +98,7 @@ impl<'p> ScalarSystem<'p> {
             ghosts,
             fixed,
             cell_rows,
+            _interpolation: interpolation,
         })
     }
 

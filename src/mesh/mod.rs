@@ -13,6 +13,7 @@
 //! * [`circle()`]: O-grid (square core plus four curved blocks) on a disc.
 //! * [`topology`]: derived connectivity (dual graph, node→cell incidence, boundary edges).
 
+pub mod coarse;
 pub mod fitted;
 pub mod locate;
 pub mod numbering;

@@ -225,6 +225,41 @@ impl<'p> Ksp<'p> {
         Ok(())
     }
 
+    /// Make the preconditioner a two-level multigrid (PCMG) with the interpolation `p` from
+    /// the coarse space, the coarse operator Pᵀ A P (Galerkin, rebuilt when A changes),
+    /// `coarse_pc` as the coarse solver (one application, `-<prefix>mg_coarse_*`), and on the
+    /// fine level Chebyshev-accelerated Jacobi sweeps (`-<prefix>mg_levels_*`). Chebyshev
+    /// adapts to the largest eigenvalue of D⁻¹A, which grows with the coefficient contrast: a
+    /// fixed Jacobi damping of 0.7 was 30 % faster at μ_r = 2 but made the V-cycle indefinite
+    /// at μ_r = 1000. Call before the options are read, so they still override.
+    pub fn set_two_level(&self, p: &Matrix<'p>, coarse_pc: &str) -> Result<()> {
+        let pc = self.pc()?;
+        let mg = cstring("mg", "pc type")?;
+        petsc_call!(PCSetType(pc, mg.as_ptr()))?;
+        petsc_call!(PCMGSetLevels(pc, 2, std::ptr::null_mut()))?;
+        petsc_call!(PCMGSetInterpolation(pc, 1, p.raw))?;
+        petsc_call!(PCMGSetGalerkin(
+            pc,
+            sys::PCMGGalerkinType_PC_MG_GALERKIN_BOTH
+        ))?;
+        let mut smoother = std::ptr::null_mut();
+        petsc_call!(PCMGGetSmoother(pc, 1, &mut smoother))?;
+        let chebyshev = cstring("chebyshev", "ksp type")?;
+        petsc_call!(KSPSetType(smoother, chebyshev.as_ptr()))?;
+        let mut spc = std::ptr::null_mut();
+        petsc_call!(KSPGetPC(smoother, &mut spc))?;
+        let jacobi = cstring("jacobi", "pc type")?;
+        petsc_call!(PCSetType(spc, jacobi.as_ptr()))?;
+        let mut coarse = std::ptr::null_mut();
+        petsc_call!(PCMGGetCoarseSolve(pc, &mut coarse))?;
+        let preonly = cstring("preonly", "ksp type")?;
+        petsc_call!(KSPSetType(coarse, preonly.as_ptr()))?;
+        let mut cpc = std::ptr::null_mut();
+        petsc_call!(KSPGetPC(coarse, &mut cpc))?;
+        let c = cstring(coarse_pc, "pc type")?;
+        petsc_call!(PCSetType(cpc, c.as_ptr()))
+    }
+
     fn options_error(&self, e: PetscError) -> PetscError {
         match e {
             PetscError::Call { code, message, .. } => PetscError::Options {

@@ -10,7 +10,7 @@ use std::fmt;
 /// Stokes + 42k magnetic unknowns; the estimate gives 662 MB), the 17-particle chain on 2
 /// ranks 1,139 MB (127k + 56k; estimate 918 MB): about ±30 %.
 const BYTES_PER_STOKES_DOF: f64 = 6.0e3;
-/// The magnetic problem alone (CG + BoomerAMG), per unknown.
+/// The magnetic problem alone (CG + the two-level preconditioner), per unknown.
 const BYTES_PER_MAGNETIC_DOF: f64 = 1.0e3;
 /// Libraries and buffers per process (MPI, PETSc, HDF5).
 const BYTES_PER_RANK: f64 = 50.0e6;
