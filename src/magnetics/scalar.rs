@@ -27,8 +27,36 @@ pub struct ScalarSystem<'p> {
     fixed: Vec<bool>,
     /// PETSc indices of each local cell's nodes, cached for assembly.
     cell_rows: Vec<[i32; NN]>,
+    /// This assembly's matrix values, [`CELL_SLOTS`] per local cell (`coordinate_pattern`).
+    values: Vec<f64>,
     /// Q2 ← Q1 interpolation of the two-level preconditioner (held for the solver's life).
     _interpolation: Option<Matrix<'p>>,
+}
+
+/// Matrix entries per cell in the coordinate pattern: the 9×9 element block, then one
+/// diagonal entry per node.
+const CELL_SLOTS: usize = NN * NN + NN;
+
+/// The matrix pattern as coordinate entries, [`CELL_SLOTS`] per cell: the element block with
+/// every row and column of a fixed node (`fixed(petsc index)`) ignored (-1), then the diagonal
+/// of each fixed node (its only entry: Dirichlet rows are eliminated symmetrically) or an
+/// ignored slot. Assembly then writes each cell's values into its slots, with no search.
+fn coordinate_pattern(cells: &[[i32; NN]], fixed: impl Fn(i32) -> bool) -> (Vec<i32>, Vec<i32>) {
+    let mut rows = Vec::with_capacity(cells.len() * CELL_SLOTS);
+    let mut cols = Vec::with_capacity(cells.len() * CELL_SLOTS);
+    for cell in cells {
+        let free = cell.map(|r| if fixed(r) { -1 } else { r });
+        for &r in &free {
+            rows.extend(std::iter::repeat_n(r, NN));
+            cols.extend(free);
+        }
+        for &r in cell {
+            let d = if fixed(r) { r } else { -1 };
+            rows.push(d);
+            cols.push(d);
+        }
+    }
+    (rows, cols)
 }
 
 /// Make `ksp`'s preconditioner two-level: the Q1 vertex space of the same mesh as the coarse
@@ -60,8 +88,8 @@ fn two_level<'p>(
 }
 
 impl<'p> ScalarSystem<'p> {
-    /// Set up the pattern (exact preallocation, `fixed` rows/columns eliminated) and a solver
-    /// with options prefix `prefix` and `defaults`, overridable from the options database.
+    /// Set up the pattern (`fixed` rows/columns eliminated) and a solver with options prefix
+    /// `prefix` and `defaults`, overridable from the options database.
     pub fn new(
         petsc: &'p Petsc<'_>,
         mesh: &Mesh,
@@ -70,11 +98,15 @@ impl<'p> ScalarSystem<'p> {
         prefix: &str,
         defaults: &KspDefaults,
     ) -> Result<Self> {
-        let (d_nnz, o_nnz) = dist.row_sparsity(mesh, &fixed);
-        let matrix = Matrix::aij(petsc, dist.owned_len(), &d_nnz, &o_nnz)?;
+        let cell_rows: Vec<[i32; NN]> = dist
+            .my_cells
+            .iter()
+            .map(|&c| mesh.cells[c].map(|n| dist.petsc_of[n]))
+            .collect();
+        let (rows, cols) = coordinate_pattern(&cell_rows, |r| fixed[dist.natural_of[r as usize]]);
+        // Values change every step (μ_r moves with the particles); the pattern never does.
+        let matrix = Matrix::aij_coo(petsc, dist.owned_len(), &rows, &cols)?;
         matrix.set_symmetric()?;
-        // Values change every step (μ_r moves with the particles); the pattern must not.
-        matrix.keep_zero_entries()?;
         let rhs = Vector::mpi(petsc, dist.owned_len())?;
         let solution = rhs.duplicate()?;
         let ghosts = Gather::new(petsc, &solution, &dist.local_petsc_indices())?;
@@ -85,12 +117,8 @@ impl<'p> ScalarSystem<'p> {
         };
         ksp.set_operator(&matrix)?;
         ksp.set_initial_guess_nonzero(true)?;
-        let cell_rows = dist
-            .my_cells
-            .iter()
-            .map(|&c| mesh.cells[c].map(|n| dist.petsc_of[n]))
-            .collect();
         Ok(ScalarSystem {
+            values: vec![0.0; rows.len()],
             matrix,
             rhs,
             solution,
@@ -111,9 +139,9 @@ impl<'p> ScalarSystem<'p> {
         coef: &impl Coefficients,
         g: impl Fn([f64; 2]) -> f64,
     ) -> Result<()> {
-        self.matrix.zero()?;
         self.rhs.set_all(0.0)?;
-        for (lc, &c) in dist.my_cells.iter().enumerate() {
+        let slots = self.values.chunks_exact_mut(CELL_SLOTS);
+        for ((lc, &c), slot) in dist.my_cells.iter().enumerate().zip(slots) {
             let nodes = mesh.cells[c];
             let coords = nodes.map(|n| mesh.nodes[n]);
             let mut e = ElementSystem::zero();
@@ -127,17 +155,14 @@ impl<'p> ScalarSystem<'p> {
                 e.apply_dirichlet(&fixed, &gv);
             }
             let rows = &self.cell_rows[lc];
-            // Eliminated rows and columns are skipped by PETSc through index -1; a fixed row
-            // gets only its diagonal, added on its own.
-            let free = std::array::from_fn::<i32, NN, _>(|a| if fixed[a] { -1 } else { rows[a] });
-            self.matrix.add_block(&free, &free, e.k.as_flattened())?;
-            for a in (0..NN).filter(|&a| fixed[a]) {
-                self.matrix
-                    .add_block(&rows[a..=a], &rows[a..=a], &[e.k[a][a]])?;
+            // The slots of eliminated rows and columns are ignored (`coordinate_pattern`).
+            slot[..NN * NN].copy_from_slice(e.k.as_flattened());
+            for a in 0..NN {
+                slot[NN * NN + a] = if fixed[a] { e.k[a][a] } else { 0.0 };
             }
             self.rhs.add_values(rows, &e.f)?;
         }
-        self.matrix.assemble()?;
+        self.matrix.set_values_coo(&self.values)?;
         self.rhs.assemble()
     }
 
@@ -161,5 +186,33 @@ impl<'p> ScalarSystem<'p> {
     /// The distributed solution vector (PETSc order).
     pub fn solution(&self) -> &Vector<'p> {
         &self.solution
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two cells sharing an edge, nodes 0 and 3 of the first fixed: every kept entry pairs two
+    /// free nodes, except one diagonal per fixed node and cell.
+    #[test]
+    fn coordinate_pattern_eliminates_fixed_rows_and_columns() {
+        let cells = [
+            [0, 1, 2, 3, 4, 5, 6, 7, 8],
+            [1, 9, 10, 2, 11, 12, 13, 5, 14],
+        ];
+        let fixed = |r: i32| r == 0 || r == 3;
+        let (rows, cols) = coordinate_pattern(&cells, fixed);
+        assert_eq!(rows.len(), 2 * CELL_SLOTS);
+        let kept: Vec<(i32, i32)> = rows
+            .iter()
+            .zip(&cols)
+            .filter(|(r, c)| **r >= 0 && **c >= 0)
+            .map(|(r, c)| (*r, *c))
+            .collect();
+        assert_eq!(kept.len(), 7 * 7 + 2 + 9 * 9);
+        for (r, c) in kept {
+            assert!(r == c || !(fixed(r) || fixed(c)), "entry ({r}, {c})");
+        }
     }
 }

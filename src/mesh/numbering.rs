@@ -1,6 +1,5 @@
 //! Distribution of a replicated mesh over ranks: cell ownership from the partition, node
-//! ownership, PETSc's contiguous global numbering, the rank-local (owned + ghost) node set, and
-//! the exact sparsity of a rank's matrix rows.
+//! ownership, PETSc's contiguous global numbering, and the rank-local (owned + ghost) node set.
 use super::Mesh;
 
 /// How the mesh is split among ranks. Every rank holds the same replicated arrays, so each can
@@ -82,39 +81,6 @@ impl Distribution {
     pub fn local_petsc_indices(&self) -> Vec<i32> {
         self.local_nodes.iter().map(|&n| self.petsc_of[n]).collect()
     }
-
-    /// Exact non-zeros per owned row of a nodal matrix (diagonal block, off-diagonal block).
-    /// Rows and columns of `fixed` nodes are eliminated (a fixed row keeps only its diagonal).
-    pub fn row_sparsity(&self, mesh: &Mesh, fixed: &[bool]) -> (Vec<i32>, Vec<i32>) {
-        let (ptr, cells) = mesh.node_cells();
-        let r = self.rank as usize;
-        let (lo, hi) = (self.offsets[r], self.offsets[r + 1]);
-        let mut d = vec![0i32; hi - lo];
-        let mut o = vec![0i32; hi - lo];
-        let mut cols: Vec<usize> = Vec::with_capacity(64);
-        for g in lo..hi {
-            let n = self.natural_of[g];
-            if fixed[n] {
-                d[g - lo] = 1;
-                continue;
-            }
-            cols.clear();
-            for &c in &cells[ptr[n]..ptr[n + 1]] {
-                cols.extend(mesh.cells[c].iter().filter(|&&m| !fixed[m]));
-            }
-            cols.sort_unstable();
-            cols.dedup();
-            for &m in &cols {
-                let pm = self.petsc_of[m] as usize;
-                if (lo..hi).contains(&pm) {
-                    d[g - lo] += 1;
-                } else {
-                    o[g - lo] += 1;
-                }
-            }
-        }
-        (d, o)
-    }
 }
 
 /// Local node list (natural ids, sorted by PETSc index) and local connectivity of `cells`.
@@ -162,22 +128,5 @@ mod tests {
             }
         }
         assert_eq!(owned_total, mesh.num_nodes());
-    }
-
-    #[test]
-    fn sparsity_counts_match_a_direct_count() {
-        // One rank, nothing fixed: an interior Q2 corner node couples to 25 nodes, a mid-edge
-        // node to 15, a centre node to 9.
-        let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 4, 4);
-        let d = Distribution::new(&mesh, vec![0; mesh.num_cells()], 0, 1);
-        let (dn, on) = d.row_sparsity(&mesh, &vec![false; mesh.num_nodes()]);
-        let at = |n: usize| dn[d.petsc_of[n] as usize];
-        let row = 9; // lattice row width 2*4+1
-        assert_eq!(at(2 * row + 2), 25);
-        assert_eq!(at(2 * row + 1), 15);
-        assert_eq!(at(row + 1), 9);
-        assert!(on.iter().all(|&x| x == 0));
-        let total: i32 = dn.iter().sum();
-        assert!(total > 0);
     }
 }

@@ -63,6 +63,44 @@ impl<'p> Matrix<'p> {
         Ok(m)
     }
 
+    /// Square MPIAIJ matrix with `local` rows whose pattern is given once in coordinate form:
+    /// the entries (`rows[k]`, `cols[k]`) in global indices, repeated entries summed, negative
+    /// indices ignored, rows of other ranks sent to them. [`Matrix::set_values_coo`] then
+    /// replaces every value at once in that order, with no search per entry.
+    pub fn aij_coo(petsc: &'p Petsc<'_>, local: usize, rows: &[i32], cols: &[i32]) -> Result<Self> {
+        assert_eq!(rows.len(), cols.len());
+        let mut raw = std::ptr::null_mut();
+        petsc_call!(MatCreate(petsc.world().as_raw(), &mut raw))?;
+        let m = Matrix {
+            raw,
+            _petsc: PhantomData,
+        };
+        let n = local as sys::PetscInt;
+        petsc_call!(MatSetSizes(m.raw, n, n, -1, -1))?;
+        let aij = std::ffi::CString::new("aij").expect("no NUL");
+        petsc_call!(MatSetType(m.raw, aij.as_ptr()))?;
+        // PETSc may reorder the index arrays it is given: pass copies.
+        let (mut i, mut j) = (rows.to_vec(), cols.to_vec());
+        let count = rows.len() as sys::PetscCount;
+        petsc_call!(MatSetPreallocationCOO(
+            m.raw,
+            count,
+            i.as_mut_ptr(),
+            j.as_mut_ptr()
+        ))?;
+        Ok(m)
+    }
+
+    /// Replace all values of a matrix made by [`Matrix::aij_coo`]: `values[k]` belongs to its
+    /// k-th coordinate entry (ignored ones included). Assembles the matrix.
+    pub fn set_values_coo(&self, values: &[f64]) -> Result<()> {
+        petsc_call!(MatSetValuesCOO(
+            self.raw,
+            values.as_ptr(),
+            sys::InsertMode::INSERT_VALUES
+        ))
+    }
+
     /// Sequential AIJ matrix of this rank alone (`n` × `n`) from compressed rows: `ptr`
     /// (n + 1 offsets), sorted `cols` and `vals` per row. Used for small local problems.
     pub fn seq_csr(
@@ -124,18 +162,6 @@ impl<'p> Matrix<'p> {
         petsc_call!(MatAssemblyEnd(self.raw, f))
     }
 
-    /// Store (true) or drop (false, the default set by `aij`) exact zeros added off the
-    /// diagonal. A matrix re-assembled every step with changing values must store them: PETSc
-    /// compresses the pattern at the first assembly, so an entry that happened to be zero then
-    /// would be a "new non-zero" later.
-    pub fn keep_zero_entries(&self) -> Result<()> {
-        petsc_call!(MatSetOption(
-            self.raw,
-            sys::MatOption_MAT_IGNORE_ZERO_ENTRIES,
-            sys::PetscBool_PETSC_FALSE
-        ))
-    }
-
     /// Mark the matrix symmetric (lets CG/ICC/AMG use it).
     pub fn set_symmetric(&self) -> Result<()> {
         petsc_call!(MatSetOption(
@@ -143,11 +169,6 @@ impl<'p> Matrix<'p> {
             sys::MatOption_MAT_SYMMETRIC,
             sys::PetscBool_PETSC_TRUE
         ))
-    }
-
-    /// Zero all entries, keeping the pattern.
-    pub fn zero(&self) -> Result<()> {
-        petsc_call!(MatZeroEntries(self.raw))
     }
 
     /// Visit this rank's rows: `f(global row, global columns, values)`.
