@@ -36,7 +36,7 @@ for ranks in (1, 2):
     m = med[("magsim", "poisson", 256, ranks)]
     p = med[("dolfinx", "poisson", 256, ranks)]
     ratio = (m[0] + m[1]) / (p[0] + p[1])
-    print(f"| Q2 Poisson N = 256, CG + AMG rtol 1e-10 | {ranks} | {m[2]:,} | {m[0]:.3f} + {m[1]:.3f} | {p[2]:,} | {p[0]:.3f} + {p[1]:.3f} | {ratio:.2f} |")
+    print(f"| Q2 Poisson N = 256, CG rtol 1e-10 (magsim two-level, DOLFINx BoomerAMG) | {ranks} | {m[2]:,} | {m[0]:.3f} + {m[1]:.3f} | {p[2]:,} | {p[0]:.3f} + {p[1]:.3f} | {ratio:.2f} |")
     out.writerow(["poisson-256", ranks, m[2], m[0], m[1], p[2], p[0], p[1], ratio])
     c = med[("magsim", "chain", 136, ranks)]
     pp = med[("dolfinx", "poisson", 128, ranks)]
