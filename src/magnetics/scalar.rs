@@ -1,6 +1,7 @@
 //! A distributed Q2 scalar diffusion problem -∇·(κ∇u) = f with u = g on fixed nodes: the
 //! magnetostatic equation (eq. 9/31) in its general form, also used by the convergence tests.
-//! Each rank assembles only its own cells into an MPIAIJ matrix with exact preallocation.
+//! Each rank assembles only its own cells, into an MPIAIJ matrix whose coordinate (COO) pattern
+//! is fixed at set-up, and the solver's default preconditioner is two-level (`mesh::coarse`).
 use crate::fem::geometry::for_each_point;
 use crate::fem::poisson::ElementSystem;
 use crate::fem::{Point, NN};
