@@ -203,8 +203,10 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
         "max |x_1 - x_2| up to step 10, 20, 50, 100: {:.1e}, {:.1e}, {:.1e}, {:.1e}",
         worst[10], worst[20], worst[50], worst[100]
     );
-    // The partitions differ only by round-off in the solves. The chain's break-up (7 chains
-    // by step 100 on this coarse mesh) amplifies it, smoothly (a 1e-12 move of the first
+    // The partitions differ in the solves' last digits: the sums, and preconditioners that
+    // depend on the partition (BoomerAMG's coarsening, the Chebyshev eigenvalue estimate), so
+    // solutions agree to the solver tolerance. The chain's break-up (7 chains
+    // by step 100 on this coarse mesh) amplifies that, smoothly (a 1e-12 move of the first
     // particle on 1 rank grows to 1.9e-8 by step 100) and in jumps whenever a difference
     // shifts a contact event by a step. Measured: 1.2e-13 at step 10, 1.7e-12 at 20, 1.1e-9
     // at 50, 3.2e-6 at 100 (with BoomerAMG on the whole Q2 matrix instead of the two-level

@@ -107,11 +107,11 @@ impl Coefficients for Zero {
 /// zero), then with κ = 1, as happens when a particle moves into cells whose couplings were
 /// zero before. The second assembly must succeed and solve the wire problem as accurately as a
 /// fresh system does.
-fn reassembly_keeps_the_pattern(petsc: &Petsc) {
+fn reassembly_keeps_the_pattern(petsc: &Petsc, solver: &KspDefaults) {
     let mesh = mesh::rectangle([-1.0, 1.0], [-1.0, 1.0], 16, 16);
     let dist = distribute(petsc, &mesh);
     let mut sys =
-        ScalarSystem::new(petsc, &mesh, &dist, mesh.on_wall.clone(), "re_", &SOLVER).unwrap();
+        ScalarSystem::new(petsc, &mesh, &dist, mesh.on_wall.clone(), "re_", solver).unwrap();
     sys.assemble(&mesh, &dist, &Zero, wire_exact).unwrap();
     sys.assemble(&mesh, &dist, &Laplace, wire_exact)
         .expect("second assembly with new non-zero values");
@@ -124,7 +124,8 @@ fn reassembly_keeps_the_pattern(petsc: &Petsc) {
     );
     if petsc.rank() == 0 {
         println!(
-            "re-assembly after all-zero values: L2 error {err:.3e} (fresh system {fresh:.3e})"
+            "re-assembly after all-zero values ({}): L2 error {err:.3e} (fresh system {fresh:.3e})",
+            solver.pc_type
         );
     }
 }
@@ -142,7 +143,7 @@ impl Coefficients for Inclusion {
 /// The magnetic solver's default, CG with the two-level preconditioner (`mesh::coarse`), needs
 /// a bounded number of iterations under refinement (at most 13 on the finest mesh, at most one
 /// more per refinement) on the square with the jump coefficient and on the O-grid, and agrees
-/// with BoomerAMG on the whole Q2 matrix to the solver tolerance.
+/// with BoomerAMG on the whole Q2 matrix to 1e-7 of max |u| (both at rtol 1e-10).
 fn two_level_iterations_stay_bounded(petsc: &Petsc) {
     let defaults = KspDefaults {
         rtol: 1e-10,
@@ -243,7 +244,10 @@ fn main() {
         })
         .collect();
     check_rates("wire A = -C ln r, square", rank, &wire);
-    reassembly_keeps_the_pattern(&petsc);
+    reassembly_keeps_the_pattern(&petsc, &SOLVER);
+    // The two-level default rebuilds PᵀA P and its smoother's eigenvalue estimate from the new
+    // values.
+    reassembly_keeps_the_pattern(&petsc, &magsim::magnetics::problem::defaults());
     two_level_iterations_stay_bounded(&petsc);
     if rank == 0 {
         println!("poisson_convergence: all rates >= 2.8");

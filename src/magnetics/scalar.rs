@@ -30,7 +30,8 @@ pub struct ScalarSystem<'p> {
     cell_rows: Vec<[i32; NN]>,
     /// This assembly's matrix values, [`CELL_SLOTS`] per local cell (`coordinate_pattern`).
     values: Vec<f64>,
-    /// Q2 ← Q1 interpolation of the two-level preconditioner (held for the solver's life).
+    /// Q2 ← Q1 interpolation of the two-level preconditioner. PCMG holds its own reference;
+    /// this owner releases ours when the system goes.
     _interpolation: Option<Matrix<'p>>,
 }
 
@@ -194,8 +195,9 @@ impl<'p> ScalarSystem<'p> {
 mod tests {
     use super::*;
 
-    /// Two cells sharing an edge, nodes 0 and 3 of the first fixed: every kept entry pairs two
-    /// free nodes, except one diagonal per fixed node and cell.
+    /// Two cells sharing an edge, nodes 0 and 3 of the first fixed: each cell's slots are its
+    /// 9×9 block row by row (a fixed row or column ignored), then its nine diagonals (only the
+    /// fixed nodes' kept), the order `assemble` writes the values in.
     #[test]
     fn coordinate_pattern_eliminates_fixed_rows_and_columns() {
         let cells = [
@@ -205,15 +207,22 @@ mod tests {
         let fixed = |r: i32| r == 0 || r == 3;
         let (rows, cols) = coordinate_pattern(&cells, fixed);
         assert_eq!(rows.len(), 2 * CELL_SLOTS);
-        let kept: Vec<(i32, i32)> = rows
+        for (c, cell) in cells.iter().enumerate() {
+            let free = cell.map(|r| if fixed(r) { -1 } else { r });
+            let slot = |k: usize| (rows[c * CELL_SLOTS + k], cols[c * CELL_SLOTS + k]);
+            for k in 0..NN * NN {
+                assert_eq!(slot(k), (free[k / NN], free[k % NN]), "cell {c}, slot {k}");
+            }
+            for (a, &r) in cell.iter().enumerate() {
+                let d = if fixed(r) { r } else { -1 };
+                assert_eq!(slot(NN * NN + a), (d, d), "cell {c}, diagonal {a}");
+            }
+        }
+        let kept = rows
             .iter()
             .zip(&cols)
             .filter(|(r, c)| **r >= 0 && **c >= 0)
-            .map(|(r, c)| (*r, *c))
-            .collect();
-        assert_eq!(kept.len(), 7 * 7 + 2 + 9 * 9);
-        for (r, c) in kept {
-            assert!(r == c || !(fixed(r) || fixed(c)), "entry ({r}, {c})");
-        }
+            .count();
+        assert_eq!(kept, 7 * 7 + 2 + 9 * 9);
     }
 }

@@ -42,6 +42,16 @@ fn cstring(s: &str, what: &'static str) -> Result<CString> {
     CString::new(s).map_err(|_| PetscError::Nul(what))
 }
 
+/// Set the Krylov method and preconditioner types of a solver PETSc owns (a PCMG level).
+fn set_types(ksp: sys::KSP, ksp_type: &str, pc_type: &str) -> Result<()> {
+    let k = cstring(ksp_type, "ksp type")?;
+    petsc_call!(KSPSetType(ksp, k.as_ptr()))?;
+    let mut pc = std::ptr::null_mut();
+    petsc_call!(KSPGetPC(ksp, &mut pc))?;
+    let p = cstring(pc_type, "pc type")?;
+    petsc_call!(PCSetType(pc, p.as_ptr()))
+}
+
 impl<'p> Ksp<'p> {
     /// Create a solver with options prefix `prefix` (e.g. "magnetic_"), apply `defaults`, then
     /// let the options database (case file, then command line) override anything.
@@ -244,20 +254,10 @@ impl<'p> Ksp<'p> {
         ))?;
         let mut smoother = std::ptr::null_mut();
         petsc_call!(PCMGGetSmoother(pc, 1, &mut smoother))?;
-        let chebyshev = cstring("chebyshev", "ksp type")?;
-        petsc_call!(KSPSetType(smoother, chebyshev.as_ptr()))?;
-        let mut spc = std::ptr::null_mut();
-        petsc_call!(KSPGetPC(smoother, &mut spc))?;
-        let jacobi = cstring("jacobi", "pc type")?;
-        petsc_call!(PCSetType(spc, jacobi.as_ptr()))?;
+        set_types(smoother, "chebyshev", "jacobi")?;
         let mut coarse = std::ptr::null_mut();
         petsc_call!(PCMGGetCoarseSolve(pc, &mut coarse))?;
-        let preonly = cstring("preonly", "ksp type")?;
-        petsc_call!(KSPSetType(coarse, preonly.as_ptr()))?;
-        let mut cpc = std::ptr::null_mut();
-        petsc_call!(KSPGetPC(coarse, &mut cpc))?;
-        let c = cstring(coarse_pc, "pc type")?;
-        petsc_call!(PCSetType(cpc, c.as_ptr()))
+        set_types(coarse, "preonly", coarse_pc)
     }
 
     fn options_error(&self, e: PetscError) -> PetscError {

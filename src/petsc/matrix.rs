@@ -1,4 +1,5 @@
-//! Owner of a PETSc `Mat` (MPI AIJ with exact preallocation).
+//! Owner of a PETSc `Mat`: MPI AIJ with exact preallocation, or with a fixed coordinate (COO)
+//! pattern whose values are replaced all at once.
 use super::context::Petsc;
 use super::error::Result;
 use super::sys;
@@ -10,6 +11,8 @@ use std::marker::PhantomData;
 /// A distributed sparse matrix; `MatDestroy` on drop.
 pub struct Matrix<'p> {
     pub(crate) raw: sys::Mat,
+    /// Number of coordinate entries of a matrix made by [`Matrix::aij_coo`] (None otherwise).
+    coo_len: Option<usize>,
     _petsc: PhantomData<&'p ()>,
 }
 
@@ -46,6 +49,7 @@ impl<'p> Matrix<'p> {
         ))?;
         let m = Matrix {
             raw,
+            coo_len: None,
             _petsc: PhantomData,
         };
         petsc_call!(MatSetOption(
@@ -73,11 +77,12 @@ impl<'p> Matrix<'p> {
         petsc_call!(MatCreate(petsc.world().as_raw(), &mut raw))?;
         let m = Matrix {
             raw,
+            coo_len: Some(rows.len()),
             _petsc: PhantomData,
         };
         let n = local as sys::PetscInt;
         petsc_call!(MatSetSizes(m.raw, n, n, -1, -1))?;
-        let aij = std::ffi::CString::new("aij").expect("no NUL");
+        let aij = c"aij";
         petsc_call!(MatSetType(m.raw, aij.as_ptr()))?;
         // PETSc may reorder the index arrays it is given: pass copies.
         let (mut i, mut j) = (rows.to_vec(), cols.to_vec());
@@ -92,8 +97,14 @@ impl<'p> Matrix<'p> {
     }
 
     /// Replace all values of a matrix made by [`Matrix::aij_coo`]: `values[k]` belongs to its
-    /// k-th coordinate entry (ignored ones included). Assembles the matrix.
+    /// k-th coordinate entry (ignored ones included). Assembles the matrix. Panics on another
+    /// kind of matrix or a wrong number of values (PETSc would read past the slice).
     pub fn set_values_coo(&self, values: &[f64]) -> Result<()> {
+        assert_eq!(
+            self.coo_len,
+            Some(values.len()),
+            "one value per coordinate entry"
+        );
         petsc_call!(MatSetValuesCOO(
             self.raw,
             values.as_ptr(),
@@ -118,6 +129,7 @@ impl<'p> Matrix<'p> {
         petsc_call!(MatCreateSeqAIJ(comm, ni, ni, 0, nnz.as_ptr(), &mut raw))?;
         let m = Matrix {
             raw,
+            coo_len: None,
             _petsc: PhantomData,
         };
         for r in 0..n {
