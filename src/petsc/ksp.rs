@@ -42,7 +42,7 @@ fn cstring(s: &str, what: &'static str) -> Result<CString> {
     CString::new(s).map_err(|_| PetscError::Nul(what))
 }
 
-/// Set the Krylov method and preconditioner types of a solver PETSc owns (a PCMG level).
+/// Set the Krylov method and preconditioner types of a solver (ours, or a PCMG level's).
 fn set_types(ksp: sys::KSP, ksp_type: &str, pc_type: &str) -> Result<()> {
     let k = cstring(ksp_type, "ksp type")?;
     petsc_call!(KSPSetType(ksp, k.as_ptr()))?;
@@ -76,10 +76,7 @@ impl<'p> Ksp<'p> {
         };
         let p = cstring(prefix, "options prefix")?;
         petsc_call!(KSPSetOptionsPrefix(ksp.raw, p.as_ptr()))?;
-        let t = cstring(defaults.ksp_type, "ksp type")?;
-        petsc_call!(KSPSetType(ksp.raw, t.as_ptr()))?;
-        let pc_type = cstring(defaults.pc_type, "pc type")?;
-        petsc_call!(PCSetType(ksp.pc()?, pc_type.as_ptr()))?;
+        set_types(ksp.raw, defaults.ksp_type, defaults.pc_type)?;
         petsc_call!(KSPSetTolerances(
             ksp.raw,
             defaults.rtol,
