@@ -140,6 +140,50 @@ impl Coefficients for Inclusion {
     }
 }
 
+/// A paramagnetic disk at μ_r = 1000 (κ = 1/μ_r) in the unit square.
+struct Contrast;
+impl Coefficients for Contrast {
+    fn at(&self, p: &Point) -> (f64, f64) {
+        let r2 = (p.x[0] - 0.4).powi(2) + (p.x[1] - 0.55).powi(2);
+        (if r2 < 0.04 { 1e-3 } else { 1.0 }, 0.0)
+    }
+}
+
+/// After a re-assembly with new coefficients, the two-level default rebuilds its coarse
+/// operator, coarse AMG and smoother bounds: from a zero initial guess it needs exactly the
+/// iterations of a fresh system and finds the same solution. (A coarse level left from the
+/// first coefficients needs more: `Contrast` after `Laplace` changes κ by 1000 in the disk.)
+fn reassembly_refreshes_the_coarse_level(petsc: &Petsc) {
+    let m = mesh::rectangle([0.0, 1.0], [0.0, 1.0], 48, 48);
+    let dist = distribute(petsc, &m);
+    let defaults = magsim::magnetics::problem::defaults();
+    let y = |x: [f64; 2]| x[1];
+    let mut sys = ScalarSystem::new(petsc, &m, &dist, m.on_wall.clone(), "rc_", &defaults).unwrap();
+    sys.assemble(&m, &dist, &Laplace, y).unwrap();
+    sys.solve().unwrap();
+    sys.assemble(&m, &dist, &Contrast, y).unwrap();
+    sys.solution_mut().set_all(0.0).unwrap();
+    let again = sys.solve().unwrap().iterations;
+    let mut fresh =
+        ScalarSystem::new(petsc, &m, &dist, m.on_wall.clone(), "rf_", &defaults).unwrap();
+    fresh.assemble(&m, &dist, &Contrast, y).unwrap();
+    let first = fresh.solve().unwrap().iterations;
+    let mut d = 0.0f64;
+    sys.local_values(|a| {
+        fresh.local_values(|b| a.iter().zip(b).for_each(|(u, v)| d = d.max((u - v).abs())))
+    })
+    .unwrap()
+    .unwrap();
+    if petsc.rank() == 0 {
+        println!("re-assembly to μ_r = 1000: {again} iterations, fresh system {first}, max difference {d:.1e}");
+    }
+    assert_eq!(
+        again, first,
+        "re-assembled system: {again} iterations, fresh {first}"
+    );
+    assert!(d < 1e-9, "re-assembled and fresh solutions differ by {d:e}");
+}
+
 /// The magnetic solver's default, CG with the two-level preconditioner (`mesh::coarse`), needs
 /// a bounded number of iterations under refinement (at most 13 on the finest mesh, at most one
 /// more per refinement) on the square with the jump coefficient and on the O-grid, and agrees
@@ -248,6 +292,7 @@ fn main() {
     // The two-level default rebuilds PᵀA P and its smoother's eigenvalue estimate from the new
     // values.
     reassembly_keeps_the_pattern(&petsc, &magsim::magnetics::problem::defaults());
+    reassembly_refreshes_the_coarse_level(&petsc);
     two_level_iterations_stay_bounded(&petsc);
     if rank == 0 {
         println!("poisson_convergence: all rates >= 2.8");

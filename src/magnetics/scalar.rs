@@ -5,7 +5,8 @@
 use crate::fem::geometry::for_each_point;
 use crate::fem::poisson::ElementSystem;
 use crate::fem::{Point, NN};
-use crate::mesh::{coarse::VertexSpace, numbering::Distribution, Mesh};
+use crate::mesh::coarse::{cell_interpolation, galerkin_block, VertexSpace, CORNERS};
+use crate::mesh::{numbering::Distribution, Mesh};
 use crate::petsc::{Gather, Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, Vector};
 
 /// Coefficients of one assembly: κ and f at a point, and the quadrature sub-division per cell.
@@ -30,9 +31,18 @@ pub struct ScalarSystem<'p> {
     cell_rows: Vec<[i32; NN]>,
     /// This assembly's matrix values, [`CELL_SLOTS`] per local cell (`coordinate_pattern`).
     values: Vec<f64>,
-    /// Q2 ← Q1 interpolation of the two-level preconditioner. PCMG holds its own reference;
-    /// this owner releases ours when the system goes.
-    _interpolation: Option<Matrix<'p>>,
+    /// The coarse level of the two-level preconditioner, if it is the one in use.
+    coarse: Option<CoarseLevel<'p>>,
+}
+
+/// The coarse (Q1) level of the two-level preconditioner: the interpolation P and the Galerkin
+/// operator Pᵀ A P, assembled cell by cell beside A (`coarse::galerkin_block`) into a fixed
+/// COO pattern. PCMG holds its own references; these owners release ours.
+struct CoarseLevel<'p> {
+    _interpolation: Matrix<'p>,
+    matrix: Matrix<'p>,
+    /// This assembly's values, [`CORNERS`]² per local cell.
+    values: Vec<f64>,
 }
 
 /// Matrix entries per cell in the coordinate pattern: the 9×9 element block, then one
@@ -61,32 +71,84 @@ fn coordinate_pattern(cells: &[[i32; NN]], fixed: impl Fn(i32) -> bool) -> (Vec<
     (rows, cols)
 }
 
-/// Make `ksp`'s preconditioner two-level: the Q1 vertex space of the same mesh as the coarse
-/// level (`mesh::coarse`), solved by one BoomerAMG cycle, under the fine-level smoother.
-fn two_level<'p>(
-    petsc: &'p Petsc<'_>,
-    ksp: &Ksp<'p>,
-    mesh: &Mesh,
-    dist: &Distribution,
-    fixed: &[bool],
-) -> Result<Matrix<'p>> {
-    let space = VertexSpace::new(mesh, dist);
-    let rows = space.interpolation_rows(mesh, dist, fixed);
-    let (d_nnz, o_nnz) = space.row_sparsity(dist.rank, &rows);
-    let p = Matrix::aij_rect(
-        petsc,
-        dist.owned_len(),
-        space.owned_len(dist.rank),
-        &d_nnz,
-        &o_nnz,
-    )?;
-    for (row, cols) in &rows {
-        let (c, w): (Vec<i32>, Vec<f64>) = cols.iter().copied().unzip();
-        p.add_block(&[*row], &c, &w)?;
+/// `len` zeros written now, at set-up: `vec![0.0; len]` maps zero pages lazily, and the
+/// first assembly would then pay the page faults (≈ 30 ms for the 75 MB of values at 256²).
+fn touched_zeros(len: usize) -> Vec<f64> {
+    let mut v = Vec::with_capacity(len);
+    v.resize(len, 0.0);
+    v
+}
+
+/// The coarse pattern, [`CORNERS`]² entries per cell: its 4×4 block, a coupling to a fixed
+/// corner ignored (-1) and a fixed corner's diagonal kept, as in Pᵀ A P (`mesh::coarse`).
+fn coarse_pattern(corners: &[[i32; CORNERS]], vertex: &[[i32; CORNERS]]) -> (Vec<i32>, Vec<i32>) {
+    let mut rows = Vec::with_capacity(corners.len() * CORNERS * CORNERS);
+    let mut cols = Vec::with_capacity(corners.len() * CORNERS * CORNERS);
+    for (free, all) in corners.iter().zip(vertex) {
+        for u in 0..CORNERS {
+            for v in 0..CORNERS {
+                let kept = u == v || (free[u] >= 0 && free[v] >= 0);
+                rows.push(if kept { all[u] } else { -1 });
+                cols.push(if kept { all[v] } else { -1 });
+            }
+        }
     }
-    p.assemble()?;
-    ksp.set_two_level(&p, "hypre")?;
-    Ok(p)
+    (rows, cols)
+}
+
+impl<'p> CoarseLevel<'p> {
+    /// Make `ksp`'s preconditioner two-level: the Q1 vertex space of the same mesh as the
+    /// coarse level (`mesh::coarse`), solved by one BoomerAMG cycle, under the fine smoother.
+    fn new(
+        petsc: &'p Petsc<'_>,
+        ksp: &Ksp<'p>,
+        mesh: &Mesh,
+        dist: &Distribution,
+        fixed: &[bool],
+    ) -> Result<Self> {
+        let space = VertexSpace::new(mesh, dist);
+        let rows = space.interpolation_rows(mesh, dist, fixed);
+        let (d_nnz, o_nnz) = space.row_sparsity(dist.rank, &rows);
+        let coarse_len = space.owned_len(dist.rank);
+        let p = Matrix::aij_rect(petsc, dist.owned_len(), coarse_len, &d_nnz, &o_nnz)?;
+        for (row, cols) in &rows {
+            let (c, w): (Vec<i32>, Vec<f64>) = cols.iter().copied().unzip();
+            p.add_block(&[*row], &c, &w)?;
+        }
+        p.assemble()?;
+        let corners = space.cell_corners(mesh, dist, fixed);
+        let vertex = space.cell_corners(mesh, dist, &vec![false; fixed.len()]);
+        let (i, j) = coarse_pattern(&corners, &vertex);
+        let matrix = Matrix::aij_coo(petsc, coarse_len, &i, &j)?;
+        matrix.set_spd()?;
+        ksp.set_two_level(&p, &matrix, "hypre")?;
+        Ok(CoarseLevel {
+            _interpolation: p,
+            matrix,
+            values: touched_zeros(i.len()),
+        })
+    }
+
+    /// Assemble Pᵀ A P from the fine element matrices `fine` ([`CELL_SLOTS`] per local cell,
+    /// the 9×9 block first, as `ScalarSystem::assemble` wrote them).
+    #[inline(never)]
+    fn assemble(
+        &mut self,
+        mesh: &Mesh,
+        dist: &Distribution,
+        fixed: &[bool],
+        fine: &[f64],
+    ) -> Result<()> {
+        let cells = dist.my_cells.iter().zip(fine.chunks_exact(CELL_SLOTS));
+        let slots = self.values.chunks_exact_mut(CORNERS * CORNERS);
+        for ((&c, k), slot) in cells.zip(slots) {
+            let k: [[f64; NN]; NN] =
+                std::array::from_fn(|a| std::array::from_fn(|b| k[a * NN + b]));
+            let p = cell_interpolation(&mesh.cells[c].map(|n| fixed[n]));
+            slot.copy_from_slice(galerkin_block(&k, &p).as_flattened());
+        }
+        self.matrix.set_values_coo(&self.values)
+    }
 }
 
 impl<'p> ScalarSystem<'p> {
@@ -108,19 +170,26 @@ impl<'p> ScalarSystem<'p> {
         let (rows, cols) = coordinate_pattern(&cell_rows, |r| fixed[dist.natural_of[r as usize]]);
         // Values change every step (μ_r moves with the particles); the pattern never does.
         let matrix = Matrix::aij_coo(petsc, dist.owned_len(), &rows, &cols)?;
-        matrix.set_symmetric()?;
+        // κ > 0 and the Dirichlet rows are eliminated symmetrically with a positive diagonal.
+        matrix.set_spd()?;
         let rhs = Vector::mpi(petsc, dist.owned_len())?;
         let solution = rhs.duplicate()?;
         let ghosts = Gather::new(petsc, &solution, &dist.local_petsc_indices())?;
+        if defaults.pc_type == "mg" {
+            // Five Lanczos steps bound the smoother's spectrum as well as ten did (the same
+            // iterations on the peer problem and at μ_r = 1000) for half the set-up.
+            let steps = format!("-{prefix}mg_levels_ksp_chebyshev_esteig_steps");
+            petsc.default_option(&steps, "5")?;
+        }
         let ksp = Ksp::new(petsc, prefix, defaults)?;
-        let interpolation = match defaults.pc_type {
-            "mg" => Some(two_level(petsc, &ksp, mesh, dist, &fixed)?),
+        let coarse = match defaults.pc_type {
+            "mg" => Some(CoarseLevel::new(petsc, &ksp, mesh, dist, &fixed)?),
             _ => None,
         };
         ksp.set_operator(&matrix)?;
         ksp.set_initial_guess_nonzero(true)?;
         Ok(ScalarSystem {
-            values: vec![0.0; rows.len()],
+            values: touched_zeros(rows.len()),
             matrix,
             rhs,
             solution,
@@ -128,7 +197,7 @@ impl<'p> ScalarSystem<'p> {
             ghosts,
             fixed,
             cell_rows,
-            _interpolation: interpolation,
+            coarse,
         })
     }
 
@@ -165,6 +234,9 @@ impl<'p> ScalarSystem<'p> {
             self.rhs.add_values(rows, &e.f)?;
         }
         self.matrix.set_values_coo(&self.values)?;
+        if let Some(coarse) = &mut self.coarse {
+            coarse.assemble(mesh, dist, &self.fixed, &self.values)?;
+        }
         self.rhs.assemble()
     }
 

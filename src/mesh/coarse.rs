@@ -8,10 +8,72 @@
 //! space has a quarter of the unknowns and a 9-point instead of a 25-point stencil, which is
 //! where algebraic multigrid is cheap; the fine level only needs a smoother.
 use super::{numbering::Distribution, Mesh};
+use crate::fem::NN;
 
 /// Corners of the Q2 cell that a local node interpolates from (`[a, b]` for the mid-edge nodes
 /// 4–7 in the order of [`Mesh::cells`]).
 const EDGE_ENDS: [[usize; 2]; 4] = [[0, 1], [1, 2], [2, 3], [3, 0]];
+
+/// Corners of a cell: the Q1 (coarse) nodes.
+pub const CORNERS: usize = 4;
+
+/// The Q2 ← Q1 interpolation inside one cell: `p[a][v]` is the weight of corner `v` in local
+/// node `a`, given which of the cell's nodes are `fixed` (Dirichlet). A vertex keeps itself; a
+/// fixed mid-edge or centre node gets no parents and a free one drops its fixed parents (see
+/// [`VertexSpace::interpolation_rows`], which assembles these rows).
+pub fn cell_interpolation(fixed: &[bool; NN]) -> [[f64; CORNERS]; NN] {
+    let mut p = [[0.0; CORNERS]; NN];
+    for (a, row) in p.iter_mut().enumerate() {
+        let parents: &[usize] = match a {
+            0..=3 => &[a],
+            4..=7 => &EDGE_ENDS[a - 4],
+            _ => &[0, 1, 2, 3],
+        };
+        let weight = 1.0 / parents.len() as f64;
+        for &v in parents {
+            if a < CORNERS || !(fixed[a] || fixed[v]) {
+                row[v] = weight;
+            }
+        }
+    }
+    p
+}
+
+/// The cell's share pᵀ K p of the Galerkin coarse operator Pᵀ A P, from its element matrix
+/// `k` (Dirichlet rows and columns already eliminated, diagonal kept) and its interpolation
+/// `p` ([`cell_interpolation`]). Summed over cells this is Pᵀ A P exactly, because P is the
+/// same local rule in every cell that shares a node, so the coarse operator is assembled
+/// beside the fine one and needs no sparse matrix product.
+pub fn galerkin_block(k: &[[f64; NN]; NN], p: &[[f64; CORNERS]; NN]) -> [[f64; CORNERS]; CORNERS] {
+    // A column of p has at most four non-zeros (the corner, its two edges, the centre): visit
+    // only those, which halves the work of the dense product.
+    let mut support = [[(0usize, 0.0f64); 4]; CORNERS];
+    let mut len = [0usize; CORNERS];
+    for (b, p_b) in p.iter().enumerate() {
+        for (v, &w) in p_b.iter().enumerate() {
+            if w != 0.0 {
+                support[v][len[v]] = (b, w);
+                len[v] += 1;
+            }
+        }
+    }
+    let mut kp = [[0.0; CORNERS]; NN];
+    for (kp_a, k_a) in kp.iter_mut().zip(k) {
+        for v in 0..CORNERS {
+            kp_a[v] = support[v][..len[v]].iter().map(|&(b, w)| w * k_a[b]).sum();
+        }
+    }
+    let mut c = [[0.0; CORNERS]; CORNERS];
+    for (u, c_u) in c.iter_mut().enumerate() {
+        for (v, c_uv) in c_u.iter_mut().enumerate() {
+            *c_uv = support[u][..len[u]]
+                .iter()
+                .map(|&(a, w)| w * kp[a][v])
+                .sum();
+        }
+    }
+    c
+}
 
 /// One row of the interpolation: a fine (Q2) PETSc row and its coarse (Q1) columns and weights.
 pub type InterpolationRow = (i32, Vec<(i32, f64)>);
@@ -69,6 +131,7 @@ impl VertexSpace {
         let mut rows: Vec<Option<Vec<(i32, f64)>>> = vec![None; dist.owned_len()];
         for &c in &dist.my_cells {
             let cell = &mesh.cells[c];
+            let p = cell_interpolation(&cell.map(|n| fixed[n]));
             for (a, &n) in cell.iter().enumerate() {
                 let Some(slot) = (dist.petsc_of[n] as usize)
                     .checked_sub(lo)
@@ -76,21 +139,11 @@ impl VertexSpace {
                 else {
                     continue;
                 };
-                if slot.is_some() {
-                    continue;
+                if slot.is_none() {
+                    let parents = (0..CORNERS).filter(|&v| p[a][v] != 0.0);
+                    let row = parents.map(|v| (self.coarse_of[cell[v]], p[a][v]));
+                    *slot = Some(row.collect());
                 }
-                let parents: &[usize] = match a {
-                    0..=3 => &cell[a..=a],
-                    4..=7 => &[cell[EDGE_ENDS[a - 4][0]], cell[EDGE_ENDS[a - 4][1]]],
-                    _ => &cell[..4],
-                };
-                let weight = 1.0 / parents.len() as f64;
-                let row = parents
-                    .iter()
-                    .filter(|&&v| a < 4 || !(fixed[n] || fixed[v]))
-                    .map(|&v| (self.coarse_of[v], weight))
-                    .collect();
-                *slot = Some(row);
             }
         }
         rows.into_iter()
@@ -101,6 +154,15 @@ impl VertexSpace {
                     r.expect("every owned node is in a local cell"),
                 )
             })
+            .collect()
+    }
+
+    /// Coarse indices of the corners of each of `dist`'s local cells, -1 for a fixed corner.
+    pub fn cell_corners(&self, mesh: &Mesh, dist: &Distribution, fixed: &[bool]) -> Vec<[i32; 4]> {
+        let corner = |n: usize| if fixed[n] { -1 } else { self.coarse_of[n] };
+        dist.my_cells
+            .iter()
+            .map(|&c| std::array::from_fn(|v| corner(mesh.cells[c][v])))
             .collect()
     }
 
@@ -120,6 +182,7 @@ impl VertexSpace {
 mod tests {
     use super::*;
     use crate::mesh::partition::partition_cells;
+    use nalgebra::DMatrix;
 
     /// Interpolated vertex values of a bilinear function equal it at every Q2 node of an
     /// affine mesh, on every rank of a 3-way partition; the coarse numbering is a permutation
@@ -181,5 +244,79 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Element matrix of -Δ on `cell` of `mesh`, with its `fixed` nodes eliminated.
+    fn laplace_element(mesh: &Mesh, cell: usize, fixed: &[bool]) -> [[f64; NN]; NN] {
+        use crate::fem::{geometry::for_each_point, poisson::ElementSystem};
+        let nodes = mesh.cells[cell];
+        let coords = nodes.map(|n| mesh.nodes[n]);
+        let mut e = ElementSystem::zero();
+        for_each_point(&coords, 1, |p| e.add_diffusion(p, 1.0, 0.0));
+        e.apply_dirichlet(&nodes.map(|n| fixed[n]), &[0.0; NN]);
+        e.k
+    }
+
+    /// On a square the Galerkin block of the Q2 Laplacian is the bilinear element's stiffness:
+    /// 2/3 on the diagonal, -1/6 along an edge, -1/3 across the diagonal.
+    #[test]
+    fn galerkin_block_of_the_laplacian_is_the_bilinear_stiffness() {
+        let mesh = crate::mesh::rectangle([0.0, 0.5], [0.0, 0.5], 1, 1);
+        let k = laplace_element(&mesh, 0, &[false; NN]);
+        let c = galerkin_block(&k, &cell_interpolation(&[false; NN]));
+        for (u, row) in c.iter().enumerate() {
+            for (v, &value) in row.iter().enumerate() {
+                let exact = match (v + CORNERS - u) % CORNERS {
+                    0 => 2.0 / 3.0,
+                    2 => -1.0 / 3.0,
+                    _ => -1.0 / 6.0,
+                };
+                assert!((value - exact).abs() < 1e-14, "({u}, {v}): {value}");
+            }
+        }
+    }
+
+    /// Summed over the cells, the Galerkin blocks equal Pᵀ A P of the assembled matrices
+    /// (dense here), with Dirichlet nodes on the wall eliminated as in the magnetic problem.
+    #[test]
+    fn summed_galerkin_blocks_are_the_triple_product() {
+        let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 2.0], 3, 4);
+        let dist = Distribution::new(&mesh, vec![0; mesh.num_cells()], 0, 1);
+        let space = VertexSpace::new(&mesh, &dist);
+        let fixed = &mesh.on_wall;
+        let (nf, nc) = (mesh.num_nodes(), space.offsets[1]);
+        let mut a = DMatrix::<f64>::zeros(nf, nf);
+        let mut direct = DMatrix::<f64>::zeros(nc, nc);
+        let corners = space.cell_corners(&mesh, &dist, fixed);
+        for (c, cell) in mesh.cells.iter().enumerate() {
+            let k = laplace_element(&mesh, c, fixed);
+            let rows = cell.map(|n| dist.petsc_of[n] as usize);
+            for (x, &r) in rows.iter().enumerate() {
+                for (y, &s) in rows.iter().enumerate() {
+                    a[(r, s)] += k[x][y];
+                }
+            }
+            let block = galerkin_block(&k, &cell_interpolation(&cell.map(|n| fixed[n])));
+            let vertex = cell.map(|n| space.coarse_of[n]);
+            for u in 0..CORNERS {
+                for v in 0..CORNERS {
+                    // The assembly ignores fixed rows and columns except their diagonal.
+                    if u == v || (corners[c][u] >= 0 && corners[c][v] >= 0) {
+                        direct[(vertex[u] as usize, vertex[v] as usize)] += block[u][v];
+                    } else {
+                        assert_eq!(block[u][v], 0.0, "fixed coupling in cell {c}");
+                    }
+                }
+            }
+        }
+        let mut p = DMatrix::<f64>::zeros(nf, nc);
+        for (row, cols) in space.interpolation_rows(&mesh, &dist, fixed) {
+            for (col, w) in cols {
+                p[(row as usize, col as usize)] = w;
+            }
+        }
+        let triple = p.transpose() * a * p;
+        let err = (&triple - &direct).amax();
+        assert!(err < 1e-13 * triple.amax(), "max difference {err:e}");
     }
 }

@@ -233,13 +233,20 @@ impl<'p> Ksp<'p> {
     }
 
     /// Make the preconditioner a two-level multigrid (PCMG) with the interpolation `p` from
-    /// the coarse space, the coarse operator Pᵀ A P (Galerkin, rebuilt when A changes),
-    /// `coarse_pc` as the coarse solver (one application, `-<prefix>mg_coarse_*`), and on the
+    /// the coarse space, the caller's coarse operator `coarse` (its Pᵀ A P, assembled beside A:
+    /// PETSc's sparse triple product cost more than the whole solve's AMG set-up on 2 ranks;
+    /// the coarse solver is set up again whenever `coarse` changes), `coarse_pc` as the coarse
+    /// solver (one application, `-<prefix>mg_coarse_*`), and on the
     /// fine level Chebyshev-accelerated Jacobi sweeps (`-<prefix>mg_levels_*`). Chebyshev
     /// adapts to the largest eigenvalue of D⁻¹A, which grows with the coefficient contrast: a
     /// fixed Jacobi damping of 0.7 was 30 % faster at μ_r = 2 but made the V-cycle indefinite
     /// at μ_r = 1000. Call before the options are read, so they still override.
-    pub fn set_two_level(&self, p: &Matrix<'p>, coarse_pc: &str) -> Result<()> {
+    pub fn set_two_level(
+        &self,
+        p: &Matrix<'p>,
+        coarse: &Matrix<'p>,
+        coarse_pc: &str,
+    ) -> Result<()> {
         let pc = self.pc()?;
         let mg = cstring("mg", "pc type")?;
         petsc_call!(PCSetType(pc, mg.as_ptr()))?;
@@ -247,14 +254,15 @@ impl<'p> Ksp<'p> {
         petsc_call!(PCMGSetInterpolation(pc, 1, p.raw))?;
         petsc_call!(PCMGSetGalerkin(
             pc,
-            sys::PCMGGalerkinType_PC_MG_GALERKIN_BOTH
+            sys::PCMGGalerkinType_PC_MG_GALERKIN_NONE
         ))?;
         let mut smoother = std::ptr::null_mut();
         petsc_call!(PCMGGetSmoother(pc, 1, &mut smoother))?;
         set_types(smoother, "chebyshev", "jacobi")?;
-        let mut coarse = std::ptr::null_mut();
-        petsc_call!(PCMGGetCoarseSolve(pc, &mut coarse))?;
-        set_types(coarse, "preonly", coarse_pc)
+        let mut coarse_ksp = std::ptr::null_mut();
+        petsc_call!(PCMGGetCoarseSolve(pc, &mut coarse_ksp))?;
+        petsc_call!(KSPSetOperators(coarse_ksp, coarse.raw, coarse.raw))?;
+        set_types(coarse_ksp, "preonly", coarse_pc)
     }
 
     fn options_error(&self, e: PetscError) -> PetscError {

@@ -183,6 +183,16 @@ impl<'p> Matrix<'p> {
         ))
     }
 
+    /// Declare the matrix symmetric positive definite for its whole life: every assembly keeps
+    /// the property (PETSc then estimates Chebyshev bounds by Lanczos rather than Arnoldi).
+    pub fn set_spd(&self) -> Result<()> {
+        self.set_symmetric()?;
+        for option in [sys::MatOption_MAT_SPD, sys::MatOption_MAT_SPD_ETERNAL] {
+            petsc_call!(MatSetOption(self.raw, option, sys::PetscBool_PETSC_TRUE))?;
+        }
+        Ok(())
+    }
+
     /// Visit this rank's rows: `f(global row, global columns, values)`.
     pub fn for_each_row(&self, mut f: impl FnMut(usize, &[i32], &[f64])) -> Result<()> {
         let (mut lo, mut hi) = (0, 0);
