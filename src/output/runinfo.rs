@@ -15,8 +15,8 @@ impl RunInfo {
         if let Some(n) = self.dofs.get("stokes") {
             let m = self.dofs.get("multipliers").copied().unwrap_or(0);
             s += &format!(
-                "\n  Stokes DOFs {n} + {m} multipliers, {} factorisations",
-                self.factorisations
+                "\n  Stokes DOFs {n} + {m} multipliers, {} factorisations of {} patterns",
+                self.factorisations, self.patterns
             );
         }
         let total: f64 = self.phases.values().sum();
@@ -55,6 +55,8 @@ pub struct RunInfo {
     pub output: String,
     /// Stokes factorisations over the run (the lagged LU refreshes, see `stokes::coupled`).
     pub factorisations: usize,
+    /// Sparsity patterns of the coupled matrix (each one analysis, see `stokes::reserved`).
+    pub patterns: usize,
     pub ranks: i32,
     pub steps: usize,
     pub wall_s: f64,

@@ -167,6 +167,72 @@ impl<'p> Matrix<'p> {
         ))
     }
 
+    /// Set a dense block `values` (row-major, rows × cols) at global `rows`, `cols`,
+    /// replacing what is there (only rows of this rank: nothing is communicated).
+    pub fn set_block(
+        &self,
+        rows: &[sys::PetscInt],
+        cols: &[sys::PetscInt],
+        values: &[f64],
+    ) -> Result<()> {
+        debug_assert_eq!(rows.len() * cols.len(), values.len());
+        petsc_call!(MatSetValues(
+            self.raw,
+            rows.len() as sys::PetscInt,
+            rows.as_ptr(),
+            cols.len() as sys::PetscInt,
+            cols.as_ptr(),
+            values.as_ptr(),
+            sys::InsertMode::INSERT_VALUES
+        ))
+    }
+
+    /// Flush added values before values are set (PETSc does not mix the two modes).
+    pub fn flush(&self) -> Result<()> {
+        let f = sys::MatAssemblyType::MAT_FLUSH_ASSEMBLY;
+        petsc_call!(MatAssemblyBegin(self.raw, f))?;
+        petsc_call!(MatAssemblyEnd(self.raw, f))
+    }
+
+    /// Store exact zeros that are set (off the diagonal too), for a pattern reserved ahead of
+    /// its values ([`Matrix::aij`] ignores them).
+    pub fn keep_zero_entries(&self) -> Result<()> {
+        petsc_call!(MatSetOption(
+            self.raw,
+            sys::MatOption_MAT_IGNORE_ZERO_ENTRIES,
+            sys::PetscBool_PETSC_FALSE
+        ))
+    }
+
+    /// Freeze the pattern: after the next assembly, a value outside it is an error instead of
+    /// a silent new non-zero (which would force a new symbolic factorisation).
+    pub fn freeze_pattern(&self) -> Result<()> {
+        petsc_call!(MatSetOption(
+            self.raw,
+            sys::MatOption_MAT_NEW_NONZERO_LOCATION_ERR,
+            sys::PetscBool_PETSC_TRUE
+        ))
+    }
+
+    /// A new matrix with the same pattern and values.
+    pub fn duplicate(&self) -> Result<Matrix<'p>> {
+        let mut raw = std::ptr::null_mut();
+        let copy = sys::MatDuplicateOption_MAT_COPY_VALUES;
+        petsc_call!(MatDuplicate(self.raw, copy, &mut raw))?;
+        Ok(Matrix {
+            raw,
+            coo_len: None,
+            _petsc: PhantomData,
+        })
+    }
+
+    /// Copy the values of `src`, which has the same pattern, into this matrix (the matrix
+    /// stays the same PETSc object, so a factorisation of it is redone numerically only).
+    pub fn copy_values_from(&self, src: &Matrix<'p>) -> Result<()> {
+        let same = sys::MatStructure_SAME_NONZERO_PATTERN;
+        petsc_call!(MatCopy(src.raw, self.raw, same))
+    }
+
     /// Finish assembly (communicates off-rank contributions).
     pub fn assemble(&self) -> Result<()> {
         let f = sys::MatAssemblyType::MAT_FINAL_ASSEMBLY;

@@ -234,6 +234,7 @@ fn simulate(
     let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
     info.output = out_dir.path.display().to_string();
     info.factorisations = sim.flow.as_ref().map_or(0, |f| f.system.factorisations);
+    info.patterns = sim.flow.as_ref().map_or(0, |f| f.system.patterns);
     info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;

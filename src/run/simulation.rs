@@ -468,8 +468,9 @@ fn solve_coupled<'p>(
     loop {
         let contacts = p.unilateral.as_ref().map_or(&[][..], |u| &u.active[..]);
         phases.time("stokes_assembly", || -> crate::petsc::Result<()> {
-            set_contact_rhs(&mut sys.rhs, dofs, contacts)?;
-            sys.assemble(petsc, dofs, mesh, dist, (ring, contacts))
+            sys.assemble(petsc, dofs, mesh, dist, (ring, contacts))?;
+            let slots = sys.contact_slots().to_vec();
+            set_contact_rhs(&mut sys.rhs, dofs, (contacts, &slots))
         })?;
         let stats = phases
             .time("stokes_solve", || sys.solve(petsc, &ring_step))
@@ -478,7 +479,7 @@ fn solve_coupled<'p>(
         let Some(u) = p.unilateral.as_mut() else {
             return Ok(stats);
         };
-        let mu = contact_forces(petsc, dofs, &sys.solution, u.active.len())?;
+        let mu = contact_forces(petsc, dofs, &sys.solution, sys.contact_slots())?;
         if !u.update(&mu, &p.velocity) {
             return Ok(stats);
         }

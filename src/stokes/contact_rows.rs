@@ -7,23 +7,21 @@
 //! U_i, U_j rows:    … - μ_s n      … + μ_s n       (the force ±μ_s n in eq. 29)
 //! ```
 //!
-//! which keeps the matrix symmetric like the rigid-ring block. All on the last rank.
+//! which keeps the matrix symmetric like the rigid-ring block. All on the last rank. Each
+//! slot is reserved for one pair (`reserved`), so a contact keeps its slot while it lasts.
 use super::dofs::StokesDofs;
+use super::reserved::Pair;
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::{Matrix, Petsc, Result, Vector};
 
-/// Extra diagonal-block non-zeros of the last rank's rows `lo..` for `contacts`.
-pub fn add_contact_sparsity(
-    d: &mut [i32],
-    lo: usize,
-    dofs: &StokesDofs,
-    contacts: &[ContactConstraint],
-) {
+/// Extra diagonal-block non-zeros of the last rank's rows `lo..` for the contact slots
+/// reserved for `pairs` (see `reserved`).
+pub fn add_contact_sparsity(d: &mut [i32], lo: usize, dofs: &StokesDofs, pairs: &[Option<Pair>]) {
     for s in 0..dofs.contact_slots {
         d[dofs.contact(s) as usize - lo] += 5; // four rigid couplings and the diagonal
     }
-    for c in contacts {
-        for p in std::iter::once(c.i).chain(c.j) {
+    for &(i, j) in pairs.iter().flatten() {
+        for p in std::iter::once(i).chain(j) {
             let w = dofs.rigid(p);
             d[w[0] as usize - lo] += 1;
             d[w[1] as usize - lo] += 1;
@@ -31,62 +29,62 @@ pub fn add_contact_sparsity(
     }
 }
 
-/// Insert the contact rows and columns (last rank; nothing elsewhere). More contacts than
-/// slots is a caller error.
-pub fn add_contact_rows(
+/// Set the contact rows and columns (last rank; nothing elsewhere): contact `c` in the slot
+/// `slots[c]`, which is reserved for its pair. Every reserved entry is written, zero where no
+/// contact is active, so the values replace the last step's in the same pattern.
+pub fn set_contact_rows(
     m: &Matrix,
     dofs: &StokesDofs,
-    contacts: &[ContactConstraint],
+    pairs: &[Option<Pair>],
+    (contacts, slots): (&[ContactConstraint], &[usize]),
 ) -> Result<()> {
     if dofs.rank + 1 != dofs.size {
         return Ok(());
     }
-    assert!(
-        contacts.len() <= dofs.contact_slots,
-        "contact slots exhausted"
-    );
-    for s in 0..dofs.contact_slots {
+    for (s, pair) in pairs.iter().enumerate() {
         let mu = dofs.contact(s);
-        let Some(c) = contacts.get(s) else {
-            m.add_block(&[mu], &[mu], &[1.0])?;
-            continue;
-        };
-        m.add_block(&[mu], &[mu], &[0.0])?;
-        for (p, sign) in std::iter::once((c.i, -1.0)).chain(c.j.map(|j| (j, 1.0))) {
+        let active = slots.iter().position(|&t| t == s).map(|c| contacts[c]);
+        m.set_block(&[mu], &[mu], &[if active.is_some() { 0.0 } else { 1.0 }])?;
+        let Some((i, j)) = *pair else { continue };
+        for (p, sign) in std::iter::once((i, -1.0)).chain(j.map(|j| (j, 1.0))) {
             let w = dofs.rigid(p);
-            let coef = [sign * c.n[0], sign * c.n[1]];
-            m.add_block(&[mu], &w[..2], &coef)?;
-            m.add_block(&w[..2], &[mu], &coef)?;
+            let coef = active.map_or([0.0; 2], |c| [sign * c.n[0], sign * c.n[1]]);
+            m.set_block(&[mu], &w[..2], &coef)?;
+            m.set_block(&w[..2], &[mu], &coef)?;
         }
     }
     Ok(())
 }
 
-/// Set each slot's row of the assembled `rhs` to -s_c (0 for an unused slot). Collective:
-/// only the last rank holds slots, but every rank opens and restores the array, so that
-/// every rank's copy of the vector's state changes and none reuses a cached norm (a stale
-/// cached ‖b‖ on the other ranks had GMRES take different branches on each, and hang).
+/// Set each slot's row of the assembled `rhs` to -s_c of the contact it holds (`slots[c]`
+/// for contact c), 0 for an unused slot. Collective: only the last rank holds slots, but every
+/// rank opens and restores the array, so that every rank's copy of the vector's state changes
+/// and none reuses a cached norm (a stale cached ‖b‖ on the other ranks had GMRES take
+/// different branches on each, and hang).
 pub fn set_contact_rhs(
     rhs: &mut Vector,
     dofs: &StokesDofs,
-    contacts: &[ContactConstraint],
+    (contacts, slots): (&[ContactConstraint], &[usize]),
 ) -> Result<()> {
     let last = dofs.rank + 1 == dofs.size;
     let (lo, _) = dofs.my_range();
     rhs.write(|v| {
         for s in (0..dofs.contact_slots).filter(|_| last) {
-            v[dofs.contact(s) as usize - lo] = contacts.get(s).map_or(0.0, |c| -c.rate);
+            v[dofs.contact(s) as usize - lo] = 0.0;
+        }
+        for (c, &s) in contacts.iter().zip(slots).filter(|_| last) {
+            v[dofs.contact(s) as usize - lo] = -c.rate;
         }
     })
 }
 
-/// The solved normal forces μ of the first `n` slots, on every rank (collective).
+/// The solved normal forces μ of the contacts in `slots`, on every rank (collective).
 pub fn contact_forces(
     petsc: &Petsc,
     dofs: &StokesDofs,
     solution: &Vector,
-    n: usize,
+    slots: &[usize],
 ) -> Result<Vec<f64>> {
-    let idx: Vec<i32> = (0..n).map(|s| dofs.contact(s)).collect();
+    let idx: Vec<i32> = slots.iter().map(|&s| dofs.contact(s)).collect();
     super::coupled::particle_values(petsc, dofs, solution, &idx)
 }

@@ -12,10 +12,16 @@
 //! W = (U_i, ω_i) ↦ U_i + ω_i × (x_k - X_i). The W rows are the force and torque balance
 //! -Σ_k λ_k = F_ext, -Σ_k r_k × λ_k = T_ext (eqs. 29–30 through the combined weak form: -λ_k
 //! is the force point k of the ring exerts on the fluid). The magnetic force acts on the fluid
-//! through -∫T:D(v), so F_ext = 0 and Σ_k λ_k = 0 in the paper's problems. The matrix is rebuilt each step by copying the fluid rows and adding the ring.
-use super::contact_rows::{add_contact_rows, add_contact_sparsity};
+//! through -∫T:D(v), so F_ext = 0 and Σ_k λ_k = 0 in the paper's problems.
+//!
+//! The matrix keeps one sparsity pattern while the ring points stay in the cells reserved for
+//! them (`reserved`): each step then only replaces the ring and contact values, and the
+//! factorisation is redone numerically, without a new analysis. A point that leaves its
+//! cells starts a new pattern: the fluid rows copied into a new matrix.
+use super::contact_rows::{add_contact_sparsity, set_contact_rows};
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
+use super::reserved::{CellBlocks, Reservation};
 use super::ring_schur::{RingSchur, RingStep};
 use super::schur::{pressure_mass, schur_preconditioner, SchurLayout};
 use crate::particles::rigid_ring::RingPoint;
@@ -65,9 +71,20 @@ pub struct StokesSystem<'p> {
     fluid: FluidBlocks<'p>,
     /// Stored non-zeros of each owned fluid row of [A Bᵀ; B 0] (diagonal, off-diagonal).
     fluid_nnz: (Vec<i32>, Vec<i32>),
+    /// This step's matrix, in the pattern of `reservation`: its values are replaced in place
+    /// while the reservation holds.
     matrix: Option<Matrix<'p>>,
-    /// The matrix whose factorisation preconditions the lagged solves (an earlier step's).
+    /// The matrix whose factorisation preconditions the lagged solves (an earlier step's
+    /// values in the same pattern, or an older pattern's), and the pattern it has.
     factored: Option<Matrix<'p>>,
+    factored_pattern: usize,
+    /// Where the ring and contact couplings may lie, the cell blocks it is built from, and the
+    /// number of patterns built so far (the current pattern's id).
+    reservation: Option<Reservation>,
+    blocks: CellBlocks,
+    pub patterns: usize,
+    /// The slot of each active contact of this step's matrix.
+    contact_slots: Vec<usize>,
     /// The preconditioner is a factorisation that can be lagged (set at configuration).
     lagged: bool,
     /// Refactorise at the next solve.
@@ -165,6 +182,11 @@ impl<'p> StokesSystem<'p> {
             fluid_nnz: (d, o),
             matrix: None,
             factored: None,
+            factored_pattern: 0,
+            reservation: None,
+            blocks: CellBlocks::new(mesh),
+            patterns: 0,
+            contact_slots: Vec::new(),
             lagged: false,
             refresh: true,
             lag_wait: 0,
@@ -185,14 +207,12 @@ impl<'p> StokesSystem<'p> {
         })
     }
 
-    /// Exact non-zeros per owned row of the coupled matrix for the ring `points` and the
-    /// `contacts`.
+    /// Non-zeros per owned row of the coupled matrix in the pattern of `reserved`.
     fn sparsity(
         &self,
         dofs: &StokesDofs,
-        mesh: &crate::mesh::Mesh,
         points: &[RingPoint],
-        contacts: &[ContactConstraint],
+        reserved: &Reservation,
     ) -> (Vec<i32>, Vec<i32>) {
         let (lo, hi) = dofs.my_range();
         let last = dofs.rank + 1 == dofs.size;
@@ -200,10 +220,8 @@ impl<'p> StokesSystem<'p> {
         let mut o = self.fluid_nnz.1.clone();
         d.resize(hi - lo, 0);
         o.resize(hi - lo, 0);
-        for p in points {
-            let cell = mesh.cells[p.cell];
-            let free: Vec<usize> = cell.iter().copied().filter(|&n| !dofs.wall[n]).collect();
-            for &n in &free {
+        for nodes in &reserved.nodes {
+            for &n in nodes {
                 for c in 0..2 {
                     let row = dofs.vel[n][c] as usize;
                     if (lo..hi).contains(&row) {
@@ -216,19 +234,19 @@ impl<'p> StokesSystem<'p> {
                     }
                 }
             }
-            if last {
-                let in_mine = free
+        }
+        if last {
+            for (p, nodes) in points.iter().zip(&reserved.nodes) {
+                let in_mine = nodes
                     .iter()
                     .filter(|&&n| dofs.is_mine(dofs.vel[n][0] as usize))
                     .count();
                 for m in dofs.multiplier(p.particle, p.k) {
                     // + U_c and ω, + an explicit zero diagonal (kept for fieldsplit).
                     d[m as usize - lo] += in_mine as i32 + 3;
-                    o[m as usize - lo] += (free.len() - in_mine) as i32;
+                    o[m as usize - lo] += (nodes.len() - in_mine) as i32;
                 }
             }
-        }
-        if last {
             for i in 0..dofs.particle_offsets.len() - 1 {
                 let ncp =
                     ((dofs.particle_offsets[i + 1] - dofs.particle_offsets[i] - 3) / 2) as i32;
@@ -237,15 +255,18 @@ impl<'p> StokesSystem<'p> {
                 d[w[1] as usize - lo] += ncp + 1;
                 d[w[2] as usize - lo] += 2 * ncp + 1;
             }
-            add_contact_sparsity(&mut d, lo, dofs, contacts);
+            add_contact_sparsity(&mut d, lo, dofs, &reserved.pairs);
         }
         (d, o)
     }
 }
 
 impl<'p> StokesSystem<'p> {
-    /// Build this step's matrix: the fluid rows copied, then the ring rows and columns and
-    /// the contact rows (`contact_rows`).
+    /// Build this step's matrix: the ring rows and columns and the contact rows
+    /// (`contact_rows`), over the fluid rows. While the reservation (`reserved`) holds the
+    /// points and contacts, the values are replaced in the same matrix, which keeps its
+    /// pattern, so the factorisation is redone numerically only; otherwise a new reservation
+    /// and a new matrix with the fluid rows copied.
     pub fn assemble(
         &mut self,
         petsc: &'p Petsc<'_>,
@@ -255,24 +276,31 @@ impl<'p> StokesSystem<'p> {
         (points, contacts): (&[RingPoint], &[ContactConstraint]),
     ) -> Result<()> {
         if self.ring_schur.is_some() {
+            self.contact_slots = (0..contacts.len()).collect();
             return Ok(()); // nothing to assemble: the ring is applied matrix-free
         }
-        let (lo, hi) = dofs.my_range();
-        let (d, o) = self.sparsity(dofs, mesh, points, contacts);
-        self.matrix = None; // free last step's matrix first (unless it is the factorised one)
-        let m = Matrix::aij(petsc, hi - lo, &d, &o)?;
-        let mut copy = Ok(());
-        self.fluid.operator.for_each_row(|row, cols, vals| {
-            if copy.is_ok() {
-                copy = m.add_block(&[row as i32], cols, vals);
+        let held = self.reservation.as_ref().filter(|r| r.holds_points(points));
+        let fresh = match held.and_then(|r| r.slots_of(contacts)) {
+            Some(slots) if self.matrix.is_some() => {
+                self.contact_slots = slots;
+                false
             }
-        })?;
-        copy?;
-        self.add_ring(&m, dofs, mesh, points)?;
-        self.add_rigid_diagonals(&m, dofs)?;
-        add_contact_rows(&m, dofs, contacts)?;
+            _ => {
+                self.new_pattern(petsc, dofs, mesh, points, contacts)?;
+                true
+            }
+        };
+        let (m, reserved) = match (&self.matrix, &self.reservation) {
+            (Some(m), Some(r)) => (m, r),
+            _ => unreachable!("a pattern was built above"),
+        };
+        set_ring(m, dofs, mesh, points, reserved)?;
+        set_rigid_diagonals(m, dofs)?;
+        set_contact_rows(m, dofs, &reserved.pairs, (contacts, &self.contact_slots))?;
         m.assemble()?;
-        self.ksp.replace_operator(&m)?;
+        if fresh {
+            m.freeze_pattern()?;
+        }
         if !self.configured {
             self.ksp.set_right_preconditioning()?;
             self.ksp.configure()?;
@@ -283,87 +311,141 @@ impl<'p> StokesSystem<'p> {
             self.ksp.set_fields(&refs)?;
             self.configured = true;
         }
-        self.matrix = Some(m);
+        // The lagged path sets its operators when it solves: handing the PC another matrix
+        // object here would make it forget the analysis of the factorised one.
+        if !self.lagged {
+            self.ksp.replace_operator(m)?;
+        }
         if self.ksp.pc_type()? == "fieldsplit" {
-            let sp = &mut self.schur;
-            sp.current = None;
-            if sp.mass.is_none() {
-                // Built on first use: the direct default never needs them.
-                sp.mass = Some(pressure_mass(petsc, mesh, dist, dofs, &sp.layout, sp.eta)?);
-                sp.diag_a = velocity_diagonal(petsc, &self.fluid, dofs)?;
-            }
-            let mass = sp.mass.as_ref().expect("built above");
-            let s = schur_preconditioner(petsc, mass, dofs, &sp.layout, mesh, points, &sp.diag_a)?;
-            self.ksp.set_schur_preconditioner(&s)?;
-            sp.current = Some(s);
+            self.update_schur(petsc, mesh, dist, dofs, points)?;
         }
         Ok(())
     }
 
-    /// Cᵀ in this rank's velocity rows; on the last rank also the C rows and the force and
-    /// torque balance rows (-Gᵀ).
-    fn add_ring(
-        &self,
-        m: &Matrix<'p>,
+    /// The slot of each active contact in this step's matrix (`contact_rows`).
+    pub fn contact_slots(&self) -> &[usize] {
+        &self.contact_slots
+    }
+
+    /// Reserve around this step's points and contacts (keeping the earlier reservation's
+    /// contact pairs) and start a matrix in that pattern with the fluid rows copied.
+    fn new_pattern(
+        &mut self,
+        petsc: &'p Petsc<'_>,
         dofs: &StokesDofs,
         mesh: &crate::mesh::Mesh,
         points: &[RingPoint],
+        contacts: &[ContactConstraint],
     ) -> Result<()> {
-        let last = dofs.rank + 1 == dofs.size;
-        for p in points {
-            let cell = mesh.cells[p.cell];
-            let lam = dofs.multiplier(p.particle, p.k);
-            let w = dofs.rigid(p.particle);
-            if !p.active {
-                // λ_k = 0: an identity row (its preallocated diagonal), no couplings.
-                if last {
-                    m.add_block(&lam, &lam, &[1.0, 0.0, 0.0, 1.0])?;
+        let previous = self.reservation.take();
+        let slots = (contacts, dofs.contact_slots);
+        let reserved = Reservation::new(
+            mesh,
+            &self.blocks,
+            &dofs.wall,
+            points,
+            slots,
+            previous.as_ref(),
+        );
+        self.contact_slots = reserved
+            .slots_of(contacts)
+            .expect("a new reservation holds this step's contacts (more contacts than slots?)");
+        let (lo, hi) = dofs.my_range();
+        let (d, o) = self.sparsity(dofs, points, &reserved);
+        self.matrix = None; // free the last pattern's matrix first (unless it is factorised)
+        let m = Matrix::aij(petsc, hi - lo, &d, &o)?;
+        m.keep_zero_entries()?; // the reserved entries are zeros until a point moves there
+        let mut copy = Ok(());
+        self.fluid.operator.for_each_row(|row, cols, vals| {
+            if copy.is_ok() {
+                copy = m.add_block(&[row as i32], cols, vals);
+            }
+        })?;
+        copy?;
+        m.flush()?;
+        self.matrix = Some(m);
+        self.reservation = Some(reserved);
+        self.patterns += 1;
+        Ok(())
+    }
+
+    /// This step's Schur-complement preconditioner of the iterative path (`schur`).
+    fn update_schur(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        mesh: &crate::mesh::Mesh,
+        dist: &crate::mesh::numbering::Distribution,
+        dofs: &StokesDofs,
+        points: &[RingPoint],
+    ) -> Result<()> {
+        let sp = &mut self.schur;
+        sp.current = None;
+        if sp.mass.is_none() {
+            // Built on first use: the direct default never needs them.
+            sp.mass = Some(pressure_mass(petsc, mesh, dist, dofs, &sp.layout, sp.eta)?);
+            sp.diag_a = velocity_diagonal(petsc, &self.fluid, dofs)?;
+        }
+        let mass = sp.mass.as_ref().expect("built above");
+        let s = schur_preconditioner(petsc, mass, dofs, &sp.layout, mesh, points, &sp.diag_a)?;
+        self.ksp.set_schur_preconditioner(&s)?;
+        sp.current = Some(s);
+        Ok(())
+    }
+}
+
+/// Cᵀ in this rank's velocity rows; on the last rank also the C rows and the force and
+/// torque balance rows (-Gᵀ). Every reserved entry is set, zero at the nodes of the point's
+/// block outside its current cell, so the values replace the last step's.
+fn set_ring(
+    m: &Matrix,
+    dofs: &StokesDofs,
+    mesh: &crate::mesh::Mesh,
+    points: &[RingPoint],
+    reserved: &Reservation,
+) -> Result<()> {
+    let last = dofs.rank + 1 == dofs.size;
+    for (p, nodes) in points.iter().zip(&reserved.nodes) {
+        let cell = mesh.cells[p.cell];
+        let lam = dofs.multiplier(p.particle, p.k);
+        let w = dofs.rigid(p.particle);
+        // N_a(x_k) at each reserved node: the shape value in the current cell, else 0. An
+        // inactive point (λ_k = 0) keeps only its identity diagonal.
+        let value = |n: usize| match p.active {
+            true => cell.iter().position(|&m| m == n).map_or(0.0, |a| p.n[a]),
+            false => 0.0,
+        };
+        let vals: Vec<f64> = nodes.iter().map(|&n| value(n)).collect();
+        for c in 0..2 {
+            let mut cols = Vec::with_capacity(nodes.len() + 3);
+            for (&n, &v) in nodes.iter().zip(&vals) {
+                let row = dofs.vel[n][c];
+                if dofs.is_mine(row as usize) {
+                    m.set_block(&[row], &[lam[c]], &[v])?;
                 }
+                cols.push(row);
+            }
+            if !last {
                 continue;
             }
-            for c in 0..2 {
-                let mut cols = Vec::with_capacity(11);
-                let mut vals = Vec::with_capacity(11);
-                for (a, &n) in cell.iter().enumerate() {
-                    if dofs.wall[n] {
-                        continue;
-                    }
-                    let row = dofs.vel[n][c];
-                    if dofs.is_mine(row as usize) {
-                        m.add_block(&[row], &[lam[c]], &[p.n[a]])?;
-                    }
-                    cols.push(row);
-                    vals.push(p.n[a]);
-                }
-                if !last {
-                    continue;
-                }
-                // λ rows: u_c(x_k) - (U_c + (ω × r)_c) = 0, (ω × r) = (-ω r_y, ω r_x).
-                let lever = if c == 0 { p.r[1] } else { -p.r[0] };
-                cols.extend([w[c], w[2], lam[c]]);
-                vals.extend([-1.0, lever, 0.0]);
-                m.add_block(&[lam[c]], &cols, &vals)?;
-                // W rows: -Σ λ_c and -Σ (r × λ): the transpose of the two G entries.
-                m.add_block(&[w[c]], &[lam[c]], &[-1.0])?;
-                m.add_block(&[w[2]], &[lam[c]], &[lever])?;
-            }
+            // λ rows: u_c(x_k) - (U_c + (ω × r)_c) = 0, (ω × r) = (-ω r_y, ω r_x).
+            let lever = if c == 0 { p.r[1] } else { -p.r[0] };
+            let (g, diag) = match p.active {
+                true => ([-1.0, lever], 0.0),
+                false => ([0.0, 0.0], 1.0),
+            };
+            cols.extend([w[c], w[2], lam[c]]);
+            let mut row_vals = vals.clone();
+            row_vals.extend([g[0], g[1], diag]);
+            m.set_block(&[lam[c]], &cols, &row_vals)?;
+            // W rows: -Σ λ_c and -Σ (r × λ): the transpose of the two G entries.
+            m.set_block(&[w[c]], &[lam[c]], &[g[0]])?;
+            m.set_block(&[w[2]], &[lam[c]], &[g[1]])?;
         }
-        Ok(())
     }
+    Ok(())
+}
 
-    /// Explicit zero diagonals on the rigid-body rows (the λ rows get theirs in `add_ring`).
-    fn add_rigid_diagonals(&self, m: &Matrix<'p>, dofs: &StokesDofs) -> Result<()> {
-        if dofs.rank + 1 != dofs.size {
-            return Ok(());
-        }
-        for i in 0..dofs.particle_offsets.len() - 1 {
-            for w in dofs.rigid(i) {
-                m.add_block(&[w], &[w], &[0.0])?;
-            }
-        }
-        Ok(())
-    }
-
+impl<'p> StokesSystem<'p> {
     /// Solve this step's system (after `assemble`); a failed factorisation or diverged
     /// iteration is an error carrying the reason.
     pub fn solve(&mut self, petsc: &'p Petsc<'_>, step: &RingStep) -> Result<SolveStats> {
@@ -391,16 +473,15 @@ impl<'p> StokesSystem<'p> {
             }
             _ => {
                 self.lag_wait = self.lag_wait.saturating_sub(1);
-                self.refactorise()?;
+                return self.solve_refactorised();
             }
         }
         self.ksp.set_initial_guess_nonzero(true)?;
         let stats = match self.ksp.solve(&self.rhs, &mut self.solution) {
-            Err(crate::petsc::PetscError::Diverged { .. }) if self.matrix.is_some() => {
+            Err(crate::petsc::PetscError::Diverged { .. }) => {
                 self.lag_wait = self.lag_backoff;
                 self.lag_backoff = (2 * self.lag_backoff).min(MAX_LAG_BACKOFF);
-                self.refactorise()?;
-                self.ksp.solve(&self.rhs, &mut self.solution)?
+                return self.solve_refactorised();
             }
             other => other?,
         };
@@ -411,33 +492,72 @@ impl<'p> StokesSystem<'p> {
         Ok(stats)
     }
 
-    /// Forget the lag history: the next solve refactorises, as it does after a restart, so a
-    /// run continued from a checkpoint repeats the uninterrupted one (called at checkpoints).
+    /// Factorise this step's matrix and solve. A numeric factorisation reuses the analysis of
+    /// the pattern's first; if its solve fails (MUMPS's pivots can outgrow the workspace the
+    /// analysis planned for other values), the step is factorised again from a new analysis.
+    fn solve_refactorised(&mut self) -> Result<SolveStats> {
+        let reused = self.refactorise(false)?;
+        self.refresh = false;
+        match self.ksp.solve(&self.rhs, &mut self.solution) {
+            Err(crate::petsc::PetscError::Diverged { .. }) if reused => {
+                self.refactorise(true)?;
+                self.ksp.solve(&self.rhs, &mut self.solution)
+            }
+            other => other,
+        }
+    }
+
+    /// Forget the lag history and the reservation: the next step builds a new pattern and
+    /// refactorises, as a run restarted from a checkpoint does, so that the continued run
+    /// repeats the uninterrupted one (called at checkpoints).
     pub fn restart_point(&mut self) -> Result<()> {
         // A restarted run has no initial guess either.
         self.solution.set_all(0.0)?;
         self.refresh = true;
         self.lag_wait = 0;
         self.lag_backoff = 1;
+        self.reservation = None;
         Ok(())
     }
 
-    /// Make this step's matrix the factorised one.
-    fn refactorise(&mut self) -> Result<()> {
-        if let Some(m) = self.matrix.take() {
-            self.factored = Some(m);
+    /// Make this step's values the factorised ones: copied into the factorised matrix while
+    /// the pattern is the same (a numeric factorisation only; returns true), else into a new
+    /// matrix (a new analysis), as also when `new_analysis`.
+    fn refactorise(&mut self, new_analysis: bool) -> Result<bool> {
+        let m = self.matrix.as_ref().expect("assembled before solve");
+        let reuse = !new_analysis && self.factored_pattern == self.patterns;
+        match &self.factored {
+            Some(f) if reuse => f.copy_values_from(m)?,
+            _ => {
+                self.factored = None;
+                self.factored = Some(m.duplicate()?);
+                self.factored_pattern = self.patterns;
+            }
         }
-        let f = self.factored.as_ref().expect("assembled before solve");
+        let f = self.factored.as_ref().expect("set above");
         self.ksp.set_reuse_preconditioner(false)?;
         self.ksp.set_operators(f, f)?;
         self.factorisations += 1;
-        Ok(())
+        Ok(reuse)
     }
 
     /// Work of the last ring-Schur step (None for the monolithic method).
     pub fn ring_stats(&self) -> Option<super::ring_schur::RingStats> {
         self.ring_schur.as_ref().map(|r| r.stats)
     }
+}
+
+/// Explicit zero diagonals on the rigid-body rows (the λ rows get theirs in `set_ring`).
+fn set_rigid_diagonals(m: &Matrix, dofs: &StokesDofs) -> Result<()> {
+    if dofs.rank + 1 != dofs.size {
+        return Ok(());
+    }
+    for i in 0..dofs.particle_offsets.len() - 1 {
+        for w in dofs.rigid(i) {
+            m.set_block(&[w], &[w], &[0.0])?;
+        }
+    }
+    Ok(())
 }
 
 /// The entries `idx` of the particle block of `solution` (rigid motions, multipliers, contact

@@ -7,6 +7,7 @@ pub mod dofs;
 pub mod fluid;
 pub mod load;
 pub mod post;
+pub mod reserved;
 pub mod ring_ops;
 pub mod ring_patch;
 pub mod ring_precond;
