@@ -166,6 +166,13 @@ fn running_difference(a: &[Vec<f64>], b: &[Vec<f64>], steps: usize) -> Vec<f64> 
     worst
 }
 
+/// The chain count column of contacts.csv, one entry per step.
+fn chain_counts(csv: &str) -> Vec<String> {
+    csv.lines()
+        .map(|l| l.rsplit(',').next().unwrap().to_string())
+        .collect()
+}
+
 #[test]
 fn chain_prefix_is_rank_independent_and_never_overlaps() {
     let dir = tempfile::tempdir().unwrap();
@@ -227,10 +234,67 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
         "positions differ by {} by step 100",
         worst[100]
     );
-    let count = |t: &str| -> Vec<String> {
-        t.lines()
-            .map(|l| l.rsplit(',').next().unwrap().to_string())
-            .collect()
-    };
-    assert_eq!(count(&chains[0]), count(&chains[1]), "chain counts differ");
+    assert_eq!(
+        chain_counts(&chains[0]),
+        chain_counts(&chains[1]),
+        "chain counts differ"
+    );
+}
+
+/// The reserved pattern (`stokes::reserved`) only saves work: 30 steps of the coarse chain
+/// (its ends cross cells, contacts open and close, shadowed points switch off) with values
+/// replaced in place must follow a run that builds a new pattern at every assembly
+/// (`-stokes_reserve_pattern false`) to round-off, with the same chain counts, while
+/// analysing far fewer patterns.
+#[test]
+fn reserved_pattern_follows_a_new_pattern_every_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "chain.toml", &coarse_chain());
+    let mut runs = Vec::new();
+    let mut patterns = Vec::new();
+    let mut chains = Vec::new();
+    for reserve in ["true", "false"] {
+        let out = dir.path().join(format!("out-{reserve}"));
+        let petsc = [
+            "-magnetic_ksp_rtol",
+            "1e-15",
+            "-stokes_reserve_pattern",
+            reserve,
+        ];
+        let o = common::magsim(1)
+            .arg(&case)
+            .args([
+                "--output",
+                out.to_str().unwrap(),
+                "--force",
+                "--steps",
+                "30",
+            ])
+            .arg("--")
+            .args(petsc)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let info = common::run_json(&out);
+        patterns.push(info["patterns"].as_u64().unwrap());
+        runs.push(rows(&out));
+        chains.push(std::fs::read_to_string(out.join("contacts.csv")).unwrap());
+    }
+    let worst = running_difference(&runs[0], &runs[1], 30);
+    println!(
+        "patterns {} (reserved) and {} (new every step); max |x| difference by step 30: {:.1e}",
+        patterns[0], patterns[1], worst[30]
+    );
+    assert!(
+        patterns[1] >= 31,
+        "one pattern per assembly: {}",
+        patterns[1]
+    );
+    assert!(3 * patterns[0] < patterns[1], "patterns kept: {patterns:?}");
+    assert!(worst[30] < 1e-10, "positions differ by {}", worst[30]);
+    assert_eq!(
+        chain_counts(&chains[0]),
+        chain_counts(&chains[1]),
+        "chain counts differ"
+    );
 }

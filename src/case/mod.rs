@@ -352,7 +352,8 @@ pub enum StokesMethod {
     /// multipliers each step (options `-stokes_fluid_*`, `-stokes_ring_*`; see
     /// `stokes::ring_schur`).
     RingSchur,
-    /// One matrix with every unknown, rebuilt each step (options `-stokes_*`; MUMPS LU).
+    /// One matrix with every unknown, its ring values replaced each step in a pattern kept
+    /// while the points stay in their reserved cells (options `-stokes_*`; MUMPS LDLᵀ).
     Monolithic,
 }
 

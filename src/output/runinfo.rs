@@ -15,9 +15,12 @@ impl RunInfo {
         if let Some(n) = self.dofs.get("stokes") {
             let m = self.dofs.get("multipliers").copied().unwrap_or(0);
             s += &format!(
-                "\n  Stokes DOFs {n} + {m} multipliers, {} factorisations of {} patterns",
-                self.factorisations, self.patterns
+                "\n  Stokes DOFs {n} + {m} multipliers, {} factorisations",
+                self.factorisations
             );
+            if self.patterns > 0 {
+                s += &format!(" of {} matrix patterns", self.patterns);
+            }
         }
         let total: f64 = self.phases.values().sum();
         let mut phases: Vec<(&String, &f64)> = self.phases.iter().collect();

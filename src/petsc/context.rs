@@ -118,6 +118,21 @@ impl<'u> Petsc<'u> {
         Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value))
     }
 
+    /// The value of a boolean option (e.g. "-stokes_reserve_pattern false"), if set.
+    pub fn option_bool(&self, name: &str) -> Result<Option<bool>> {
+        let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
+        let mut set = sys::PetscBool_PETSC_FALSE;
+        let mut value = sys::PetscBool_PETSC_FALSE;
+        petsc_call!(PetscOptionsGetBool(
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            n.as_ptr(),
+            &mut value,
+            &mut set
+        ))?;
+        Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value == sys::PetscBool_PETSC_TRUE))
+    }
+
     /// PETSc's version string, e.g. "PETSc Release Version 3.18.5, ...".
     pub fn version(&self) -> String {
         let mut buf = vec![0 as std::os::raw::c_char; 256];

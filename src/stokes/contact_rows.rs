@@ -8,7 +8,8 @@
 //! ```
 //!
 //! which keeps the matrix symmetric like the rigid-ring block. All on the last rank. Each
-//! slot is reserved for one pair (`reserved`), so a contact keeps its slot while it lasts.
+//! slot is reserved for one pair (`reserved`), so a contact keeps its slot while the matrix
+//! keeps its pattern (a new pattern may assign the slots anew).
 use super::dofs::StokesDofs;
 use super::reserved::Pair;
 use crate::particles::unilateral::ContactConstraint;

@@ -40,7 +40,8 @@ pub const PREFIX: &str = "stokes_";
 /// The system is symmetric (indefinite) by construction: Cᵀ beside C, -G beside -Gᵀ, the contact
 /// rows beside their columns, the pinned pressure eliminated symmetrically. So the factorisation
 /// is MUMPS's LDLᵀ (`cholesky`, MUMPS SYM = 2), measured on the 17-particle chain on 2 ranks at
-/// 0.45 s numeric + 0.15 s symbolic per step against 0.86 + 0.22 s for its LU, and each
+/// 0.45 s numeric + 0.15 s symbolic (per pattern, see `reserved`) against 0.86 + 0.22 s for its
+/// LU, and each
 /// triangular solve 56 ms against 71 ms. FGMRES runs on the full matrix, so a factor of a matrix
 /// that were not exactly symmetric would cost iterations, never accuracy; `-stokes_pc_type lu`
 /// restores the LU. FGMRES rather than GMRES: it keeps the preconditioned directions, so
@@ -82,6 +83,9 @@ pub struct StokesSystem<'p> {
     /// number of patterns built so far (the current pattern's id).
     reservation: Option<Reservation>,
     blocks: CellBlocks,
+    /// Keep patterns across steps (`-stokes_reserve_pattern`, default true); false builds a
+    /// new pattern at every assembly, as before the reservation.
+    reserve: bool,
     pub patterns: usize,
     /// The slot of each active contact of this step's matrix.
     contact_slots: Vec<usize>,
@@ -185,6 +189,9 @@ impl<'p> StokesSystem<'p> {
             factored_pattern: 0,
             reservation: None,
             blocks: CellBlocks::new(mesh),
+            reserve: petsc
+                .option_bool(&format!("-{PREFIX}reserve_pattern"))?
+                .unwrap_or(true),
             patterns: 0,
             contact_slots: Vec::new(),
             lagged: false,
@@ -242,7 +249,7 @@ impl<'p> StokesSystem<'p> {
                     .filter(|&&n| dofs.is_mine(dofs.vel[n][0] as usize))
                     .count();
                 for m in dofs.multiplier(p.particle, p.k) {
-                    // + U_c and ω, + an explicit zero diagonal (kept for fieldsplit).
+                    // + U_c and ω, + the diagonal (0, or 1 for an inactive point).
                     d[m as usize - lo] += in_mine as i32 + 3;
                     o[m as usize - lo] += (nodes.len() - in_mine) as i32;
                 }
@@ -276,16 +283,20 @@ impl<'p> StokesSystem<'p> {
         (points, contacts): (&[RingPoint], &[ContactConstraint]),
     ) -> Result<()> {
         if self.ring_schur.is_some() {
-            self.contact_slots = (0..contacts.len()).collect();
+            assert!(contacts.is_empty(), "ring-Schur has no hard contacts");
             return Ok(()); // nothing to assemble: the ring is applied matrix-free
         }
-        let held = self.reservation.as_ref().filter(|r| r.holds_points(points));
+        let held = (self.reservation.as_ref()).filter(|r| self.reserve && r.holds_points(points));
         let fresh = match held.and_then(|r| r.slots_of(contacts)) {
             Some(slots) if self.matrix.is_some() => {
                 self.contact_slots = slots;
                 false
             }
             _ => {
+                tracing::debug!(
+                    points_held = held.is_some(),
+                    "new coupled-matrix pattern (a ring point left its cells or a new pair touched)"
+                );
                 self.new_pattern(petsc, dofs, mesh, points, contacts)?;
                 true
             }
@@ -352,7 +363,7 @@ impl<'p> StokesSystem<'p> {
             .expect("a new reservation holds this step's contacts (more contacts than slots?)");
         let (lo, hi) = dofs.my_range();
         let (d, o) = self.sparsity(dofs, points, &reserved);
-        self.matrix = None; // free the last pattern's matrix first (unless it is factorised)
+        self.matrix = None; // free the last pattern's matrix first (unless the KSP holds it)
         let m = Matrix::aij(petsc, hi - lo, &d, &o)?;
         m.keep_zero_entries()?; // the reserved entries are zeros until a point moves there
         let mut copy = Ok(());
@@ -454,7 +465,18 @@ impl<'p> StokesSystem<'p> {
             None if self.lagged => self.solve_lagged(),
             None => {
                 self.factorisations += 1;
-                self.ksp.solve(&self.rhs, &mut self.solution)
+                let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky");
+                match self.ksp.solve(&self.rhs, &mut self.solution) {
+                    Err(crate::petsc::PetscError::Diverged { .. }) if direct => {
+                        // As in `solve_refactorised`: a new matrix object, a new analysis.
+                        let fresh = self.matrix.as_ref().expect("assembled").duplicate()?;
+                        self.ksp.replace_operator(&fresh)?;
+                        self.matrix = Some(fresh);
+                        self.factorisations += 1;
+                        self.ksp.solve(&self.rhs, &mut self.solution)
+                    }
+                    other => other,
+                }
             }
         }
     }
@@ -466,24 +488,24 @@ impl<'p> StokesSystem<'p> {
     /// a new factorisation. The factorisation is refreshed when a step needed more than
     /// [`REFRESH_ITERATIONS`], and at once if the lagged solve fails to converge.
     fn solve_lagged(&mut self) -> Result<SolveStats> {
-        match (&self.factored, &self.matrix) {
+        self.ksp.set_initial_guess_nonzero(true)?;
+        let stats = match (&self.factored, &self.matrix) {
             (Some(old), Some(current)) if self.lag_wait == 0 && !self.refresh => {
                 self.ksp.set_operators(current, old)?;
                 self.ksp.set_reuse_preconditioner(true)?;
+                match self.ksp.solve(&self.rhs, &mut self.solution) {
+                    Err(crate::petsc::PetscError::Diverged { .. }) => {
+                        self.lag_wait = self.lag_backoff;
+                        self.lag_backoff = (2 * self.lag_backoff).min(MAX_LAG_BACKOFF);
+                        self.solve_refactorised()?
+                    }
+                    other => other?,
+                }
             }
             _ => {
                 self.lag_wait = self.lag_wait.saturating_sub(1);
-                return self.solve_refactorised();
+                self.solve_refactorised()?
             }
-        }
-        self.ksp.set_initial_guess_nonzero(true)?;
-        let stats = match self.ksp.solve(&self.rhs, &mut self.solution) {
-            Err(crate::petsc::PetscError::Diverged { .. }) => {
-                self.lag_wait = self.lag_backoff;
-                self.lag_backoff = (2 * self.lag_backoff).min(MAX_LAG_BACKOFF);
-                return self.solve_refactorised();
-            }
-            other => other?,
         };
         if stats.iterations <= REFRESH_ITERATIONS && stats.iterations > 1 {
             self.lag_backoff = 1;
@@ -497,7 +519,6 @@ impl<'p> StokesSystem<'p> {
     /// analysis planned for other values), the step is factorised again from a new analysis.
     fn solve_refactorised(&mut self) -> Result<SolveStats> {
         let reused = self.refactorise(false)?;
-        self.refresh = false;
         match self.ksp.solve(&self.rhs, &mut self.solution) {
             Err(crate::petsc::PetscError::Diverged { .. }) if reused => {
                 self.refactorise(true)?;

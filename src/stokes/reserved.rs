@@ -4,14 +4,16 @@
 //!
 //! A collocation point x_k couples its multipliers to the velocity nodes of the cell holding
 //! it (eq. 35), and that cell changes as the ring moves. The reservation gives each point the
-//! nodes of a block of cells around one corner of its cell (2 × 2 cells, 2 × 3 for a point
-//! that moved more than half a cell since the last reservation, placed towards where it is
-//! heading), so the point may move between those cells without a new pattern. On the
+//! nodes of a block of cells around one corner of its cell (2 × 2 cells), so the point may
+//! move between those cells without a new pattern. A point that left its block (it moved at
+//! least half a cell) gets 2 × 3 cells, placed towards where it is heading. On the
 //! 17-particle chain on 2 ranks the 2 × 2 blocks keep the numeric LDLᵀ at 0.45 s (3 × 3
 //! blocks: 0.55 s), and a new pattern (0.2 s of analysis) is needed every 5–6 steps, when the
-//! chain's end particles have moved about 1.5 cells. A contact slot is reserved for one pair (or particle and wall); the pairs
-//! stay reserved after their contact opens, since a pair that touched tends to touch again.
-//! When a point leaves its block or a new pair touches, the caller builds a new reservation.
+//! chain's end particles have moved about 1.5 cells.
+//!
+//! A contact slot is reserved for one pair (or particle and wall); the pairs stay reserved
+//! after their contact opens, since a pair that touched tends to touch again. When a point
+//! leaves its block or a new pair touches, the caller builds a new reservation.
 use crate::mesh::Mesh;
 use crate::particles::rigid_ring::RingPoint;
 use crate::particles::unilateral::ContactConstraint;
@@ -104,7 +106,7 @@ impl Reservation {
             .map(|(k, (p, x))| {
                 let ahead = before.map_or([0.0; 2], |b| [x[0] - b[k][0], x[1] - b[k][1]]);
                 let target = [x[0] + 0.5 * ahead[0], x[1] + 0.5 * ahead[1]];
-                // A point that crossed more than half a cell gets the wider block.
+                // A point that left its block (moved over half a cell) gets the wider one.
                 let fast = ahead[0].hypot(ahead[1]) > 0.5 * mesh.h;
                 blocks.around(mesh, p, target, if fast { 2 } else { 1 })
             })
