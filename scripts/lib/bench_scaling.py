@@ -44,11 +44,15 @@ def run(text, ranks, steps, name):
     open(case, "w").write(text)
     cmd = MPIRUN + ["-n", str(ranks), "/usr/bin/time", "-f", "RSS %M", BINARY, case,
                     "--output", out, "--force", "--steps", str(steps)]
-    r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.exit(f"{name} failed:\n{r.stderr[-3000:]}")
-    rss = [int(m) / 1024 for m in re.findall(r"RSS (\d+)", r.stderr)]
-    return json.load(open(os.path.join(out, "run.json"))), rss
+    # Once in a long run mpirun's stderr came back without /usr/bin/time's lines: run again.
+    for _ in range(3):
+        r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.exit(f"{name} failed:\n{r.stderr[-3000:]}")
+        rss = [int(m) / 1024 for m in re.findall(r"RSS (\d+)", r.stderr)]
+        if rss:
+            return json.load(open(os.path.join(out, "run.json"))), rss
+    sys.exit(f"{name}: no peak RSS in the output of /usr/bin/time:\n{r.stderr[-3000:]}")
 
 
 def per_step(text, ranks, name):
