@@ -173,6 +173,27 @@ fn chain_counts(csv: &str) -> Vec<String> {
         .collect()
 }
 
+/// Run `steps` steps of the chain `case` on `ranks` ranks into `out` with the magnetic solve
+/// to 1e-15 and the PETSc options `petsc`; its run.json.
+fn run_chain(
+    ranks: usize,
+    case: &Path,
+    out: &Path,
+    steps: usize,
+    petsc: &[&str],
+) -> serde_json::Value {
+    let o = common::magsim(ranks)
+        .arg(case)
+        .args(["--output", out.to_str().unwrap(), "--force"])
+        .args(["--steps", &steps.to_string()])
+        .args(["--", "-magnetic_ksp_rtol", "1e-15"])
+        .args(petsc)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::run_json(out)
+}
+
 #[test]
 fn chain_prefix_is_rank_independent_and_never_overlaps() {
     let dir = tempfile::tempdir().unwrap();
@@ -181,20 +202,7 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
     let mut chains = Vec::new();
     for ranks in [1usize, 2] {
         let out = dir.path().join(format!("out{ranks}"));
-        let o = common::magsim(ranks)
-            .arg(&case)
-            .args([
-                "--output",
-                out.to_str().unwrap(),
-                "--force",
-                "--steps",
-                "100",
-            ])
-            .args(["--", "-magnetic_ksp_rtol", "1e-15"])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let info = common::run_json(&out);
+        let info = run_chain(ranks, &case, &out, 100, &[]);
         let gap = info["contact"]["min_gap"].as_f64().unwrap();
         println!(
             "{ranks} rank(s): min gap {gap:.3e}, chains at step 100: {}",
@@ -255,27 +263,7 @@ fn reserved_pattern_follows_a_new_pattern_every_step() {
     let mut chains = Vec::new();
     for reserve in ["true", "false"] {
         let out = dir.path().join(format!("out-{reserve}"));
-        let petsc = [
-            "-magnetic_ksp_rtol",
-            "1e-15",
-            "-stokes_reserve_pattern",
-            reserve,
-        ];
-        let o = common::magsim(1)
-            .arg(&case)
-            .args([
-                "--output",
-                out.to_str().unwrap(),
-                "--force",
-                "--steps",
-                "30",
-            ])
-            .arg("--")
-            .args(petsc)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let info = common::run_json(&out);
+        let info = run_chain(1, &case, &out, 30, &["-stokes_reserve_pattern", reserve]);
         patterns.push(info["patterns"].as_u64().unwrap());
         runs.push(rows(&out));
         chains.push(std::fs::read_to_string(out.join("contacts.csv")).unwrap());

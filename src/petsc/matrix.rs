@@ -155,16 +155,7 @@ impl<'p> Matrix<'p> {
         cols: &[sys::PetscInt],
         values: &[f64],
     ) -> Result<()> {
-        debug_assert_eq!(rows.len() * cols.len(), values.len());
-        petsc_call!(MatSetValues(
-            self.raw,
-            rows.len() as sys::PetscInt,
-            rows.as_ptr(),
-            cols.len() as sys::PetscInt,
-            cols.as_ptr(),
-            values.as_ptr(),
-            sys::InsertMode::ADD_VALUES
-        ))
+        self.values(rows, cols, values, sys::InsertMode::ADD_VALUES)
     }
 
     /// Set a dense block `values` (row-major, rows × cols) at global `rows`, `cols`,
@@ -175,6 +166,16 @@ impl<'p> Matrix<'p> {
         cols: &[sys::PetscInt],
         values: &[f64],
     ) -> Result<()> {
+        self.values(rows, cols, values, sys::InsertMode::INSERT_VALUES)
+    }
+
+    fn values(
+        &self,
+        rows: &[sys::PetscInt],
+        cols: &[sys::PetscInt],
+        values: &[f64],
+        mode: sys::InsertMode,
+    ) -> Result<()> {
         debug_assert_eq!(rows.len() * cols.len(), values.len());
         petsc_call!(MatSetValues(
             self.raw,
@@ -183,7 +184,7 @@ impl<'p> Matrix<'p> {
             cols.len() as sys::PetscInt,
             cols.as_ptr(),
             values.as_ptr(),
-            sys::InsertMode::INSERT_VALUES
+            mode
         ))
     }
 
