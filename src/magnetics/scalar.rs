@@ -79,17 +79,24 @@ fn touched_zeros(len: usize) -> Vec<f64> {
     v
 }
 
-/// The coarse pattern, [`CORNERS`]² entries per cell: its 4×4 block, a coupling to a fixed
-/// corner ignored (-1) and a fixed corner's diagonal kept, as in Pᵀ A P (`mesh::coarse`).
-fn coarse_pattern(corners: &[[i32; CORNERS]], vertex: &[[i32; CORNERS]]) -> (Vec<i32>, Vec<i32>) {
-    let mut rows = Vec::with_capacity(corners.len() * CORNERS * CORNERS);
-    let mut cols = Vec::with_capacity(corners.len() * CORNERS * CORNERS);
-    for (free, all) in corners.iter().zip(vertex) {
-        for u in 0..CORNERS {
-            for v in 0..CORNERS {
-                let kept = u == v || (free[u] >= 0 && free[v] >= 0);
-                rows.push(if kept { all[u] } else { -1 });
-                cols.push(if kept { all[v] } else { -1 });
+/// The coarse pattern, [`CORNERS`]² entries per local cell of `dist`: the 4×4 block of its
+/// corners' coarse indices in `space`, a coupling to a `fixed` corner ignored (-1) and a fixed
+/// corner's diagonal kept, as in Pᵀ A P (`mesh::coarse`).
+fn coarse_pattern(
+    space: &VertexSpace,
+    mesh: &Mesh,
+    dist: &Distribution,
+    fixed: &[bool],
+) -> (Vec<i32>, Vec<i32>) {
+    let mut rows = Vec::with_capacity(dist.my_cells.len() * CORNERS * CORNERS);
+    let mut cols = Vec::with_capacity(dist.my_cells.len() * CORNERS * CORNERS);
+    for &c in &dist.my_cells {
+        let corners = &mesh.cells[c][..CORNERS];
+        for &u in corners {
+            for &v in corners {
+                let kept = u == v || !(fixed[u] || fixed[v]);
+                rows.push(if kept { space.coarse_of[u] } else { -1 });
+                cols.push(if kept { space.coarse_of[v] } else { -1 });
             }
         }
     }
@@ -116,9 +123,7 @@ impl<'p> CoarseLevel<'p> {
             p.add_block(&[*row], &c, &w)?;
         }
         p.assemble()?;
-        let corners = space.cell_corners(mesh, dist, fixed);
-        let vertex = space.cell_corners(mesh, dist, &vec![false; fixed.len()]);
-        let (i, j) = coarse_pattern(&corners, &vertex);
+        let (i, j) = coarse_pattern(&space, mesh, dist, fixed);
         let matrix = Matrix::aij_coo(petsc, coarse_len, &i, &j)?;
         matrix.set_spd()?;
         ksp.set_two_level(&p, &matrix, "hypre")?;
@@ -131,7 +136,6 @@ impl<'p> CoarseLevel<'p> {
 
     /// Assemble Pᵀ A P from the fine element matrices `fine` ([`CELL_SLOTS`] per local cell,
     /// the 9×9 block first, as `ScalarSystem::assemble` wrote them).
-    #[inline(never)]
     fn assemble(
         &mut self,
         mesh: &Mesh,

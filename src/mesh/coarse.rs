@@ -157,15 +157,6 @@ impl VertexSpace {
             .collect()
     }
 
-    /// Coarse indices of the corners of each of `dist`'s local cells, -1 for a fixed corner.
-    pub fn cell_corners(&self, mesh: &Mesh, dist: &Distribution, fixed: &[bool]) -> Vec<[i32; 4]> {
-        let corner = |n: usize| if fixed[n] { -1 } else { self.coarse_of[n] };
-        dist.my_cells
-            .iter()
-            .map(|&c| std::array::from_fn(|v| corner(mesh.cells[c][v])))
-            .collect()
-    }
-
     /// Non-zeros per row of `rows` in the coarse columns this rank owns and in the others.
     pub fn row_sparsity(&self, rank: i32, rows: &[InterpolationRow]) -> (Vec<i32>, Vec<i32>) {
         let own = self.offsets[rank as usize] as i32..self.offsets[rank as usize + 1] as i32;
@@ -287,7 +278,6 @@ mod tests {
         let (nf, nc) = (mesh.num_nodes(), space.offsets[1]);
         let mut a = DMatrix::<f64>::zeros(nf, nf);
         let mut direct = DMatrix::<f64>::zeros(nc, nc);
-        let corners = space.cell_corners(&mesh, &dist, fixed);
         for (c, cell) in mesh.cells.iter().enumerate() {
             let k = laplace_element(&mesh, c, fixed);
             let rows = cell.map(|n| dist.petsc_of[n] as usize);
@@ -301,7 +291,7 @@ mod tests {
             for u in 0..CORNERS {
                 for v in 0..CORNERS {
                     // The assembly ignores fixed rows and columns except their diagonal.
-                    if u == v || (corners[c][u] >= 0 && corners[c][v] >= 0) {
+                    if u == v || !(fixed[cell[u]] || fixed[cell[v]]) {
                         direct[(vertex[u] as usize, vertex[v] as usize)] += block[u][v];
                     } else {
                         assert_eq!(block[u][v], 0.0, "fixed coupling in cell {c}");

@@ -42,9 +42,12 @@ pub fn set_contact_rows(
     if dofs.rank + 1 != dofs.size {
         return Ok(());
     }
-    for (s, pair) in pairs.iter().enumerate() {
+    let mut held = vec![None; pairs.len()];
+    for (c, &s) in contacts.iter().zip(slots) {
+        held[s] = Some(*c);
+    }
+    for ((s, pair), active) in pairs.iter().enumerate().zip(held) {
         let mu = dofs.contact(s);
-        let active = slots.iter().position(|&t| t == s).map(|c| contacts[c]);
         m.set_block(&[mu], &[mu], &[if active.is_some() { 0.0 } else { 1.0 }])?;
         let Some((i, j)) = *pair else { continue };
         for (p, sign) in std::iter::once((i, -1.0)).chain(j.map(|j| (j, 1.0))) {

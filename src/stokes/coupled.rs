@@ -262,7 +262,7 @@ impl<'p> StokesSystem<'p> {
                 d[w[1] as usize - lo] += ncp + 1;
                 d[w[2] as usize - lo] += 2 * ncp + 1;
             }
-            add_contact_sparsity(&mut d, lo, dofs, &reserved.pairs);
+            add_contact_sparsity(&mut d, lo, dofs, reserved.pairs());
         }
         (d, o)
     }
@@ -307,7 +307,7 @@ impl<'p> StokesSystem<'p> {
         };
         set_ring(m, dofs, mesh, points, reserved)?;
         set_rigid_diagonals(m, dofs)?;
-        set_contact_rows(m, dofs, &reserved.pairs, (contacts, &self.contact_slots))?;
+        set_contact_rows(m, dofs, reserved.pairs(), (contacts, &self.contact_slots))?;
         m.assemble()?;
         if fresh {
             m.freeze_pattern()?;

@@ -8,8 +8,9 @@
 //! move between those cells without a new pattern. A point that left its block (it moved at
 //! least half a cell) gets 2 × 3 cells, placed towards where it is heading. On the
 //! 17-particle chain on 2 ranks the 2 × 2 blocks keep the numeric LDLᵀ at 0.45 s (3 × 3
-//! blocks: 0.55 s), and a new pattern (0.2 s of analysis) is needed every 5–6 steps, when the
-//! chain's end particles have moved about 1.5 cells.
+//! blocks: 0.55 s). A new pattern (0.2 s of analysis) is needed every 5–6 steps while the chain
+//! is whole (its end particles have then moved about 1.5 cells), and every 2–3 steps once its
+//! pieces spin (833 patterns in the 2000 steps of the full Ma = 0.002 run).
 //!
 //! A contact slot is reserved for one pair (or particle and wall); the pairs stay reserved
 //! after their contact opens, since a pair that touched tends to touch again. When a point
@@ -17,6 +18,7 @@
 use crate::mesh::Mesh;
 use crate::particles::rigid_ring::RingPoint;
 use crate::particles::unilateral::ContactConstraint;
+use std::collections::HashMap;
 
 /// A contact pair: particle i and particle j (None: the wall).
 pub type Pair = (usize, Option<usize>);
@@ -32,7 +34,9 @@ pub struct Reservation {
     /// nodes).
     pub nodes: Vec<Vec<usize>>,
     /// Per contact slot: the pair whose contact it holds, if any.
-    pub pairs: Vec<Option<Pair>>,
+    pairs: Vec<Option<Pair>>,
+    /// The slot of each reserved pair (the inverse of `pairs`: no search per contact).
+    slot_of: HashMap<Pair, usize>,
 }
 
 /// Node → cells incidence of a mesh (see [`Mesh::node_cells`]), kept for reservations.
@@ -125,10 +129,12 @@ impl Reservation {
             })
             .collect();
         let mut pairs: Vec<Option<Pair>> = Vec::with_capacity(slots);
+        let mut slot_of = HashMap::new();
         let current = contacts.iter().map(|c| (c.i, c.j));
         let keep = previous.map_or(&[][..], |r| &r.pairs[..]);
         for pair in current.chain(keep.iter().flatten().copied()) {
-            if pairs.len() < slots && !pairs.contains(&Some(pair)) {
+            if pairs.len() < slots && !slot_of.contains_key(&pair) {
+                slot_of.insert(pair, pairs.len());
                 pairs.push(Some(pair));
             }
         }
@@ -138,6 +144,7 @@ impl Reservation {
             cells,
             nodes,
             pairs,
+            slot_of,
         }
     }
 
@@ -150,11 +157,16 @@ impl Reservation {
                 .all(|(p, block)| block.binary_search(&p.cell).is_ok())
     }
 
+    /// Per contact slot: the pair it is reserved for, if any.
+    pub fn pairs(&self) -> &[Option<Pair>] {
+        &self.pairs
+    }
+
     /// The slot reserved for each contact's pair, or None if a pair has no slot.
     pub fn slots_of(&self, contacts: &[ContactConstraint]) -> Option<Vec<usize>> {
         contacts
             .iter()
-            .map(|c| self.pairs.iter().position(|&p| p == Some((c.i, c.j))))
+            .map(|c| self.slot_of.get(&(c.i, c.j)).copied())
             .collect()
     }
 }
@@ -226,8 +238,8 @@ mod tests {
     fn contact_slots_keep_earlier_pairs() {
         let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 2, 2);
         let blocks = CellBlocks::new(&mesh);
-        let mut earlier = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], (&[], 0), None);
-        earlier.pairs = vec![Some((0, Some(1))), Some((2, None)), Some((3, Some(4)))];
+        let before = [contact(0, Some(1)), contact(2, None), contact(3, Some(4))];
+        let earlier = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], (&before, 3), None);
         let now = [contact(1, Some(2)), contact(0, Some(1))];
         let r = Reservation::new(
             &mesh,
