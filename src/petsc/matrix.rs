@@ -52,18 +52,10 @@ impl<'p> Matrix<'p> {
             coo_len: None,
             _petsc: PhantomData,
         };
-        petsc_call!(MatSetOption(
-            m.raw,
-            sys::MatOption_MAT_NEW_NONZERO_ALLOCATION_ERR,
-            sys::PetscBool_PETSC_TRUE
-        ))?;
+        m.set_option(sys::MatOption_MAT_NEW_NONZERO_ALLOCATION_ERR, true)?;
         // Eliminated Dirichlet couplings arrive as exact zeros in element blocks; they are
         // outside the preallocated pattern and must not be stored.
-        petsc_call!(MatSetOption(
-            m.raw,
-            sys::MatOption_MAT_IGNORE_ZERO_ENTRIES,
-            sys::PetscBool_PETSC_TRUE
-        ))?;
+        m.set_option(sys::MatOption_MAT_IGNORE_ZERO_ENTRIES, true)?;
         Ok(m)
     }
 
@@ -198,21 +190,13 @@ impl<'p> Matrix<'p> {
     /// Store exact zeros that are set (off the diagonal too), for a pattern reserved ahead of
     /// its values ([`Matrix::aij`] ignores them).
     pub fn keep_zero_entries(&self) -> Result<()> {
-        petsc_call!(MatSetOption(
-            self.raw,
-            sys::MatOption_MAT_IGNORE_ZERO_ENTRIES,
-            sys::PetscBool_PETSC_FALSE
-        ))
+        self.set_option(sys::MatOption_MAT_IGNORE_ZERO_ENTRIES, false)
     }
 
     /// Freeze the pattern: after the next assembly, a value outside it is an error instead of
     /// a silent new non-zero (which would force a new symbolic factorisation).
     pub fn freeze_pattern(&self) -> Result<()> {
-        petsc_call!(MatSetOption(
-            self.raw,
-            sys::MatOption_MAT_NEW_NONZERO_LOCATION_ERR,
-            sys::PetscBool_PETSC_TRUE
-        ))
+        self.set_option(sys::MatOption_MAT_NEW_NONZERO_LOCATION_ERR, true)
     }
 
     /// A new matrix with the same pattern and values.
@@ -243,21 +227,23 @@ impl<'p> Matrix<'p> {
 
     /// Mark the matrix symmetric (lets CG/ICC/AMG use it).
     pub fn set_symmetric(&self) -> Result<()> {
-        petsc_call!(MatSetOption(
-            self.raw,
-            sys::MatOption_MAT_SYMMETRIC,
-            sys::PetscBool_PETSC_TRUE
-        ))
+        self.set_option(sys::MatOption_MAT_SYMMETRIC, true)
     }
 
     /// Declare the matrix symmetric positive definite for its whole life: every assembly keeps
     /// the property (PETSc then estimates Chebyshev bounds by Lanczos rather than Arnoldi).
     pub fn set_spd(&self) -> Result<()> {
         self.set_symmetric()?;
-        for option in [sys::MatOption_MAT_SPD, sys::MatOption_MAT_SPD_ETERNAL] {
-            petsc_call!(MatSetOption(self.raw, option, sys::PetscBool_PETSC_TRUE))?;
-        }
-        Ok(())
+        self.set_option(sys::MatOption_MAT_SPD, true)?;
+        self.set_option(sys::MatOption_MAT_SPD_ETERNAL, true)
+    }
+
+    fn set_option(&self, option: sys::MatOption, on: bool) -> Result<()> {
+        let flag = match on {
+            true => sys::PetscBool_PETSC_TRUE,
+            false => sys::PetscBool_PETSC_FALSE,
+        };
+        petsc_call!(MatSetOption(self.raw, option, flag))
     }
 
     /// Visit this rank's rows: `f(global row, global columns, values)`.
