@@ -465,6 +465,7 @@ fn solve_coupled<'p>(
         disks: &p.disks,
         bins,
     };
+    let mut resolve = false;
     loop {
         let contacts = p.unilateral.as_ref().map_or(&[][..], |u| &u.active[..]);
         phases.time("stokes_assembly", || -> crate::petsc::Result<()> {
@@ -473,7 +474,7 @@ fn solve_coupled<'p>(
             set_contact_rhs(&mut sys.rhs, dofs, (contacts, &slots))
         })?;
         let stats = phases
-            .time("stokes_solve", || sys.solve(petsc, &ring_step))
+            .time("stokes_solve", || sys.solve(petsc, &ring_step, resolve))
             .map_err(|e| RunError::at_step(e, step, t))?;
         p.velocity = rigid_velocities(petsc, dofs, &sys.solution, p.disks.len())?;
         let Some(u) = p.unilateral.as_mut() else {
@@ -483,6 +484,7 @@ fn solve_coupled<'p>(
         if !u.update(&mu, &p.velocity) {
             return Ok(stats);
         }
+        resolve = true;
     }
 }
 

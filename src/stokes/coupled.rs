@@ -21,6 +21,7 @@
 use super::contact_rows::{add_contact_sparsity, set_contact_rows};
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
+use super::lag::{LagPolicy, Outcome, MAX_LAGGED_ITERATIONS};
 use super::reserved::{CellBlocks, Reservation};
 use super::ring_schur::{RingSchur, RingStep};
 use super::schur::{pressure_mass, schur_preconditioner, SchurLayout};
@@ -58,15 +59,6 @@ pub fn defaults() -> KspDefaults {
     }
 }
 
-/// A lagged factorisation is refreshed after a step that needed more iterations than this.
-pub const REFRESH_ITERATIONS: i32 = 6;
-
-/// Iteration cap of a lagged solve; beyond it the step is refactorised and solved again.
-const MAX_LAGGED_ITERATIONS: i32 = 10;
-
-/// Longest wait (steps) between lagged tries after repeated failures.
-const MAX_LAG_BACKOFF: usize = 64;
-
 /// Matrix, vectors and solver of the coupled Stokes system.
 pub struct StokesSystem<'p> {
     fluid: FluidBlocks<'p>,
@@ -91,12 +83,8 @@ pub struct StokesSystem<'p> {
     contact_slots: Vec<usize>,
     /// The preconditioner is a factorisation that can be lagged (set at configuration).
     lagged: bool,
-    /// Refactorise at the next solve.
-    refresh: bool,
-    /// Steps to wait before trying a lagged solve again, and the current wait (doubled after
-    /// each failed try: in fast scenes the ring moves a cell per step and lagging cannot win).
-    lag_wait: usize,
-    lag_backoff: usize,
+    /// When to try the lagged factorisation (`lag`).
+    lag: LagPolicy,
     /// Factorisations so far (for the run summary).
     pub factorisations: usize,
     pub rhs: Vector<'p>,
@@ -195,9 +183,7 @@ impl<'p> StokesSystem<'p> {
             patterns: 0,
             contact_slots: Vec::new(),
             lagged: false,
-            refresh: true,
-            lag_wait: 0,
-            lag_backoff: 1,
+            lag: LagPolicy::default(),
             factorisations: 0,
             rhs,
             solution,
@@ -458,11 +444,17 @@ fn set_ring(
 
 impl<'p> StokesSystem<'p> {
     /// Solve this step's system (after `assemble`); a failed factorisation or diverged
-    /// iteration is an error carrying the reason.
-    pub fn solve(&mut self, petsc: &'p Petsc<'_>, step: &RingStep) -> Result<SolveStats> {
+    /// iteration is an error carrying the reason. `resolve`: the step's system solved again
+    /// after its contact set changed (only the contact rows differ from the last solve's).
+    pub fn solve(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        step: &RingStep,
+        resolve: bool,
+    ) -> Result<SolveStats> {
         match self.ring_schur.as_mut() {
             Some(rs) => rs.solve(petsc, step, &self.rhs, &mut self.solution),
-            None if self.lagged => self.solve_lagged(),
+            None if self.lagged => self.solve_lagged(resolve),
             None => {
                 self.factorisations += 1;
                 let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky");
@@ -481,37 +473,49 @@ impl<'p> StokesSystem<'p> {
         }
     }
 
-    /// The mesh never moves and the particles move little per step, so this step's matrix
-    /// differs from an earlier one only in the rigid-ring rows, by O(|U| dt / h). The earlier
-    /// matrix's factorisation is then an excellent preconditioner: FGMRES, warm-started from
-    /// the last solution, converges in a few iterations, each one triangular solve instead of
-    /// a new factorisation. The factorisation is refreshed when a step needed more than
-    /// [`REFRESH_ITERATIONS`], and at once if the lagged solve fails to converge.
-    fn solve_lagged(&mut self) -> Result<SolveStats> {
+    /// FGMRES preconditioned by an earlier matrix's factorisation, warm-started from the last
+    /// solution, when [`LagPolicy`] says it may win; else, or if it fails to converge within
+    /// [`MAX_LAGGED_ITERATIONS`], a factorisation of this step's matrix.
+    fn solve_lagged(&mut self, resolve: bool) -> Result<SolveStats> {
         self.ksp.set_initial_guess_nonzero(true)?;
-        let stats = match (&self.factored, &self.matrix) {
-            (Some(old), Some(current)) if self.lag_wait == 0 && !self.refresh => {
+        let try_lag = self.lag.try_lagged(resolve);
+        let outcome = match (&self.factored, &self.matrix) {
+            (Some(old), Some(current)) if try_lag => {
                 self.ksp.set_operators(current, old)?;
                 self.ksp.set_reuse_preconditioner(true)?;
                 match self.ksp.solve(&self.rhs, &mut self.solution) {
                     Err(crate::petsc::PetscError::Diverged { .. }) => {
-                        self.lag_wait = self.lag_backoff;
-                        self.lag_backoff = (2 * self.lag_backoff).min(MAX_LAG_BACKOFF);
-                        self.solve_refactorised()?
+                        let stats = self.solve_refactorised()?;
+                        (
+                            stats,
+                            Outcome::LagFailed {
+                                iterations: stats.iterations,
+                            },
+                        )
                     }
-                    other => other?,
+                    other => {
+                        let stats = other?;
+                        (
+                            stats,
+                            Outcome::Solved {
+                                iterations: stats.iterations,
+                            },
+                        )
+                    }
                 }
             }
             _ => {
-                self.lag_wait = self.lag_wait.saturating_sub(1);
-                self.solve_refactorised()?
+                let stats = self.solve_refactorised()?;
+                (
+                    stats,
+                    Outcome::Solved {
+                        iterations: stats.iterations,
+                    },
+                )
             }
         };
-        if stats.iterations <= REFRESH_ITERATIONS && stats.iterations > 1 {
-            self.lag_backoff = 1;
-        }
-        self.refresh = stats.iterations > REFRESH_ITERATIONS;
-        Ok(stats)
+        self.lag.record(resolve, outcome.1);
+        Ok(outcome.0)
     }
 
     /// Factorise this step's matrix and solve. A numeric factorisation reuses the analysis of
@@ -534,9 +538,7 @@ impl<'p> StokesSystem<'p> {
     pub fn restart_point(&mut self) -> Result<()> {
         // A restarted run has no initial guess either.
         self.solution.set_all(0.0)?;
-        self.refresh = true;
-        self.lag_wait = 0;
-        self.lag_backoff = 1;
+        self.lag.reset();
         self.reservation = None;
         Ok(())
     }

@@ -5,6 +5,7 @@ pub mod coupled;
 pub mod diagnostics;
 pub mod dofs;
 pub mod fluid;
+pub mod lag;
 pub mod load;
 pub mod post;
 pub mod reserved;
