@@ -83,18 +83,19 @@ def fig13():
 
 
 def events(out):
-    """(break-up, reformation) times t*: the first step with two or more chains, and the first
-    later step with one chain again (else the first later drop of the count); the paper's
-    Fig. 14 shows these two moments."""
+    """(break-up, reformation) times t* and whether the chain re-formed: the first step with two
+    or more chains, and the first later step with one chain again (else the first later drop of
+    the count); the paper's Fig. 14 shows these two moments."""
     chains = read_chains(out)
     split = next((i for i, (_, _, c) in enumerate(chains) if c >= 2), None)
     if split is None:
-        return [2.4, 8.6]
+        return [2.4, 8.6], False
     later = range(split + 1, len(chains))
     merge = next((i for i in later if chains[i][2] == 1), None)
+    reformed = merge is not None
     if merge is None:
         merge = next((i for i in later if chains[i][2] < chains[i - 1][2]), len(chains) - 1)
-    return [chains[split][0], chains[merge][0]]
+    return [chains[split][0], chains[merge][0]], reformed
 
 
 def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
@@ -105,7 +106,8 @@ def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
         nodes = f["mesh/nodes"][:]
         steps = sorted(f["steps"], key=int)
         table = f["particles"][:]
-        wanted = [t + d for t in events(out) for d in (-0.2, 0.0, 0.2)]
+        moments, reformed = events(out)
+        wanted = [t + d for t in moments for d in (-0.2, 0.0, 0.2)]
         times = {s: f[f"steps/{s}"].attrs["time"] for s in steps}
         picks = [min(steps, key=lambda s: abs(times[s] - w)) for w in wanted]
         fig, axes = plt.subplots(2, 3, figsize=(10, 6.8))
@@ -126,7 +128,8 @@ def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
             ax.set_aspect("equal")
             ax.set_xticks([])
             ax.set_yticks([])
-    plt.suptitle("Fig. 14: Ma = 0.002, break-up (top) and reformation into one chain (bottom)")
+    bottom = "reformation into one chain" if reformed else "pieces joining (it never re-forms one chain)"
+    plt.suptitle(f"Fig. 14: Ma = 0.002, break-up (top) and {bottom} (bottom)")
     plt.tight_layout()
     plt.savefig(os.path.join(FIG, "fig14_chain_snapshots.png"), dpi=110)
     shown = table[np.isin(table[:, 0], [int(s) for s in picks])]  # the snapshots' rows only

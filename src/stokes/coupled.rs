@@ -122,7 +122,7 @@ impl<'p> StokesSystem<'p> {
     ) -> Result<Self> {
         let fluid = FluidBlocks::assemble(petsc, mesh, dist, dofs, eta)?;
         // MUMPS ordering. Regular meshes: AMF (0.76 s against 1.06 s with METIS per LU of the
-        // 17-particle chain system on 2 ranks; METIS's analysis 4–5× longer with the LDLᵀ).
+        // 17-particle chain system on 2 ranks; METIS's analysis 3.5–5× longer with the LDLᵀ).
         // The fitted O-grid (the only mesh with a pressure split): METIS (LDLᵀ of the wire
         // reference at n = 64 and 128: 0.51 and 1.9 s against 2.1 and 13 s with AMF).
         let fitted = dofs.inside.iter().any(|&c| c);
@@ -478,8 +478,8 @@ impl<'p> StokesSystem<'p> {
     /// [`MAX_LAGGED_ITERATIONS`], a factorisation of this step's matrix.
     fn solve_lagged(&mut self, resolve: bool) -> Result<SolveStats> {
         self.ksp.set_initial_guess_nonzero(true)?;
-        let try_lag = self.lag.try_lagged(resolve);
-        let outcome = match (&self.factored, &self.matrix) {
+        let try_lag = self.lag.begin_solve(resolve);
+        let (stats, outcome) = match (&self.factored, &self.matrix) {
             (Some(old), Some(current)) if try_lag => {
                 self.ksp.set_operators(current, old)?;
                 self.ksp.set_reuse_preconditioner(true)?;
@@ -497,7 +497,7 @@ impl<'p> StokesSystem<'p> {
                         let stats = other?;
                         (
                             stats,
-                            Outcome::Solved {
+                            Outcome::Lagged {
                                 iterations: stats.iterations,
                             },
                         )
@@ -508,14 +508,14 @@ impl<'p> StokesSystem<'p> {
                 let stats = self.solve_refactorised()?;
                 (
                     stats,
-                    Outcome::Solved {
+                    Outcome::Fresh {
                         iterations: stats.iterations,
                     },
                 )
             }
         };
-        self.lag.record(resolve, outcome.1);
-        Ok(outcome.0)
+        self.lag.record(resolve, outcome);
+        Ok(stats)
     }
 
     /// Factorise this step's matrix and solve. A numeric factorisation reuses the analysis of

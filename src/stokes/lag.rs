@@ -7,9 +7,10 @@
 //! few iterations. Where the ring points cross a cell per step (the rotating chain) it cannot
 //! win, and each failed try costs [`MAX_LAGGED_ITERATIONS`] triangular solves; so a failed try
 //! across steps makes the next ones wait 1, 2, 4, … up to [`MAX_LAG_BACKOFF`] steps. A re-solve
-//! within a step (its contact set changed) always tries the step's own factorisation, whose
-//! matrix differs only in the contact rows, and says nothing about the next step: it neither
-//! waits nor resets the wait. (When re-solves reset it, 14 of the chain's first 200 steps paid
+//! within a step (its contact set changed) tries the factorisation the step's first solve used
+//! or made, whose matrix differs from this one mostly in the contact rows, unless a slow solve
+//! asked for a refresh; it says nothing about the next step, so it neither counts as a step of
+//! waiting nor changes the wait. (When re-solves did both, 14 of the chain's first 200 steps paid
 //! a failed try; now 9.)
 
 /// A lagged factorisation is refreshed after a solve that needed more iterations than this.
@@ -24,11 +25,13 @@ pub const MAX_LAG_BACKOFF: usize = 64;
 /// What became of one solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
+    /// Solved by the lagged factorisation in `iterations`.
+    Lagged { iterations: i32 },
     /// The lagged factorisation was tried and FGMRES did not converge; the step was then
     /// refactorised and solved in `iterations`.
     LagFailed { iterations: i32 },
-    /// Solved in `iterations`, by the lagged factorisation or a fresh one.
-    Solved { iterations: i32 },
+    /// Solved by a factorisation of this matrix in `iterations`.
+    Fresh { iterations: i32 },
 }
 
 /// State kept between solves.
@@ -36,7 +39,8 @@ pub enum Outcome {
 pub struct LagPolicy {
     /// Refactorise at the next solve (the last one needed more than [`REFRESH_ITERATIONS`]).
     refresh: bool,
-    /// Steps (first solves) left before the next lagged try, and the wait after a failure.
+    /// Steps (first solves) still to skip before the next lagged try, and how many a failure
+    /// skips.
     wait: usize,
     backoff: usize,
 }
@@ -52,29 +56,36 @@ impl Default for LagPolicy {
 }
 
 impl LagPolicy {
-    /// Whether this solve should try the lagged factorisation (given that one exists).
-    /// `resolve`: a re-solve within the step. A step's first solve counts one step of waiting.
-    pub fn try_lagged(&mut self, resolve: bool) -> bool {
-        if !resolve {
-            self.wait = self.wait.saturating_sub(1);
+    /// Start a solve; returns whether it should try the lagged factorisation (given that one
+    /// exists). `resolve`: a re-solve within the step. A step's first solve counts one step of
+    /// waiting.
+    pub fn begin_solve(&mut self, resolve: bool) -> bool {
+        if resolve {
+            return !self.refresh;
         }
-        !self.refresh && (resolve || self.wait == 0)
+        let waiting = self.wait > 0;
+        self.wait = self.wait.saturating_sub(1);
+        !self.refresh && !waiting
     }
 
     /// Record the solve's outcome.
     pub fn record(&mut self, resolve: bool, outcome: Outcome) {
         let iterations = match outcome {
-            Outcome::LagFailed { iterations } if !resolve => {
-                // Counted down from the next step: `backoff` steps skipped.
-                self.wait = self.backoff + 1;
-                self.backoff = (2 * self.backoff).min(MAX_LAG_BACKOFF);
+            Outcome::LagFailed { iterations } => {
+                if !resolve {
+                    self.wait = self.backoff;
+                    self.backoff = (2 * self.backoff).min(MAX_LAG_BACKOFF);
+                }
                 iterations
             }
-            Outcome::LagFailed { iterations } | Outcome::Solved { iterations } => iterations,
+            Outcome::Lagged { iterations } => {
+                if !resolve && iterations <= REFRESH_ITERATIONS {
+                    self.backoff = 1; // lagging won across steps
+                }
+                iterations
+            }
+            Outcome::Fresh { iterations } => iterations,
         };
-        if !resolve && (2..=REFRESH_ITERATIONS).contains(&iterations) {
-            self.backoff = 1; // a lagged solve that won across steps
-        }
         self.refresh = iterations > REFRESH_ITERATIONS;
     }
 
@@ -93,12 +104,11 @@ mod tests {
         let mut p = LagPolicy::default();
         let mut tries = Vec::new();
         for step in 0..steps {
-            let outcome = match p.try_lagged(false) {
-                true => {
-                    tries.push(step);
-                    Outcome::LagFailed { iterations: 1 }
-                }
-                false => Outcome::Solved { iterations: 1 },
+            let outcome = if p.begin_solve(false) {
+                tries.push(step);
+                Outcome::LagFailed { iterations: 1 }
+            } else {
+                Outcome::Fresh { iterations: 1 }
             };
             p.record(false, outcome);
         }
@@ -118,52 +128,83 @@ mod tests {
         assert!(long.len() < 40, "{} tries", long.len());
     }
 
+    /// A step's first solve with the given outcome when it tried (else a fresh one); returns
+    /// whether it tried.
+    fn step(p: &mut LagPolicy, lagged: Outcome) -> bool {
+        let tried = p.begin_solve(false);
+        let outcome = if tried { lagged } else { FRESH };
+        p.record(false, outcome);
+        tried
+    }
+
+    const FRESH: Outcome = Outcome::Fresh { iterations: 1 };
+    const FAIL: Outcome = Outcome::LagFailed { iterations: 1 };
+
     #[test]
-    fn resolves_try_the_lag_but_do_not_reset_the_wait() {
+    fn resolves_try_the_lag_but_do_not_change_the_wait() {
         let mut p = LagPolicy::default();
-        assert!(!p.try_lagged(false)); // first step: a fresh factorisation
-        p.record(false, Outcome::Solved { iterations: 1 });
-        assert!(p.try_lagged(false));
-        p.record(false, Outcome::LagFailed { iterations: 1 });
-        // A re-solve of the same step tries this step's factorisation and wins in 4.
-        assert!(p.try_lagged(true));
-        p.record(true, Outcome::Solved { iterations: 4 });
+        assert!(!step(&mut p, FAIL)); // first step: a fresh factorisation
+        assert!(step(&mut p, FAIL));
+        // Re-solves of that step try the lag, win in 4 or fail, and change nothing.
+        assert!(p.begin_solve(true));
+        p.record(true, Outcome::Lagged { iterations: 4 });
+        assert!(p.begin_solve(true));
+        p.record(true, FAIL);
         // The next step still waits (backoff 1: one step skipped), then tries again.
-        assert!(!p.try_lagged(false));
-        p.record(false, Outcome::Solved { iterations: 1 });
-        assert!(p.try_lagged(false));
-        p.record(false, Outcome::LagFailed { iterations: 1 });
-        // The backoff doubled: two steps skipped now.
-        for _ in 0..2 {
-            assert!(!p.try_lagged(false));
-            p.record(false, Outcome::Solved { iterations: 1 });
-        }
-        assert!(p.try_lagged(false));
+        assert!(!step(&mut p, FAIL));
+        assert!(step(&mut p, FAIL));
+        // The backoff doubled: two steps skipped now, re-solves or not.
+        assert!(!step(&mut p, FAIL));
+        p.begin_solve(true);
+        p.record(true, Outcome::Lagged { iterations: 2 });
+        assert!(!step(&mut p, FAIL));
+        assert!(step(&mut p, FAIL));
+        // A slow re-solve asks for a refresh: the next re-solve does not lag.
+        p.begin_solve(true);
+        p.record(true, Outcome::Lagged { iterations: 9 });
+        assert!(!p.begin_solve(true));
     }
 
     #[test]
     fn a_winning_lag_resets_the_backoff_and_a_slow_one_refreshes() {
         let mut p = LagPolicy::default();
-        p.try_lagged(false);
-        p.record(false, Outcome::Solved { iterations: 1 });
-        p.try_lagged(false);
-        p.record(false, Outcome::LagFailed { iterations: 1 });
-        p.try_lagged(false);
-        p.record(false, Outcome::Solved { iterations: 1 });
-        assert!(p.try_lagged(false));
-        p.record(false, Outcome::Solved { iterations: 3 }); // the lag won
-        assert!(p.try_lagged(false));
-        p.record(false, Outcome::Solved { iterations: 8 }); // won, but slowly
+        step(&mut p, FAIL);
+        assert!(step(&mut p, FAIL));
+        assert!(!step(&mut p, FAIL));
+        // The lag wins in 3 (backoff back to 1), then in 8: refreshed at the next step.
+        assert!(step(&mut p, Outcome::Lagged { iterations: 3 }));
+        assert!(step(&mut p, Outcome::Lagged { iterations: 8 }));
         assert!(
-            !p.try_lagged(false),
+            !step(&mut p, FAIL),
             "refreshed after more than REFRESH_ITERATIONS"
         );
-        p.record(false, Outcome::Solved { iterations: 1 });
-        assert!(p.try_lagged(false));
-        p.record(false, Outcome::LagFailed { iterations: 1 });
-        // Backoff was reset to 1 by the win: one step skipped.
-        assert!(!p.try_lagged(false));
-        p.record(false, Outcome::Solved { iterations: 1 });
-        assert!(p.try_lagged(false));
+        assert!(step(&mut p, FAIL));
+        // Backoff 1 after the win: one step skipped.
+        assert!(!step(&mut p, FAIL));
+        assert!(step(&mut p, FAIL));
+        // Two skipped now; a fresh solve in 2 iterations during them is no win, so after the
+        // next failure four are skipped, not one.
+        assert!(!p.begin_solve(false));
+        p.record(false, Outcome::Fresh { iterations: 2 });
+        assert!(!step(&mut p, FAIL));
+        assert!(step(&mut p, FAIL));
+        for _ in 0..4 {
+            assert!(!step(&mut p, FAIL));
+        }
+        assert!(step(&mut p, FAIL));
+    }
+
+    #[test]
+    fn reset_forgets_the_history() {
+        let mut p = LagPolicy::default();
+        for _ in 0..10 {
+            step(&mut p, FAIL);
+        }
+        p.reset();
+        assert_eq!(p, LagPolicy::default());
+        assert!(
+            !p.begin_solve(false),
+            "the first solve after a reset refactorises"
+        );
     }
 }
