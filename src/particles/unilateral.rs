@@ -70,6 +70,9 @@ pub struct UnilateralContacts {
     euler: bool,
     /// Solves of the current step so far.
     rounds: usize,
+    /// The last step's final active set is the warm start of the next (false before the
+    /// first step and after a checkpoint).
+    warm: bool,
     /// Largest number of active contacts in one step, contacts dropped as tensile and
     /// re-solves over the run.
     most_active: usize,
@@ -87,6 +90,9 @@ pub struct HardContactSummary {
     pub resolves: usize,
 }
 
+/// A free pair becomes active when the step would carry it this fraction of g* below g*.
+const ACTIVE_SET_SLACK: f64 = 1e-3;
+
 /// Re-solves of one step at most; the last solve stands after that.
 pub const MAX_ACTIVE_SET_ROUNDS: usize = 8;
 
@@ -100,8 +106,18 @@ impl UnilateralContacts {
     }
 
     /// Start a step: collect the pairs (and wall contacts) that can reach g* within `dt` and
-    /// make active those at or below g* or that the previous velocities `previous` close
-    /// below it. Without previous velocities the step is an Euler step.
+    /// make active those that the previous velocities `previous` close below g*, and those at
+    /// g* (within 5 %) that were active at the end of the last step. Without previous
+    /// velocities the step is an Euler step.
+    ///
+    /// Why the last step's set and not every pair at g*: a pair released as tensile stays at
+    /// g* for many steps while it separates slowly, and re-activating it at each step's start
+    /// only to release it again cost a re-solve per step. In the Ma = 0.1 chain, whose pairs
+    /// turn tensile for half of each field period, that was 15,698 releases and 1,070
+    /// re-solves in 2000 steps, and the changing contact rows defeated the lagged
+    /// factorisation. The active-set iteration still adds any pair the step would carry below
+    /// g*, so the step's final set satisfies the same conditions. Before the first step and
+    /// after a checkpoint ([`Self::restart_point`]) every pair at g* starts active.
     pub fn start_step(
         &mut self,
         disks: &[Disk],
@@ -115,6 +131,10 @@ impl UnilateralContacts {
         let speed = v.iter().map(|w| w[0].hypot(w[1])).fold(0.0, f64::max);
         let reach = 1.05 * g_t + 4.0 * dt * speed;
         let bins = DiskBins::new(disks);
+        let slack = ACTIVE_SET_SLACK * g_t;
+        let held: Option<std::collections::HashSet<(usize, Option<usize>)>> = self
+            .warm
+            .then(|| self.active.iter().map(|c| (c.i, c.j)).collect());
         let mut found = Vec::new();
         for_each_close_pair(disks, &bins, reach, |i, j, gap, n| {
             found.push((i, Some(j), gap, n));
@@ -132,16 +152,26 @@ impl UnilateralContacts {
                 let mut constraint = ContactConstraint { i, j, n, rate: 0.0 };
                 let before = constraint.separation_rate(v);
                 constraint.rate = self.landing_rate(gap, before);
+                let was_held = held.as_ref().is_none_or(|h| h.contains(&(i, j)));
+                // The slack of `update`: a released pair sits at g* up to round-off.
+                let closes = gap + dt * before < g_t - slack;
                 Candidate {
                     constraint,
                     gap,
                     before,
-                    active: gap < 1.05 * g_t || gap + dt * before < g_t,
+                    active: (gap < 1.05 * g_t && was_held) || closes,
                     dropped: false,
                 }
             })
             .collect();
         self.collect_active();
+        self.warm = true;
+    }
+
+    /// Forget the last step's active set: the next step starts from the pairs at g*, as a
+    /// run restarted from a checkpoint does (called at checkpoints).
+    pub fn restart_point(&mut self) {
+        self.warm = false;
     }
 
     /// The separation rate this step that lands a pair at gap `gap` on g*.
@@ -175,7 +205,8 @@ impl UnilateralContacts {
     }
 
     /// After a solve with forces `forces` (of `active`, in order) and rigid velocities `v`:
-    /// drop tensile contacts, add candidates the step would carry below g* (1e-3 g* slack).
+    /// drop tensile contacts, add candidates the step would carry below g* (by more than
+    /// [`ACTIVE_SET_SLACK`] g*).
     /// Returns true if the active set changed (solve again); after
     /// [`MAX_ACTIVE_SET_ROUNDS`] re-solves it only records the forces.
     pub fn update(&mut self, forces: &[f64], v: &[RigidVelocity]) -> bool {
@@ -186,7 +217,7 @@ impl UnilateralContacts {
         }
         let mut changed = false;
         let mut k = 0;
-        let slack = 1e-3 * self.target_gap;
+        let slack = ACTIVE_SET_SLACK * self.target_gap;
         for idx in 0..self.candidates.len() {
             let c = self.candidates[idx];
             if c.active {
@@ -267,6 +298,39 @@ mod tests {
         let opening = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
         set.start_step(&apart, &DOMAIN, Some(&opening), 0.1);
         assert!(set.active.is_empty());
+    }
+
+    #[test]
+    fn a_released_pair_is_not_reactivated_until_it_closes() {
+        // Two pairs at g*: (0, 1) pulls and is released, (2, 3) pushes and is held.
+        let disks = [
+            disk(0.5, 0.5),
+            disk(0.72, 0.5),
+            disk(1.2, 0.5),
+            disk(1.42, 0.5),
+        ];
+        let still = [[0.0; 3]; 4];
+        let mut set = UnilateralContacts::new(0.02);
+        set.start_step(&disks, &DOMAIN, Some(&still), 0.1);
+        assert_eq!(set.active.len(), 2, "every pair at g* starts active");
+        let first = set.active.iter().position(|c| c.i == 0).unwrap();
+        let mut mu = vec![1.0; 2];
+        mu[first] = -1.0;
+        assert!(set.update(&mu, &still));
+        assert!(!set.update(&[1.0], &still));
+        // Next step, both still at g*: only the held pair starts active.
+        set.start_step(&disks, &DOMAIN, Some(&still), 0.1);
+        let pairs: Vec<_> = set.active.iter().map(|c| (c.i, c.j)).collect();
+        assert_eq!(pairs, vec![(2, Some(3))]);
+        // The released pair closing (previous velocities): active again at the start.
+        let closing = [[0.1, 0.0, 0.0], [-0.1, 0.0, 0.0], [0.0; 3], [0.0; 3]];
+        set.start_step(&disks, &DOMAIN, Some(&closing), 0.1);
+        assert_eq!(set.active.len(), 2);
+        // After a checkpoint every pair at g* starts active, as in a restarted run.
+        assert!(set.update(&mu, &still));
+        set.restart_point();
+        set.start_step(&disks, &DOMAIN, Some(&still), 0.1);
+        assert_eq!(set.active.len(), 2);
     }
 
     #[test]

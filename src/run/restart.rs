@@ -19,6 +19,9 @@ pub fn write_checkpoint<'p>(
     if let Some(f) = sim.flow.as_mut() {
         f.system.restart_point()?;
     }
+    if let Some(u) = sim.particles.unilateral.as_mut() {
+        u.restart_point();
+    }
     let potential = writer.gather_potential(sim)?;
     if petsc.rank() != 0 {
         return Ok(());
