@@ -485,36 +485,14 @@ impl<'p> StokesSystem<'p> {
                 self.ksp.set_reuse_preconditioner(true)?;
                 match self.ksp.solve(&self.rhs, &mut self.solution) {
                     Err(crate::petsc::PetscError::Diverged { .. }) => {
-                        let stats = self.solve_refactorised()?;
-                        (
-                            stats,
-                            Outcome::LagFailed {
-                                iterations: stats.iterations,
-                            },
-                        )
+                        (self.solve_refactorised()?, Outcome::LagFailed)
                     }
-                    other => {
-                        let stats = other?;
-                        (
-                            stats,
-                            Outcome::Lagged {
-                                iterations: stats.iterations,
-                            },
-                        )
-                    }
+                    other => (other?, Outcome::Lagged),
                 }
             }
-            _ => {
-                let stats = self.solve_refactorised()?;
-                (
-                    stats,
-                    Outcome::Fresh {
-                        iterations: stats.iterations,
-                    },
-                )
-            }
+            _ => (self.solve_refactorised()?, Outcome::Fresh),
         };
-        self.lag.record(resolve, outcome);
+        self.lag.record(resolve, outcome, stats.iterations);
         Ok(stats)
     }
 

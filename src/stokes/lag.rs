@@ -22,16 +22,16 @@ pub const MAX_LAGGED_ITERATIONS: i32 = 10;
 /// Longest wait (steps) between lagged tries after repeated failures.
 pub const MAX_LAG_BACKOFF: usize = 64;
 
-/// What became of one solve.
+/// How one solve was done.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
-    /// Solved by the lagged factorisation in `iterations`.
-    Lagged { iterations: i32 },
+    /// By the lagged factorisation.
+    Lagged,
     /// The lagged factorisation was tried and FGMRES did not converge; the step was then
-    /// refactorised and solved in `iterations`.
-    LagFailed { iterations: i32 },
-    /// Solved by a factorisation of this matrix in `iterations`.
-    Fresh { iterations: i32 },
+    /// refactorised and solved.
+    LagFailed,
+    /// By a factorisation of this matrix.
+    Fresh,
 }
 
 /// State kept between solves.
@@ -68,24 +68,18 @@ impl LagPolicy {
         !self.refresh && !waiting
     }
 
-    /// Record the solve's outcome.
-    pub fn record(&mut self, resolve: bool, outcome: Outcome) {
-        let iterations = match outcome {
-            Outcome::LagFailed { iterations } => {
-                if !resolve {
-                    self.wait = self.backoff;
-                    self.backoff = (2 * self.backoff).min(MAX_LAG_BACKOFF);
-                }
-                iterations
+    /// Record how the solve was done, and in how many iterations (of its last Krylov solve).
+    pub fn record(&mut self, resolve: bool, outcome: Outcome, iterations: i32) {
+        match outcome {
+            Outcome::LagFailed if !resolve => {
+                self.wait = self.backoff;
+                self.backoff = (2 * self.backoff).min(MAX_LAG_BACKOFF);
             }
-            Outcome::Lagged { iterations } => {
-                if !resolve && iterations <= REFRESH_ITERATIONS {
-                    self.backoff = 1; // lagging won across steps
-                }
-                iterations
+            Outcome::Lagged if !resolve && iterations <= REFRESH_ITERATIONS => {
+                self.backoff = 1; // lagging won across steps
             }
-            Outcome::Fresh { iterations } => iterations,
-        };
+            _ => {}
+        }
         self.refresh = iterations > REFRESH_ITERATIONS;
     }
 
@@ -106,11 +100,11 @@ mod tests {
         for step in 0..steps {
             let outcome = if p.begin_solve(false) {
                 tries.push(step);
-                Outcome::LagFailed { iterations: 1 }
+                Outcome::LagFailed
             } else {
-                Outcome::Fresh { iterations: 1 }
+                Outcome::Fresh
             };
-            p.record(false, outcome);
+            p.record(false, outcome, 1);
         }
         tries
     }
@@ -130,15 +124,15 @@ mod tests {
 
     /// A step's first solve with the given outcome when it tried (else a fresh one); returns
     /// whether it tried.
-    fn step(p: &mut LagPolicy, lagged: Outcome) -> bool {
+    fn step(p: &mut LagPolicy, (lagged, iterations): (Outcome, i32)) -> bool {
         let tried = p.begin_solve(false);
-        let outcome = if tried { lagged } else { FRESH };
-        p.record(false, outcome);
+        let (outcome, iterations) = if tried { (lagged, iterations) } else { FRESH };
+        p.record(false, outcome, iterations);
         tried
     }
 
-    const FRESH: Outcome = Outcome::Fresh { iterations: 1 };
-    const FAIL: Outcome = Outcome::LagFailed { iterations: 1 };
+    const FRESH: (Outcome, i32) = (Outcome::Fresh, 1);
+    const FAIL: (Outcome, i32) = (Outcome::LagFailed, 1);
 
     #[test]
     fn resolves_try_the_lag_but_do_not_change_the_wait() {
@@ -147,21 +141,21 @@ mod tests {
         assert!(step(&mut p, FAIL));
         // Re-solves of that step try the lag, win in 4 or fail, and change nothing.
         assert!(p.begin_solve(true));
-        p.record(true, Outcome::Lagged { iterations: 4 });
+        p.record(true, Outcome::Lagged, 4);
         assert!(p.begin_solve(true));
-        p.record(true, FAIL);
+        p.record(true, FAIL.0, FAIL.1);
         // The next step still waits (backoff 1: one step skipped), then tries again.
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
         // The backoff doubled: two steps skipped now, re-solves or not.
         assert!(!step(&mut p, FAIL));
         p.begin_solve(true);
-        p.record(true, Outcome::Lagged { iterations: 2 });
+        p.record(true, Outcome::Lagged, 2);
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
         // A slow re-solve asks for a refresh: the next re-solve does not lag.
         p.begin_solve(true);
-        p.record(true, Outcome::Lagged { iterations: 9 });
+        p.record(true, Outcome::Lagged, 9);
         assert!(!p.begin_solve(true));
     }
 
@@ -172,8 +166,8 @@ mod tests {
         assert!(step(&mut p, FAIL));
         assert!(!step(&mut p, FAIL));
         // The lag wins in 3 (backoff back to 1), then in 8: refreshed at the next step.
-        assert!(step(&mut p, Outcome::Lagged { iterations: 3 }));
-        assert!(step(&mut p, Outcome::Lagged { iterations: 8 }));
+        assert!(step(&mut p, (Outcome::Lagged, 3)));
+        assert!(step(&mut p, (Outcome::Lagged, 8)));
         assert!(
             !step(&mut p, FAIL),
             "refreshed after more than REFRESH_ITERATIONS"
@@ -185,7 +179,7 @@ mod tests {
         // Two skipped now; a fresh solve in 2 iterations during them is no win, so after the
         // next failure four are skipped, not one.
         assert!(!p.begin_solve(false));
-        p.record(false, Outcome::Fresh { iterations: 2 });
+        p.record(false, Outcome::Fresh, 2);
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
         for _ in 0..4 {
