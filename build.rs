@@ -26,6 +26,8 @@ fn main() {
         .cargo_metadata(false)
         .probe("ompi")
         .expect("OpenMPI not found by pkg-config: run scripts/setup (libopenmpi-dev)");
+    // MUMPS (Debian's libmumps-dev, the one PETSc is built with) is called directly too.
+    println!("cargo:rustc-link-lib=dmumps");
     // libpetsc lives outside the default linker path: record it as an rpath.
     for dir in &petsc.link_paths {
         println!("cargo:rustc-link-arg=-Wl,-rpath,{}", dir.display());
@@ -41,6 +43,10 @@ fn main() {
         )
         .allowlist_function("PetscLogStage(Register|Push|Pop)|PetscLogDefaultBegin")
         .allowlist_var("PETSC_COMM_WORLD")
+        // MUMPS's double-precision driver, called directly for the coupled Stokes LDLᵀ
+        // (`petsc::mumps`): PETSc cannot hand MUMPS a pivot order for a distributed matrix.
+        .allowlist_function("dmumps_c")
+        .allowlist_type("DMUMPS_STRUC_C")
         .allowlist_type("KSPConvergedReason|InsertMode|MatAssemblyType|MatOption|NormType")
         .allowlist_type("ScatterMode|PetscCopyMode|MatReuse|PCFieldSplitSchurFactType")
         .blocklist_type("MPI_.*")

@@ -366,6 +366,35 @@ fn diverges(case: &Path, out: &Path, steps: usize, petsc: &[&str], solver: &str)
     number_after(msg, "at step ").expect("step in the message") as usize
 }
 
+/// A MUMPS phase that fails (here: 1 MB of working memory allowed, ICNTL(23)) stops the run
+/// with exit code 3 and MUMPS's INFOG codes in the message, on every rank.
+#[test]
+fn a_failed_factorisation_exits_3_with_mumps_infog() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "pair.toml", &approaching_pair(0.02, ""));
+    let out = dir.path().join("out");
+    let o = launch(
+        2,
+        &case,
+        &out,
+        Some(2),
+        &["-stokes_mat_mumps_icntl_23", "1"],
+    );
+    let err = stderr(&o);
+    let msg = err
+        .lines()
+        .find(|l| l.contains("magsim-mpi: error"))
+        .unwrap_or("");
+    println!("exit {:?}: {msg}", o.status.code());
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        msg.contains("MUMPS numeric factorisation failed: INFOG(1) = -19")
+            && msg.contains("at step 0"),
+        "{err}"
+    );
+    assert!(!out.join("particles.csv").exists(), "nothing to keep");
+}
+
 #[test]
 fn diverged_solves_exit_3_with_the_reason_and_the_step() {
     let dir = tempfile::tempdir().unwrap();

@@ -21,6 +21,9 @@ impl RunInfo {
             if self.patterns > 0 {
                 s += &format!(" of {} matrix patterns", self.patterns);
             }
+            if let Some(f) = self.factor_flops {
+                s += &format!(" ({:.2} GFlop each)", f * 1e-9);
+            }
         }
         let total: f64 = self.phases.values().sum();
         let mut phases: Vec<(&String, &f64)> = self.phases.iter().collect();
@@ -60,6 +63,10 @@ pub struct RunInfo {
     pub factorisations: usize,
     /// Sparsity patterns of the coupled matrix (each one analysis, see `stokes::reserved`).
     pub patterns: usize,
+    /// Flops of the last numeric factorisation of the coupled matrix (MUMPS's RINFOG(3), all
+    /// ranks), when magsim drives MUMPS itself (`stokes::direct`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub factor_flops: Option<f64>,
     pub ranks: i32,
     pub steps: usize,
     pub wall_s: f64,

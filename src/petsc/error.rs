@@ -27,6 +27,13 @@ pub enum PetscError {
         code: i32,
         message: String,
     },
+    /// MUMPS, called directly (`petsc::mumps`), reported an error (INFOG(1) < 0).
+    #[error("MUMPS {phase} failed: INFOG(1) = {infog1}, INFOG(2) = {infog2} (see \"Error diagnostics\" in the MUMPS manual; -9: raise -stokes_mat_mumps_icntl_14, -10: the matrix is singular)")]
+    Mumps {
+        phase: &'static str,
+        infog1: i32,
+        infog2: i32,
+    },
     /// A string handed to PETSc contained an interior NUL byte.
     #[error("invalid string for PETSc ({0}): contains a NUL byte")]
     Nul(&'static str),

@@ -196,6 +196,12 @@ impl<'p> Ksp<'p> {
         Ok(unsafe { CStr::from_ptr(t) }.to_string_lossy().into_owned())
     }
 
+    /// Replace the preconditioner by a PCSHELL (applied through `solve_preconditioned`).
+    pub fn use_shell_pc(&self) -> Result<()> {
+        let p = cstring("shell", "pc type")?;
+        petsc_call!(PCSetType(self.pc()?, p.as_ptr()))
+    }
+
     /// Precondition a fieldsplit's Schur complement with the assembled matrix `sp`
     /// (PC_FIELDSPLIT_SCHUR_PRE_USER); the PC keeps its own reference.
     pub fn set_schur_preconditioner(&self, sp: &Matrix<'p>) -> Result<()> {

@@ -5,6 +5,7 @@ pub mod error;
 pub mod ksp;
 pub mod log;
 pub mod matrix;
+pub mod mumps;
 pub mod scatter;
 pub mod shell;
 pub mod sys;

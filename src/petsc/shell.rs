@@ -118,10 +118,7 @@ impl<'p> Ksp<'p> {
             ))?;
             petsc_call!(KSPSetOperators(self.raw(), shell, shell))?;
             if self.pc_type()? == "shell" {
-                let pc = self.pc_raw()?;
-                let pctx = &mut pc_slot as *mut Slot as *mut c_void;
-                petsc_call!(PCShellSetContext(pc, pctx))?;
-                petsc_call!(PCShellSetApply(pc, Some(shell_apply)))?;
+                self.install_shell_pc(&mut pc_slot)?;
             }
             self.solve(b, x)
         })();
@@ -131,5 +128,34 @@ impl<'p> Ksp<'p> {
             (Some(e), _) | (None, Some(e)) => Err(e),
             _ => result,
         }
+    }
+
+    /// Solve with the KSP's own operators and `pc` as its preconditioner (its PC type must be
+    /// "shell"). A failure inside `pc` is returned as that error.
+    pub fn solve_preconditioned(
+        &self,
+        pc: &mut dyn LinearMap,
+        b: &Vector<'p>,
+        x: &mut Vector<'p>,
+    ) -> Result<SolveStats> {
+        let mut slot = Slot {
+            map: pc,
+            error: None,
+        };
+        let result = self
+            .install_shell_pc(&mut slot)
+            .and_then(|_| self.solve(b, x));
+        match slot.error.take() {
+            Some(e) => Err(e),
+            None => result,
+        }
+    }
+
+    /// Point the PCSHELL at `slot` for the coming solve.
+    fn install_shell_pc(&self, slot: &mut Slot) -> Result<()> {
+        let pc = self.pc_raw()?;
+        let pctx = slot as *mut Slot as *mut c_void;
+        petsc_call!(PCShellSetContext(pc, pctx))?;
+        petsc_call!(PCShellSetApply(pc, Some(shell_apply)))
     }
 }

@@ -69,10 +69,11 @@ impl RunError {
         )
     }
 
-    /// Wrap a solver failure at `step`: divergence becomes a numerical failure (exit 3).
+    /// Wrap a solver failure at `step`: divergence (or a failed MUMPS phase) becomes a numerical failure (exit 3).
     pub fn at_step(e: PetscError, step: usize, time: f64) -> RunError {
         match e {
-            PetscError::Diverged { .. } => RunError::Numerical {
+            // MUMPS's errors are global (INFOG), so every rank stops here together.
+            PetscError::Diverged { .. } | PetscError::Mumps { .. } => RunError::Numerical {
                 step,
                 time,
                 source: e,

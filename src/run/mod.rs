@@ -235,6 +235,7 @@ fn simulate(
     info.output = out_dir.path.display().to_string();
     info.factorisations = sim.flow.as_ref().map_or(0, |f| f.system.factorisations);
     info.patterns = sim.flow.as_ref().map_or(0, |f| f.system.patterns);
+    info.factor_flops = sim.flow.as_ref().and_then(|f| f.system.factor_flops());
     info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;

@@ -19,6 +19,7 @@
 //! factorisation is redone numerically, without a new analysis. A point that leaves its
 //! cells starts a new pattern: the fluid rows copied into a new matrix.
 use super::contact_rows::{add_contact_sparsity, set_contact_rows};
+use super::direct::FixedOrderLdlt;
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
 use super::lag::{LagPolicy, Outcome, MAX_LAGGED_ITERATIONS};
@@ -83,6 +84,11 @@ pub struct StokesSystem<'p> {
     contact_slots: Vec<usize>,
     /// The preconditioner is a factorisation that can be lagged (set at configuration).
     lagged: bool,
+    /// The factorisation, unless the options chose PETSc's (`-stokes_fixed_ordering false`
+    /// or `-stokes_pc_type lu`): MUMPS's LDLᵀ in a fixed fluid order (`direct`).
+    direct: Option<FixedOrderLdlt<'p>>,
+    /// MUMPS's ordering (ICNTL(7)) when PETSc drives it: AMF, or METIS on fitted meshes.
+    petsc_ordering: &'static str,
     /// When to try the lagged factorisation (`lag`).
     lag: LagPolicy,
     /// Factorisations so far (for the run summary).
@@ -125,11 +131,11 @@ impl<'p> StokesSystem<'p> {
         // 17-particle chain system on 2 ranks; METIS's analysis 3.5–5× longer with the LDLᵀ).
         // The fitted O-grid (the only mesh with a pressure split): METIS (LDLᵀ of the wire
         // reference at n = 64 and 128: 0.51 and 1.9 s against 2.1 and 13 s with AMF).
+        // The monolithic system's own driver (`direct`) orders by METIS once per run instead.
         let fitted = dofs.inside.iter().any(|&c| c);
         let ordering = if fitted { "5" } else { "2" };
-        for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX] {
-            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_7"), ordering)?;
-        }
+        let fluid_prefix = super::ring_schur::FLUID_PREFIX;
+        petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), ordering)?;
         // No matching-based scaling (ICNTL(6)) and compressed ordering (ICNTL(12)) in MUMPS's
         // LDLᵀ of these saddle-point systems: on one rank the analysis of the chain system took
         // 7.3 s with them and 0.15 s without (numeric 0.9 against 1.0 s); on two ranks it made
@@ -183,6 +189,8 @@ impl<'p> StokesSystem<'p> {
             patterns: 0,
             contact_slots: Vec::new(),
             lagged: false,
+            direct: None,
+            petsc_ordering: ordering,
             lag: LagPolicy::default(),
             factorisations: 0,
             rhs,
@@ -301,7 +309,8 @@ impl<'p> StokesSystem<'p> {
         if !self.configured {
             self.ksp.set_right_preconditioning()?;
             self.ksp.configure()?;
-            let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky");
+            self.direct = fixed_order_factorisation(&self.ksp, petsc, dofs, self.petsc_ordering)?;
+            let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky" | "shell");
             self.lagged = direct && self.ksp.ksp_type()? != "preonly";
             let fields = field_rows(dofs);
             let refs: Vec<(&str, &[i32])> = fields.iter().map(|(n, r)| (*n, &r[..])).collect();
@@ -317,6 +326,21 @@ impl<'p> StokesSystem<'p> {
             self.update_schur(petsc, mesh, dist, dofs, points)?;
         }
         Ok(())
+    }
+
+    /// One solve of the coupled KSP, preconditioned by `direct` when it is the factorisation.
+    fn ksp_solve(&mut self) -> Result<SolveStats> {
+        let StokesSystem {
+            ksp,
+            direct,
+            rhs,
+            solution,
+            ..
+        } = self;
+        match direct {
+            Some(d) => ksp.solve_preconditioned(d, rhs, solution),
+            None => ksp.solve(rhs, solution),
+        }
     }
 
     /// The slot of each active contact in this step's matrix (`contact_rows`).
@@ -457,6 +481,10 @@ impl<'p> StokesSystem<'p> {
             None if self.lagged => self.solve_lagged(resolve),
             None => {
                 self.factorisations += 1;
+                if let (Some(d), Some(m)) = (self.direct.as_mut(), self.matrix.as_ref()) {
+                    d.factorise(m, self.patterns, false)?;
+                    return self.ksp_solve();
+                }
                 let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky");
                 match self.ksp.solve(&self.rhs, &mut self.solution) {
                     Err(crate::petsc::PetscError::Diverged { .. }) if direct => {
@@ -483,7 +511,7 @@ impl<'p> StokesSystem<'p> {
             (Some(old), Some(current)) if try_lag => {
                 self.ksp.set_operators(current, old)?;
                 self.ksp.set_reuse_preconditioner(true)?;
-                match self.ksp.solve(&self.rhs, &mut self.solution) {
+                match self.ksp_solve() {
                     Err(crate::petsc::PetscError::Diverged { .. }) => {
                         (self.solve_refactorised()?, Outcome::LagFailed)
                     }
@@ -501,10 +529,10 @@ impl<'p> StokesSystem<'p> {
     /// analysis planned for other values), the step is factorised again from a new analysis.
     fn solve_refactorised(&mut self) -> Result<SolveStats> {
         let reused = self.refactorise(false)?;
-        match self.ksp.solve(&self.rhs, &mut self.solution) {
+        match self.ksp_solve() {
             Err(crate::petsc::PetscError::Diverged { .. }) if reused => {
                 self.refactorise(true)?;
-                self.ksp.solve(&self.rhs, &mut self.solution)
+                self.ksp_solve()
             }
             other => other,
         }
@@ -538,14 +566,43 @@ impl<'p> StokesSystem<'p> {
         let f = self.factored.as_ref().expect("set above");
         self.ksp.set_reuse_preconditioner(false)?;
         self.ksp.set_operators(f, f)?;
+        if let Some(d) = self.direct.as_mut() {
+            d.factorise(f, self.factored_pattern, new_analysis)?;
+        }
         self.factorisations += 1;
         Ok(reuse)
+    }
+
+    /// Flops of the last numeric factorisation, when `direct` made it.
+    pub fn factor_flops(&self) -> Option<f64> {
+        self.direct.as_ref().map(|d| d.flops).filter(|&f| f > 0.0)
     }
 
     /// Work of the last ring-Schur step (None for the monolithic method).
     pub fn ring_stats(&self) -> Option<super::ring_schur::RingStats> {
         self.ring_schur.as_ref().map(|r| r.stats)
     }
+}
+
+/// The LDLᵀ default (PC "cholesky") becomes the fixed-order driver (`direct`, the KSP's PC a
+/// shell) unless `-stokes_fixed_ordering false`; PETSc's MUMPS then orders by `ordering`
+/// (AMF, or METIS on fitted meshes).
+fn fixed_order_factorisation<'p>(
+    ksp: &Ksp<'p>,
+    petsc: &'p Petsc<'_>,
+    dofs: &StokesDofs,
+    ordering: &str,
+) -> Result<Option<FixedOrderLdlt<'p>>> {
+    let fixed = petsc.option_bool(&format!("-{PREFIX}fixed_ordering"))?;
+    if ksp.pc_type()? != "cholesky" || fixed == Some(false) {
+        petsc.default_option(&format!("-{PREFIX}mat_mumps_icntl_7"), ordering)?;
+        return Ok(None);
+    }
+    let (lo, hi) = dofs.my_range();
+    let n = dofs.fluid_len() + dofs.particle_len();
+    let direct = FixedOrderLdlt::new(petsc, PREFIX, n, dofs.fluid_len(), hi - lo)?;
+    ksp.use_shell_pc()?;
+    Ok(Some(direct))
 }
 
 /// Explicit zero diagonals on the rigid-body rows (the λ rows get theirs in `set_ring`).

@@ -3,10 +3,12 @@
 pub mod contact_rows;
 pub mod coupled;
 pub mod diagnostics;
+pub mod direct;
 pub mod dofs;
 pub mod fluid;
 pub mod lag;
 pub mod load;
+pub mod ordering;
 pub mod post;
 pub mod reserved;
 pub mod ring_ops;

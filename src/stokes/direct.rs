@@ -1,0 +1,224 @@
+//! The coupled system's factorisation: MUMPS's LDLᵀ (`petsc::mumps`) in the pivot order of
+//! `ordering` — the fluid unknowns nested-dissected once per run, the particle unknowns
+//! slotted in at each new pattern — as the preconditioner (a PCSHELL) of the coupled FGMRES.
+//!
+//! Each new matrix pattern is analysed once; later factorisations of the same pattern are
+//! numeric only. A numeric factorisation that fails on a reused analysis (MUMPS's pivots can
+//! outgrow the workspace that analysis planned for other values) is retried from a new one.
+use super::ordering::{nested_dissection, with_extras};
+use crate::petsc::mumps::Ldlt;
+use crate::petsc::shell::LinearMap;
+use crate::petsc::{Matrix, Petsc, PetscError, Result};
+use mpi::datatype::{Partition, PartitionMut};
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+
+/// LDLᵀ of the coupled matrix in a fixed fluid order; applies its inverse.
+pub struct FixedOrderLdlt<'p> {
+    ldlt: Ldlt<'p>,
+    world: &'p SimpleCommunicator,
+    /// Rows of the whole system and of its fluid part (the leading rows).
+    n: usize,
+    fluid: usize,
+    /// Rows owned by each rank (contiguous, in rank order) and their offsets.
+    counts: Vec<i32>,
+    displs: Vec<i32>,
+    /// Rank 0: the place of each fluid unknown in the nested-dissection order (computed at
+    /// the first analysis).
+    fluid_position: Option<Vec<usize>>,
+    /// The pattern (`StokesSystem::patterns`) the analysis is for.
+    pattern: Option<usize>,
+    /// Rank 0: the whole right-hand side, then the solution.
+    host: Vec<f64>,
+    /// Analyses and the flops of the last numeric factorisation (RINFOG(3)).
+    pub analyses: usize,
+    pub flops: f64,
+}
+
+/// This rank's `local` entries gathered on rank 0 in rank order (empty elsewhere).
+fn gather_to_root<T: Equivalence + Copy + Default>(w: &SimpleCommunicator, local: &[T]) -> Vec<T> {
+    let root = w.process_at_rank(0);
+    let n = local.len() as i32;
+    if w.rank() != 0 {
+        root.gather_into(&n);
+        root.gather_varcount_into(local);
+        return Vec::new();
+    }
+    let mut counts = vec![0i32; w.size() as usize];
+    root.gather_into_root(&n, &mut counts[..]);
+    let displs: Vec<i32> = offsets(&counts);
+    let mut all = vec![T::default(); counts.iter().sum::<i32>() as usize];
+    let mut part = PartitionMut::new(&mut all[..], counts, &displs[..]);
+    root.gather_varcount_into_root(local, &mut part);
+    all
+}
+
+/// Exclusive prefix sums.
+fn offsets(counts: &[i32]) -> Vec<i32> {
+    counts
+        .iter()
+        .scan(0, |acc, &c| {
+            let d = *acc;
+            *acc += c;
+            Some(d)
+        })
+        .collect()
+}
+
+impl<'p> FixedOrderLdlt<'p> {
+    /// A solver for an `n`-row system whose first `fluid` rows are the fluid, with this
+    /// rank owning `local` rows; MUMPS controls from the options under `prefix`.
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        prefix: &str,
+        n: usize,
+        fluid: usize,
+        local: usize,
+    ) -> Result<Self> {
+        let world = petsc.world();
+        let mut counts = vec![0i32; world.size() as usize];
+        world.all_gather_into(&(local as i32), &mut counts[..]);
+        Ok(FixedOrderLdlt {
+            ldlt: Ldlt::new(petsc, prefix)?,
+            world,
+            n,
+            fluid,
+            displs: offsets(&counts),
+            counts,
+            fluid_position: None,
+            pattern: None,
+            host: Vec::new(),
+            analyses: 0,
+            flops: 0.0,
+        })
+    }
+
+    /// Factorise `m`, whose pattern is number `pattern`: numerically only if that pattern is
+    /// analysed already (unless `new_analysis`).
+    pub fn factorise(&mut self, m: &Matrix, pattern: usize, new_analysis: bool) -> Result<()> {
+        let reuse = !new_analysis && self.pattern == Some(pattern);
+        if !reuse {
+            self.analyse(m, pattern)?;
+        }
+        self.read_values(m)?;
+        match self.ldlt.factorise() {
+            Err(PetscError::Mumps { .. }) if reuse => {
+                tracing::debug!(
+                    "numeric factorisation failed on a reused analysis: analysing again"
+                );
+                self.analyse(m, pattern)?;
+                self.read_values(m)?;
+                self.flops = self.ldlt.factorise()?;
+            }
+            other => self.flops = other?,
+        }
+        Ok(())
+    }
+
+    /// Analyse the pattern of `m` in the fixed fluid order with the particle unknowns
+    /// inserted (`ordering::with_extras`).
+    fn analyse(&mut self, m: &Matrix, pattern: usize) -> Result<()> {
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        let (mut fluid_deg, mut fluid_adj) = (Vec::new(), Vec::new());
+        let (mut extra_deg, mut extra_adj) = (Vec::new(), Vec::new());
+        let first = self.fluid_position.is_none() && self.world.rank() == 0;
+        let want_fluid = self.fluid_position.is_none();
+        let nf = self.fluid;
+        m.for_each_row(|row, cs, _| {
+            for &c in cs.iter().filter(|&&c| c as usize <= row) {
+                rows.push(row as i32 + 1);
+                cols.push(c + 1);
+            }
+            if row >= nf {
+                extra_deg.push(cs.len() as i32);
+                extra_adj.extend_from_slice(cs);
+            } else if want_fluid {
+                let before = fluid_adj.len();
+                let fluid_cols = cs
+                    .iter()
+                    .filter(|&&c| (c as usize) < nf && c as usize != row);
+                fluid_adj.extend(fluid_cols);
+                fluid_deg.push((fluid_adj.len() - before) as i32);
+            }
+        })?;
+        if want_fluid {
+            // The fluid graph on rank 0 (rows arrive in rank order, which is row order).
+            let deg = gather_to_root(self.world, &fluid_deg);
+            let adj = gather_to_root(self.world, &fluid_adj);
+            if first {
+                let mut xadj = Vec::with_capacity(deg.len() + 1);
+                xadj.push(0);
+                for d in &deg {
+                    xadj.push(xadj.last().unwrap() + d);
+                }
+                let order = nested_dissection(&xadj, &adj).map_err(|e| PetscError::Call {
+                    code: e.code,
+                    call: "METIS_NodeND",
+                    message: e.to_string(),
+                })?;
+                self.fluid_position = Some(order);
+            } else {
+                self.fluid_position = Some(Vec::new());
+            }
+        }
+        let deg = gather_to_root(self.world, &extra_deg);
+        let adj = gather_to_root(self.world, &extra_adj);
+        let position = match (self.world.rank(), &self.fluid_position) {
+            (0, Some(fluid)) => {
+                let mut neighbours = Vec::with_capacity(deg.len());
+                let mut at = 0;
+                for &d in &deg {
+                    neighbours.push(adj[at..at + d as usize].to_vec());
+                    at += d as usize;
+                }
+                Some(with_extras(fluid, &neighbours))
+            }
+            _ => None,
+        };
+        self.ldlt
+            .analyse(self.n, (rows, cols), position.as_deref())?;
+        self.pattern = Some(pattern);
+        self.analyses += 1;
+        Ok(())
+    }
+
+    /// Copy `m`'s values into the analysed triples (the same lower-triangle entries in the
+    /// same order: the pattern is unchanged).
+    fn read_values(&mut self, m: &Matrix) -> Result<()> {
+        let values = self.ldlt.values_mut();
+        let mut k = 0;
+        m.for_each_row(|row, cs, vs| {
+            for (_, &v) in cs.iter().zip(vs).filter(|(&c, _)| c as usize <= row) {
+                values[k] = v;
+                k += 1;
+            }
+        })?;
+        assert_eq!(
+            k,
+            values.len(),
+            "the matrix changed pattern without a new analysis"
+        );
+        Ok(())
+    }
+}
+
+impl LinearMap for FixedOrderLdlt<'_> {
+    /// y = (LDLᵀ)⁻¹ x: gather x on rank 0, solve there and on the MUMPS ranks, scatter back.
+    fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        let root = self.world.process_at_rank(0);
+        if self.world.rank() == 0 {
+            self.host.resize(self.n, 0.0);
+            let mut part =
+                PartitionMut::new(&mut self.host[..], &self.counts[..], &self.displs[..]);
+            root.gather_varcount_into_root(x, &mut part);
+            self.ldlt.solve(&mut self.host)?;
+            let part = Partition::new(&self.host[..], &self.counts[..], &self.displs[..]);
+            root.scatter_varcount_into_root(&part, y);
+        } else {
+            root.gather_varcount_into(x);
+            self.ldlt.solve(&mut [])?;
+            root.scatter_varcount_into(y);
+        }
+        Ok(())
+    }
+}
