@@ -11,6 +11,7 @@ use super::context::Petsc;
 use super::error::{PetscError, Result};
 use super::sys;
 use mpi::raw::AsRaw;
+use mpi::topology::{Communicator, SimpleCommunicator};
 use std::marker::PhantomData;
 
 /// MUMPS job codes.
@@ -32,8 +33,18 @@ pub struct Ldlt<'p> {
     /// The user asked for MUMPS's own ordering (`icntl_7` other than 1).
     own_ordering: bool,
     analysed: bool,
+    /// JOB_INIT succeeded (so JOB_END is due).
+    initialised: bool,
+    /// MUMPS's own communicator (a duplicate of PETSc's world, as PETSc gives its MUMPS, so
+    /// that its messages never meet ours); freed after JOB_END.
+    _comm: SimpleCommunicator,
     _petsc: PhantomData<&'p ()>,
 }
+
+/// MUMPS errors that more working space can cure (INFOG(1); the manual's -8, -9: integer or
+/// real workspace too small for the pivots the factorisation met; -11, -12, -14, -15: the
+/// same for later phases and the front stacks).
+const WORKSPACE_ERRORS: [i32; 6] = [-8, -9, -11, -12, -14, -15];
 
 /// 1-based access to MUMPS's control and information arrays, as its manual numbers them.
 macro_rules! icntl {
@@ -51,7 +62,8 @@ impl<'p> Ldlt<'p> {
         // SAFETY: DMUMPS_STRUC_C is plain data (integers, reals, null pointers) for which all
         // zeros is the state JOB_INIT expects; MPI is initialised (we hold a Petsc).
         let mut id: Box<sys::DMUMPS_STRUC_C> = Box::new(unsafe { std::mem::zeroed() });
-        id.comm_fortran = unsafe { sys::MPI_Comm_c2f(petsc.world().as_raw()) };
+        let comm = petsc.world().duplicate();
+        id.comm_fortran = unsafe { sys::MPI_Comm_c2f(comm.as_raw()) };
         id.par = 1; // the host works too
         id.sym = 2;
         id.job = JOB_INIT;
@@ -63,9 +75,12 @@ impl<'p> Ldlt<'p> {
             perm: Vec::new(),
             own_ordering: false,
             analysed: false,
+            initialised: false,
+            _comm: comm,
             _petsc: PhantomData,
         };
         ldlt.call("initialisation")?;
+        ldlt.initialised = true;
         for (i, v) in [(3, 0), (4, 0), (6, 0), (7, 1), (12, 1), (14, 100)] {
             icntl!(ldlt.id, i) = v;
         }
@@ -109,17 +124,19 @@ impl<'p> Ldlt<'p> {
     }
 
     /// Analyse the pattern of `rows`, `cols` (this rank's lower-triangle triples, 1-based) of
-    /// an `n` × `n` matrix. `position` (rank 0 only; ignored elsewhere) is each unknown's
-    /// 0-based place in the pivot order, unless the options chose MUMPS's own ordering.
+    /// an `n` × `n` matrix with `values` (read by the analysis only if the options ask for
+    /// scaling or a compressed ordering). `position` (rank 0 only; ignored elsewhere) is
+    /// each unknown's 0-based place in the pivot order, unless the options chose MUMPS's own.
     pub fn analyse(
         &mut self,
         n: usize,
-        (rows, cols): (Vec<i32>, Vec<i32>),
+        (rows, cols, values): (Vec<i32>, Vec<i32>, Vec<f64>),
         position: Option<&[usize]>,
     ) -> Result<()> {
+        assert!(rows.len() == cols.len() && rows.len() == values.len());
         self.rows = rows;
         self.cols = cols;
-        self.values = vec![0.0; self.rows.len()];
+        self.values = values;
         self.id.n = n as i32;
         self.id.nnz_loc = self.rows.len() as i64;
         self.id.irn_loc = self.rows.as_mut_ptr();
@@ -143,13 +160,29 @@ impl<'p> Ldlt<'p> {
     }
 
     /// Numeric factorisation of the values set through `values_mut`. Returns the flops it
-    /// took (RINFOG(3), summed over the ranks).
+    /// took (RINFOG(3), summed over the ranks). Out of working space (the pivots the values
+    /// need can outgrow what the analysis planned), it retries with twice the extra space
+    /// (ICNTL(14)), twice at most.
     pub fn factorise(&mut self) -> Result<f64> {
         assert!(self.analysed, "factorise before analyse");
         self.id.a_loc = self.values.as_mut_ptr();
-        self.id.job = JOB_FACTORISE;
-        self.call("numeric factorisation")?;
-        Ok(self.id.rinfog[2])
+        for attempt in 0.. {
+            self.id.job = JOB_FACTORISE;
+            match self.call("numeric factorisation") {
+                Err(PetscError::Mumps { infog1, .. })
+                    if attempt < 2 && WORKSPACE_ERRORS.contains(&infog1) =>
+                {
+                    icntl!(self.id, 14) = 2 * icntl!(self.id, 14).max(20);
+                    tracing::debug!(
+                        infog1,
+                        icntl14 = icntl!(self.id, 14),
+                        "MUMPS workspace grown"
+                    );
+                }
+                other => return other.map(|_| self.id.rinfog[2]),
+            }
+        }
+        unreachable!("the loop returns")
     }
 
     /// Solve in place: on rank 0 `rhs` holds the whole right-hand side and receives the
@@ -171,6 +204,9 @@ impl<'p> Ldlt<'p> {
 
 impl Drop for Ldlt<'_> {
     fn drop(&mut self) {
+        if !self.initialised {
+            return;
+        }
         self.id.job = JOB_END;
         // SAFETY: the instance was initialised in `new`; freeing it is collective, and every
         // rank drops its solver at the same point of the run.

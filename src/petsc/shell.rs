@@ -145,6 +145,9 @@ impl<'p> Ksp<'p> {
         let result = self
             .install_shell_pc(&mut slot)
             .and_then(|_| self.solve(b, x));
+        // The slot dies here: leave no pointer to it in the PC.
+        let pc = self.pc_raw()?;
+        petsc_call!(PCShellSetContext(pc, std::ptr::null_mut()))?;
         match slot.error.take() {
             Some(e) => Err(e),
             None => result,

@@ -127,15 +127,18 @@ impl<'p> StokesSystem<'p> {
         ring_schur: bool,
     ) -> Result<Self> {
         let fluid = FluidBlocks::assemble(petsc, mesh, dist, dofs, eta)?;
-        // MUMPS ordering. Regular meshes: AMF (0.76 s against 1.06 s with METIS per LU of the
-        // 17-particle chain system on 2 ranks; METIS's analysis 3.5–5× longer with the LDLᵀ).
-        // The fitted O-grid (the only mesh with a pressure split): METIS (LDLᵀ of the wire
-        // reference at n = 64 and 128: 0.51 and 1.9 s against 2.1 and 13 s with AMF).
-        // The monolithic system's own driver (`direct`) orders by METIS once per run instead.
+        // MUMPS ordering when PETSc drives it (the monolithic system's own driver, `direct`,
+        // orders by METIS once per run). Regular meshes: AMF (0.76 s against 1.06 s with METIS
+        // per LU of the 17-particle chain system on 2 ranks; METIS's analysis 3.5–5× longer
+        // with the LDLᵀ, and the chain needs one every 2.4 steps). The fitted O-grid (the only
+        // mesh with a pressure split): METIS (LDLᵀ of the wire reference at n = 64 and 128:
+        // 0.51 and 1.9 s against 2.1 and 13 s with AMF). The ring-Schur fluid factor, made
+        // once per run and then solved with every CG iteration: METIS (chain, 2 ranks: 15.5M
+        // factor entries against AMF's 18.0M, so each triangular solve reads 14 % less).
         let fitted = dofs.inside.iter().any(|&c| c);
         let ordering = if fitted { "5" } else { "2" };
         let fluid_prefix = super::ring_schur::FLUID_PREFIX;
-        petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), ordering)?;
+        petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), "5")?;
         // No matching-based scaling (ICNTL(6)) and compressed ordering (ICNTL(12)) in MUMPS's
         // LDLᵀ of these saddle-point systems: on one rank the analysis of the chain system took
         // 7.3 s with them and 0.15 s without (numeric 0.9 against 1.0 s); on two ranks it made

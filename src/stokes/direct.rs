@@ -3,8 +3,8 @@
 //! slotted in at each new pattern — as the preconditioner (a PCSHELL) of the coupled FGMRES.
 //!
 //! Each new matrix pattern is analysed once; later factorisations of the same pattern are
-//! numeric only. A numeric factorisation that fails on a reused analysis (MUMPS's pivots can
-//! outgrow the workspace that analysis planned for other values) is retried from a new one.
+//! numeric only (the pivots of new values can outgrow the workspace the analysis planned:
+//! `Ldlt::factorise` then grows it and tries again).
 use super::ordering::{nested_dissection, with_extras};
 use crate::petsc::mumps::Ldlt;
 use crate::petsc::shell::LinearMap;
@@ -96,38 +96,30 @@ impl<'p> FixedOrderLdlt<'p> {
     /// Factorise `m`, whose pattern is number `pattern`: numerically only if that pattern is
     /// analysed already (unless `new_analysis`).
     pub fn factorise(&mut self, m: &Matrix, pattern: usize, new_analysis: bool) -> Result<()> {
-        let reuse = !new_analysis && self.pattern == Some(pattern);
-        if !reuse {
-            self.analyse(m, pattern)?;
+        if !new_analysis && self.pattern == Some(pattern) {
+            self.read_values(m)?;
+        } else {
+            self.analyse(m, pattern)?; // reads the values too
         }
-        self.read_values(m)?;
-        match self.ldlt.factorise() {
-            Err(PetscError::Mumps { .. }) if reuse => {
-                tracing::debug!(
-                    "numeric factorisation failed on a reused analysis: analysing again"
-                );
-                self.analyse(m, pattern)?;
-                self.read_values(m)?;
-                self.flops = self.ldlt.factorise()?;
-            }
-            other => self.flops = other?,
-        }
+        self.flops = self.ldlt.factorise()?;
         Ok(())
     }
 
     /// Analyse the pattern of `m` in the fixed fluid order with the particle unknowns
     /// inserted (`ordering::with_extras`).
     fn analyse(&mut self, m: &Matrix, pattern: usize) -> Result<()> {
-        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        self.pattern = None;
+        let (mut rows, mut cols, mut values) = (Vec::new(), Vec::new(), Vec::new());
         let (mut fluid_deg, mut fluid_adj) = (Vec::new(), Vec::new());
         let (mut extra_deg, mut extra_adj) = (Vec::new(), Vec::new());
         let first = self.fluid_position.is_none() && self.world.rank() == 0;
         let want_fluid = self.fluid_position.is_none();
         let nf = self.fluid;
-        m.for_each_row(|row, cs, _| {
-            for &c in cs.iter().filter(|&&c| c as usize <= row) {
+        m.for_each_row(|row, cs, vs| {
+            for (&c, &v) in cs.iter().zip(vs).filter(|(&c, _)| c as usize <= row) {
                 rows.push(row as i32 + 1);
                 cols.push(c + 1);
+                values.push(v);
             }
             if row >= nf {
                 extra_deg.push(cs.len() as i32);
@@ -142,24 +134,7 @@ impl<'p> FixedOrderLdlt<'p> {
             }
         })?;
         if want_fluid {
-            // The fluid graph on rank 0 (rows arrive in rank order, which is row order).
-            let deg = gather_to_root(self.world, &fluid_deg);
-            let adj = gather_to_root(self.world, &fluid_adj);
-            if first {
-                let mut xadj = Vec::with_capacity(deg.len() + 1);
-                xadj.push(0);
-                for d in &deg {
-                    xadj.push(xadj.last().unwrap() + d);
-                }
-                let order = nested_dissection(&xadj, &adj).map_err(|e| PetscError::Call {
-                    code: e.code,
-                    call: "METIS_NodeND",
-                    message: e.to_string(),
-                })?;
-                self.fluid_position = Some(order);
-            } else {
-                self.fluid_position = Some(Vec::new());
-            }
+            self.fluid_position = Some(self.order_fluid(&fluid_deg, &fluid_adj, first)?);
         }
         let deg = gather_to_root(self.world, &extra_deg);
         let adj = gather_to_root(self.world, &extra_adj);
@@ -176,10 +151,38 @@ impl<'p> FixedOrderLdlt<'p> {
             _ => None,
         };
         self.ldlt
-            .analyse(self.n, (rows, cols), position.as_deref())?;
+            .analyse(self.n, (rows, cols, values), position.as_deref())?;
         self.pattern = Some(pattern);
         self.analyses += 1;
         Ok(())
+    }
+
+    /// The nested-dissection order of the fluid graph (this rank's rows: `deg` neighbours
+    /// each, listed in `adj`), computed on rank 0 (`root`; empty elsewhere). A METIS failure
+    /// is broadcast, so every rank returns it (collective).
+    fn order_fluid(&self, deg: &[i32], adj: &[i32], root: bool) -> Result<Vec<usize>> {
+        // Rows arrive in rank order, which is row order.
+        let deg = gather_to_root(self.world, deg);
+        let adj = gather_to_root(self.world, adj);
+        let mut order = Ok(Vec::new());
+        if root {
+            let mut xadj = Vec::with_capacity(deg.len() + 1);
+            xadj.push(0);
+            for d in &deg {
+                xadj.push(xadj.last().unwrap() + d);
+            }
+            order = nested_dissection(&xadj, &adj);
+        }
+        let mut code = order.as_ref().map_or_else(|e| e.code, |_| 0);
+        self.world.process_at_rank(0).broadcast_into(&mut code);
+        match (order, code) {
+            (Ok(o), 0) => Ok(o),
+            _ => Err(PetscError::Call {
+                code,
+                call: "METIS_NodeND",
+                message: format!("METIS failed to order the {} fluid unknowns", self.fluid),
+            }),
+        }
     }
 
     /// Copy `m`'s values into the analysed triples (the same lower-triangle entries in the

@@ -57,29 +57,28 @@ pub fn nested_dissection(xadj: &[i32], adjncy: &[i32]) -> Result<Vec<usize>, Ord
 }
 
 /// The place of every unknown in the pivot order: the first `fluid_position.len()` unknowns
-/// at their fluid places, each later unknown v (in index order; `extra_neighbours[v - nf]`
-/// its columns) right after the last of its lower-indexed neighbours, in index order among
-/// ties. Returns a permutation of 0..n.
+/// at their fluid places; each later unknown v (in index order; `extra_neighbours[v - nf]`
+/// its columns) anchored at the latest fluid place among its lower-indexed neighbours (their
+/// anchors, for particle unknowns) and placed right after that fluid unknown, in index order
+/// among those sharing an anchor (unanchored ones first). Returns a permutation of 0..n.
 pub fn with_extras(fluid_position: &[usize], extra_neighbours: &[Vec<i32>]) -> Vec<usize> {
     let nf = fluid_position.len();
     let n = nf + extra_neighbours.len();
-    // Keys: fluid unknowns at their integer places; an extra one just above the largest key
-    // among its earlier neighbours (the fraction keeps it below the next fluid place when
-    // that neighbour is fluid, and increases with the index so ties keep index order).
-    let mut key: Vec<f64> = fluid_position.iter().map(|&p| p as f64).collect();
-    let eps = 0.5 / (extra_neighbours.len() as f64 + 1.0);
+    // Sort keys (anchor + 1, fluid before extra, index); 0 = no anchor.
+    let mut anchor: Vec<usize> = fluid_position.iter().map(|&p| p + 1).collect();
     for (e, cols) in extra_neighbours.iter().enumerate() {
         let v = nf + e;
-        let last = cols
+        let a = cols
             .iter()
             .map(|&c| c as usize)
             .filter(|&c| c < v)
-            .map(|c| key[c])
-            .fold(-1.0, f64::max);
-        key.push(last + 0.25 + eps * (e as f64 + 1.0));
+            .map(|c| anchor[c])
+            .max()
+            .unwrap_or(0);
+        anchor.push(a);
     }
     let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| key[a].total_cmp(&key[b]).then(a.cmp(&b)));
+    order.sort_by_key(|&v| (anchor[v], v >= nf, v));
     let mut position = vec![0; n];
     for (place, &v) in order.iter().enumerate() {
         position[v] = place;
