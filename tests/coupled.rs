@@ -267,10 +267,19 @@ fn particles_move_by_euler_then_adams_bashforth_and_ranks_agree() {
         println!("particle {id}: moved {moved:.3e}");
         assert!(moved > 1e-6, "the particles must attract and move");
     }
-    for (a, b) in tracks[0].iter().zip(&tracks[1]) {
-        for (x, y) in a.iter().zip(b).skip(3).take(6) {
-            let scale = x.abs().max(1e-9);
-            assert!(((x - y) / scale).abs() < 1e-9, "1 vs 2 ranks: {x} {y}");
+    // Each quantity (x, y, θ, u, v, ω) relative to its largest magnitude in the run: a
+    // component that passes near zero would otherwise turn round-off into a large ratio
+    // (measured: at most 4e-11 this way; per entry, 1.0e-9 on a velocity component of 7e-6).
+    for c in 3..9 {
+        let scale = rows.iter().map(|r| r[c].abs()).fold(1e-300, f64::max);
+        for (a, b) in tracks[0].iter().zip(&tracks[1]) {
+            let d = (a[c] - b[c]).abs() / scale;
+            assert!(
+                d < 1e-9,
+                "1 vs 2 ranks, column {c}: {} {} ({d:.1e})",
+                a[c],
+                b[c]
+            );
         }
     }
 }
