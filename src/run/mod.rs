@@ -204,6 +204,9 @@ fn simulate(
     let dist = Distribution::new(&built.mesh, part, petsc.rank(), petsc.size());
     let mut sim = Simulation::new(petsc, case, built, dist, &mut phases)?;
     let steps = opts.steps.unwrap_or_else(|| step_count(case));
+    if let Some(flow) = sim.flow.as_mut() {
+        flow.system.set_single_solve(steps == 0);
+    }
     let mut writer = Writer::new(petsc, &sim)?;
     let mut first = 0;
     if let Some(cp) = resume {

@@ -89,6 +89,8 @@ pub struct StokesSystem<'p> {
     direct: Option<FixedOrderLdlt<'p>>,
     /// MUMPS's ordering (ICNTL(7)) when PETSc drives it: AMF, or METIS on fitted meshes.
     petsc_ordering: &'static str,
+    /// The run solves this system once (t_end = 0): the fixed order would not pay for itself.
+    single_solve: bool,
     /// When to try the lagged factorisation (`lag`).
     lag: LagPolicy,
     /// Factorisations so far (for the run summary).
@@ -194,6 +196,7 @@ impl<'p> StokesSystem<'p> {
             lagged: false,
             direct: None,
             petsc_ordering: ordering,
+            single_solve: false,
             lag: LagPolicy::default(),
             factorisations: 0,
             rhs,
@@ -312,7 +315,16 @@ impl<'p> StokesSystem<'p> {
         if !self.configured {
             self.ksp.set_right_preconditioning()?;
             self.ksp.configure()?;
-            self.direct = fixed_order_factorisation(&self.ksp, petsc, dofs, self.petsc_ordering)?;
+            let fixed = petsc.option_bool(&format!("-{PREFIX}fixed_ordering"))?;
+            let fixed = fixed.unwrap_or(!self.single_solve);
+            self.direct = match fixed {
+                true => fixed_order_factorisation(&self.ksp, petsc, dofs)?,
+                false => None,
+            };
+            if self.direct.is_none() {
+                let name = format!("-{PREFIX}mat_mumps_icntl_7");
+                petsc.default_option(&name, self.petsc_ordering)?;
+            }
             let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky" | "shell");
             self.lagged = direct && self.ksp.ksp_type()? != "preonly";
             let fields = field_rows(dofs);
@@ -576,6 +588,13 @@ impl<'p> StokesSystem<'p> {
         Ok(reuse)
     }
 
+    /// Whether the run solves this system only once (`t_end = 0`). Then the default is
+    /// PETSc's MUMPS with AMF: the fixed order's METIS pass costs more than it saves on one
+    /// factorisation (the wire case: 1.72 against 3.08 s for the whole run, 1.30 s of it METIS).
+    pub fn set_single_solve(&mut self, single: bool) {
+        self.single_solve = single;
+    }
+
     /// Flops of the last numeric factorisation, when `direct` made it.
     pub fn factor_flops(&self) -> Option<f64> {
         self.direct.as_ref().map(|d| d.flops).filter(|&f| f > 0.0)
@@ -587,18 +606,14 @@ impl<'p> StokesSystem<'p> {
     }
 }
 
-/// The LDLᵀ default (PC "cholesky") becomes the fixed-order driver (`direct`, the KSP's PC a
-/// shell) unless `-stokes_fixed_ordering false`; PETSc's MUMPS then orders by `ordering`
-/// (AMF, or METIS on fitted meshes).
+/// The LDLᵀ default (PC "cholesky") as the fixed-order driver (`direct`, the KSP's PC then a
+/// shell); None for another PC type, which PETSc's MUMPS keeps.
 fn fixed_order_factorisation<'p>(
     ksp: &Ksp<'p>,
     petsc: &'p Petsc<'_>,
     dofs: &StokesDofs,
-    ordering: &str,
 ) -> Result<Option<FixedOrderLdlt<'p>>> {
-    let fixed = petsc.option_bool(&format!("-{PREFIX}fixed_ordering"))?;
-    if ksp.pc_type()? != "cholesky" || fixed == Some(false) {
-        petsc.default_option(&format!("-{PREFIX}mat_mumps_icntl_7"), ordering)?;
+    if ksp.pc_type()? != "cholesky" {
         return Ok(None);
     }
     let (lo, hi) = dofs.my_range();

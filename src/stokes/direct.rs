@@ -96,12 +96,21 @@ impl<'p> FixedOrderLdlt<'p> {
     /// Factorise `m`, whose pattern is number `pattern`: numerically only if that pattern is
     /// analysed already (unless `new_analysis`).
     pub fn factorise(&mut self, m: &Matrix, pattern: usize, new_analysis: bool) -> Result<()> {
-        if !new_analysis && self.pattern == Some(pattern) {
-            self.read_values(m)?;
-        } else {
-            self.analyse(m, pattern)?; // reads the values too
+        let start = std::time::Instant::now();
+        let analyse = new_analysis || self.pattern != Some(pattern);
+        match analyse {
+            false => self.read_values(m)?,
+            true => self.analyse(m, pattern)?, // reads the values too
         }
+        let prepared = start.elapsed().as_secs_f64();
         self.flops = self.ldlt.factorise()?;
+        tracing::debug!(
+            analyse,
+            prepare_s = prepared,
+            numeric_s = start.elapsed().as_secs_f64() - prepared,
+            gflop = self.flops * 1e-9,
+            "coupled LDLᵀ"
+        );
         Ok(())
     }
 
@@ -134,7 +143,11 @@ impl<'p> FixedOrderLdlt<'p> {
             }
         })?;
         if want_fluid {
+            let start = std::time::Instant::now();
             self.fluid_position = Some(self.order_fluid(&fluid_deg, &fluid_adj, first)?);
+            let unknowns = self.fluid;
+            let ordering_s = start.elapsed().as_secs_f64();
+            tracing::debug!(unknowns, ordering_s, "nested dissection of the fluid");
         }
         let deg = gather_to_root(self.world, &extra_deg);
         let adj = gather_to_root(self.world, &extra_adj);
