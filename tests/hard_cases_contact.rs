@@ -348,22 +348,30 @@ fn dt_beyond_the_stability_limit_stops_with_exit_3_and_keeps_the_earlier_steps()
 // ---------------------------------------------------------------------------------------------
 // 3. Solver failures
 
-/// Runs `case` on 2 ranks with `petsc`; asserts exit code 3 and a message naming `solver`,
-/// DIVERGED_ITS and the step; returns the step.
-fn diverges(case: &Path, out: &Path, steps: usize, petsc: &[&str], solver: &str) -> usize {
+/// Runs `case` on 2 ranks with `petsc`; asserts exit code 3 and returns the error line (and
+/// all of stderr, for failure messages).
+fn fails_with_exit_3(case: &Path, out: &Path, steps: usize, petsc: &[&str]) -> (String, String) {
     let o = launch(2, case, out, Some(steps), petsc);
     let err = stderr(&o);
     let msg = err
         .lines()
         .find(|l| l.contains("magsim-mpi: error"))
-        .unwrap_or("");
+        .unwrap_or("")
+        .to_string();
     println!("{petsc:?}: exit {:?}: {msg}", o.status.code());
     assert_eq!(o.status.code(), Some(3), "{err}");
+    (msg, err)
+}
+
+/// As `fails_with_exit_3`, with a message naming `solver`, DIVERGED_ITS and the step; returns
+/// the step.
+fn diverges(case: &Path, out: &Path, steps: usize, petsc: &[&str], solver: &str) -> usize {
+    let (msg, err) = fails_with_exit_3(case, out, steps, petsc);
     assert!(
         msg.contains(&format!("{solver} solve diverged")) && msg.contains("DIVERGED_ITS"),
         "{err}"
     );
-    number_after(msg, "at step ").expect("step in the message") as usize
+    number_after(&msg, "at step ").expect("step in the message") as usize
 }
 
 /// A MUMPS phase that fails (here: 1 MB of working memory allowed, ICNTL(23)) stops the run
@@ -373,20 +381,8 @@ fn a_failed_factorisation_exits_3_with_mumps_infog() {
     let dir = tempfile::tempdir().unwrap();
     let case = common::write_case(dir.path(), "pair.toml", &approaching_pair(0.02, ""));
     let out = dir.path().join("out");
-    let o = launch(
-        2,
-        &case,
-        &out,
-        Some(2),
-        &["-stokes_mat_mumps_icntl_23", "1"],
-    );
-    let err = stderr(&o);
-    let msg = err
-        .lines()
-        .find(|l| l.contains("magsim-mpi: error"))
-        .unwrap_or("");
-    println!("exit {:?}: {msg}", o.status.code());
-    assert_eq!(o.status.code(), Some(3), "{err}");
+    let petsc = ["-stokes_mat_mumps_icntl_23", "1"];
+    let (msg, err) = fails_with_exit_3(&case, &out, 2, &petsc);
     assert!(
         msg.contains("MUMPS numeric factorisation failed: INFOG(1) = -19")
             && msg.contains("at step 0"),
