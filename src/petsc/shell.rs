@@ -95,10 +95,6 @@ impl<'p> Ksp<'p> {
             map: op,
             error: None,
         };
-        let mut pc_slot = Slot {
-            map: pc,
-            error: None,
-        };
         let mut shell: sys::Mat = std::ptr::null_mut();
         let n = local as sys::PetscInt;
         let ctx = &mut op_slot as *mut Slot as *mut c_void;
@@ -117,16 +113,16 @@ impl<'p> Ksp<'p> {
                 Some(mult)
             ))?;
             petsc_call!(KSPSetOperators(self.raw(), shell, shell))?;
-            if self.pc_type()? == "shell" {
-                self.install_shell_pc(&mut pc_slot)?;
+            match self.pc_type()? == "shell" {
+                true => self.solve_preconditioned(pc, b, x),
+                false => self.solve(b, x),
             }
-            self.solve(b, x)
         })();
         // The KSP keeps a reference to the shell; it is replaced on the next solve.
         petsc_call!(MatDestroy(&mut shell))?;
-        match (op_slot.error.take(), pc_slot.error.take()) {
-            (Some(e), _) | (None, Some(e)) => Err(e),
-            _ => result,
+        match op_slot.error.take() {
+            Some(e) => Err(e),
+            None => result,
         }
     }
 
@@ -142,23 +138,16 @@ impl<'p> Ksp<'p> {
             map: pc,
             error: None,
         };
-        let result = self
-            .install_shell_pc(&mut slot)
+        let pc = self.pc_raw()?;
+        let pctx = &mut slot as *mut Slot as *mut c_void;
+        let result = petsc_call!(PCShellSetContext(pc, pctx))
+            .and_then(|_| petsc_call!(PCShellSetApply(pc, Some(shell_apply))))
             .and_then(|_| self.solve(b, x));
         // The slot dies here: leave no pointer to it in the PC.
-        let pc = self.pc_raw()?;
         petsc_call!(PCShellSetContext(pc, std::ptr::null_mut()))?;
         match slot.error.take() {
             Some(e) => Err(e),
             None => result,
         }
-    }
-
-    /// Point the PCSHELL at `slot` for the coming solve.
-    fn install_shell_pc(&self, slot: &mut Slot) -> Result<()> {
-        let pc = self.pc_raw()?;
-        let pctx = slot as *mut Slot as *mut c_void;
-        petsc_call!(PCShellSetContext(pc, pctx))?;
-        petsc_call!(PCShellSetApply(pc, Some(shell_apply)))
     }
 }

@@ -84,8 +84,9 @@ pub struct StokesSystem<'p> {
     contact_slots: Vec<usize>,
     /// The preconditioner is a factorisation that can be lagged (set at configuration).
     lagged: bool,
-    /// The factorisation, unless the options chose PETSc's (`-stokes_fixed_ordering false`
-    /// or `-stokes_pc_type lu`): MUMPS's LDLᵀ in a fixed fluid order (`direct`).
+    /// The factorisation: MUMPS's LDLᵀ in a fixed fluid order (`direct`), unless PETSc's
+    /// MUMPS keeps it (`-stokes_fixed_ordering false`, another PC type such as `lu`, or a
+    /// single-solve run).
     direct: Option<FixedOrderLdlt<'p>>,
     /// MUMPS's ordering (ICNTL(7)) when PETSc drives it: AMF, or METIS on fitted meshes.
     petsc_ordering: &'static str,
@@ -325,7 +326,8 @@ impl<'p> StokesSystem<'p> {
                 let name = format!("-{PREFIX}mat_mumps_icntl_7");
                 petsc.default_option(&name, self.petsc_ordering)?;
             }
-            let direct = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky" | "shell");
+            let petsc_factor = matches!(self.ksp.pc_type()?.as_str(), "lu" | "cholesky");
+            let direct = self.direct.is_some() || petsc_factor;
             self.lagged = direct && self.ksp.ksp_type()? != "preonly";
             let fields = field_rows(dofs);
             let refs: Vec<(&str, &[i32])> = fields.iter().map(|(n, r)| (*n, &r[..])).collect();
@@ -590,7 +592,7 @@ impl<'p> StokesSystem<'p> {
 
     /// Whether the run solves this system only once (`t_end = 0`). Then the default is
     /// PETSc's MUMPS with AMF: the fixed order's METIS pass costs more than it saves on one
-    /// factorisation (the wire case: 1.72 against 3.08 s for the whole run, 1.30 s of it METIS).
+    /// factorisation (the wire case: 1.68 against 2.90 s for the whole run, 1.3 s of it METIS).
     pub fn set_single_solve(&mut self, single: bool) {
         self.single_solve = single;
     }

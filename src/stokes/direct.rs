@@ -30,8 +30,7 @@ pub struct FixedOrderLdlt<'p> {
     pattern: Option<usize>,
     /// Rank 0: the whole right-hand side, then the solution.
     host: Vec<f64>,
-    /// Analyses and the flops of the last numeric factorisation (RINFOG(3)).
-    pub analyses: usize,
+    /// Flops of the last numeric factorisation (RINFOG(3)).
     pub flops: f64,
 }
 
@@ -88,7 +87,6 @@ impl<'p> FixedOrderLdlt<'p> {
             fluid_position: None,
             pattern: None,
             host: Vec::new(),
-            analyses: 0,
             flops: 0.0,
         })
     }
@@ -121,7 +119,6 @@ impl<'p> FixedOrderLdlt<'p> {
         let (mut rows, mut cols, mut values) = (Vec::new(), Vec::new(), Vec::new());
         let (mut fluid_deg, mut fluid_adj) = (Vec::new(), Vec::new());
         let (mut extra_deg, mut extra_adj) = (Vec::new(), Vec::new());
-        let first = self.fluid_position.is_none() && self.world.rank() == 0;
         let want_fluid = self.fluid_position.is_none();
         let nf = self.fluid;
         m.for_each_row(|row, cs, vs| {
@@ -144,7 +141,7 @@ impl<'p> FixedOrderLdlt<'p> {
         })?;
         if want_fluid {
             let start = std::time::Instant::now();
-            self.fluid_position = Some(self.order_fluid(&fluid_deg, &fluid_adj, first)?);
+            self.fluid_position = Some(self.order_fluid(&fluid_deg, &fluid_adj)?);
             let unknowns = self.fluid;
             let ordering_s = start.elapsed().as_secs_f64();
             tracing::debug!(unknowns, ordering_s, "nested dissection of the fluid");
@@ -166,19 +163,18 @@ impl<'p> FixedOrderLdlt<'p> {
         self.ldlt
             .analyse(self.n, (rows, cols, values), position.as_deref())?;
         self.pattern = Some(pattern);
-        self.analyses += 1;
         Ok(())
     }
 
     /// The nested-dissection order of the fluid graph (this rank's rows: `deg` neighbours
-    /// each, listed in `adj`), computed on rank 0 (`root`; empty elsewhere). A METIS failure
-    /// is broadcast, so every rank returns it (collective).
-    fn order_fluid(&self, deg: &[i32], adj: &[i32], root: bool) -> Result<Vec<usize>> {
+    /// each, listed in `adj`), computed on rank 0 (empty elsewhere). A METIS failure is
+    /// broadcast, so every rank returns it (collective).
+    fn order_fluid(&self, deg: &[i32], adj: &[i32]) -> Result<Vec<usize>> {
         // Rows arrive in rank order, which is row order.
         let deg = gather_to_root(self.world, deg);
         let adj = gather_to_root(self.world, adj);
         let mut order = Ok(Vec::new());
-        if root {
+        if self.world.rank() == 0 {
             let mut xadj = Vec::with_capacity(deg.len() + 1);
             xadj.push(0);
             for d in &deg {

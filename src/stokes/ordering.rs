@@ -3,15 +3,16 @@
 //! rigid-ring unknowns (λ, U, ω) and the contact forces slotted in at each new pattern.
 //!
 //! Why not MUMPS's own ordering: its AMF order of the 17-particle chain system costs 9.06
-//! GFlop per factorisation; METIS's nested dissection of the fluid graph with the particle
-//! unknowns inserted as below 6.34 GFlop (16.3M instead of 18.8M factor entries), and the
-//! 200-particle suspension 123 instead of 235 GFlop. METIS on the whole system each time the
-//! pattern changes would cost 0.67 s per analysis on the chain (every 2.4 steps).
+//! GFlop per factorisation; this order 6.3–6.9 (METIS's seed decides where), with 16.3M
+//! instead of 18.8M factor entries, and the 200-particle suspension 111 instead of about 235
+//! GFlop. METIS on the whole system each time the pattern changes would cost 0.67 s per
+//! analysis on the chain (every 2.4 steps).
 //!
-//! The insertion rule: each extra unknown goes right after the last of its neighbours already
-//! placed, so it is eliminated as soon as its fluid couplings allow, which keeps the ring
-//! couplings local to the separators they cross. Appending them all after the fluid instead
-//! makes one dense block of them and costs 15 GFlop on the chain.
+//! The insertion rule: each extra unknown goes right after the last fluid unknown it couples
+//! to (directly, or through the extra unknowns before it), so it is eliminated as soon as its
+//! fluid couplings allow, which keeps the ring couplings local to the separators they cross.
+//! Appending them all after the fluid instead makes one dense block of them and costs 15
+//! GFlop on the chain.
 
 /// METIS failed to order the fluid graph.
 #[derive(Debug, thiserror::Error)]
