@@ -538,6 +538,12 @@ impl<'p> StokesSystem<'p> {
             _ => (self.solve_refactorised()?, Outcome::Fresh),
         };
         self.lag.record(resolve, outcome, stats.iterations);
+        tracing::debug!(
+            resolve,
+            ?outcome,
+            iterations = stats.iterations,
+            "coupled solve"
+        );
         Ok(stats)
     }
 
