@@ -18,16 +18,57 @@ def read_chains(out):
         return [(float(r["t"]), float(r["gap"]), int(r["chains"])) for r in csv.DictReader(f)]
 
 
-def rotation_of_first(tracks, center=(0.5, 0.5)):
-    """Unwrapped angle swept by the first particle about the cavity centre [rad]."""
-    total, prev = 0.0, None
+def angles_of_first(tracks, center=(0.5, 0.5)):
+    """Unwrapped angle of the first particle about the cavity centre at each sample [rad]."""
+    total, prev, angles = 0.0, None, []
     for _, x, y in tracks[0]:
         a = math.atan2(y - center[1], x - center[0])
         if prev is not None:
-            d = (a - prev + math.pi) % (2 * math.pi) - math.pi
-            total += d
+            total += (a - prev + math.pi) % (2 * math.pi) - math.pi
         prev = a
-    return total
+        angles.append(total)
+    return angles
+
+
+def rotation_of_first(tracks, center=(0.5, 0.5)):
+    """Unwrapped angle swept by the first particle about the cavity centre [rad]."""
+    return angles_of_first(tracks, center)[-1]
+
+
+def reversals(angles, threshold=math.radians(1.0)):
+    """How often a motion along `angles` turns back by more than `threshold` (forward and
+    backward oscillation; smaller wiggles are ignored)."""
+    count, direction, extreme = 0, 0, angles[0]
+    for a in angles:
+        if direction >= 0 and a > extreme or direction < 0 and a < extreme:
+            extreme = a
+        elif abs(a - extreme) > threshold:
+            count += direction != 0
+            direction = 1 if a > extreme else -1
+            extreme = a
+    return count
+
+
+def counts_at_gap(tracks, radius, gap):
+    """Chains at every output sample when two particles count as one chain below `gap`
+    (union-find over the pairs; the run's own count, contacts.csv, uses contact.chain_gap)."""
+    ids = sorted(tracks)
+    counts = []
+    for k in range(min(len(tracks[i]) for i in ids)):
+        pts = [tracks[i][k][1:] for i in ids]
+        parent = list(range(len(pts)))
+
+        def root(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+        for i in range(len(pts)):
+            for j in range(i + 1, len(pts)):
+                if math.dist(pts[i], pts[j]) - 2 * radius < gap:
+                    parent[root(i)] = root(j)
+        counts.append(len({root(i) for i in range(len(pts))}))
+    return counts
 
 
 def classify(out, radius=0.025):
@@ -47,7 +88,16 @@ def classify(out, radius=0.025):
         "min_gap": min(g for _, g, _ in chains),
         "rotation_deg": math.degrees(rotation_of_first(tracks)),
         "displacement_over_a": math.hypot(x1 - x0, y1 - y0) / radius,
+        "reversals": reversals(angles_of_first(tracks)),
+        # Pieces that stay within one radius of each other (a breathing chain, whose pairs open
+        # and close every half field period, is one chain by this count).
+        "loose": loose_summary(counts_at_gap(tracks, radius, radius)),
     }
+
+
+def loose_summary(counts):
+    """Largest count and the fraction of samples with one chain."""
+    return {"max_chains": max(counts), "one_chain_fraction": counts.count(1) / len(counts)}
 
 
 # The paper's regimes (§5.2.2) as checks on `classify`'s numbers.
@@ -57,5 +107,19 @@ REGIMES = {
     "0.002": ("breaks into two and re-forms",
               lambda s: s["max_chains"] >= 2 and s["reformed"]),
     "0.005": ("breaks into three", lambda s: s["max_chains"] >= 3),
+    "0.01": ("rotates counter-clockwise overall, forward and backward",
+             lambda s: s["rotation_deg"] > 0 and s["reversals"] >= 10),
     "0.1": ("hardly rotates", lambda s: abs(s["rotation_deg"]) < 15 and s["displacement_over_a"] < 2),
 }
+
+
+if __name__ == "__main__":
+    # python3 scripts/lib/chains.py OUT... : chain counts of finished runs against the threshold.
+    import sys
+    for out in sys.argv[1:]:
+        tracks = read_tracks(out)
+        for f in (0.29, 0.5, 1.0, 1.5):
+            c = counts_at_gap(tracks, 0.025, f * 0.025)
+            first = next((tracks[0][i][0] for i, n in enumerate(c) if n > 1), None)
+            print(f"{out}: gap < {f:.2f} a: first break t* = {first}, max {max(c)}, final {c[-1]}, "
+                  f"one chain in {100 * c.count(1) / len(c):.0f} % of samples")

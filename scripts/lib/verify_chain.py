@@ -32,10 +32,12 @@ for ma in args.mason:
     ok = check(s)
     failed += [] if ok else [ma]
     rows.append((ma, want, s["max_chains"], s["final_chains"], s["reformed"], f"{s['rotation_deg']:.0f}",
-                 f"{s['displacement_over_a']:.2f}", f"{s['min_gap']:.2e}", f"{wall:.0f}", "ok" if ok else "WRONG"))
+                 f"{s['displacement_over_a']:.2f}", f"{s['min_gap']:.2e}", s["loose"]["max_chains"],
+                 f"{100 * s['loose']['one_chain_fraction']:.0f}", f"{wall:.0f}", "ok" if ok else "WRONG"))
     print(rows[-1], flush=True)
 header = ["Ma", "paper", "max chains", "final chains", "re-formed", "rotation of P1 [deg]",
-          "P1 displacement [a]", "min gap", "wall [s]", "regime"]
+          "P1 displacement [a]", "min gap", "max chains (gaps < a)", "one chain [% of time] (gaps < a)",
+          "wall [s]", "regime"]
 table = markdown_table(header, rows)
 print(table)
 write_csv(os.path.join(out_root, "regimes.csv"), header, rows)
