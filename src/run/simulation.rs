@@ -63,6 +63,118 @@ pub struct Flow<'p> {
     eta: f64,
 }
 
+impl Particles {
+    /// At rest, before the first solve: the case's `disks` (after `projections` moves of the
+    /// overlap projection) with its prescribed external loads.
+    fn new(
+        case: &Case,
+        disks: Vec<Disk>,
+        projections: usize,
+        unilateral: Option<UnilateralContacts>,
+    ) -> Self {
+        let n = disks.len();
+        let external = case
+            .particles
+            .iter()
+            .map(|p| [p.force[0], p.force[1], p.torque])
+            .collect();
+        Particles {
+            disks,
+            theta: vec![0.0; n],
+            velocity: vec![[0.0; 3]; n],
+            magnetic: vec![[0.0; 3]; n],
+            external,
+            kinematics: Kinematics::new(),
+            contact: None,
+            gap: f64::INFINITY,
+            min_gap: f64::INFINITY,
+            projections,
+            unilateral,
+        }
+    }
+}
+
+impl Particles {
+    /// The prescribed external loads plus the soft repulsion's forces. The repulsion is
+    /// derived at the first solve from the magnetic forces, unless contacts are off or hard;
+    /// `scales` as in `derive_contact`.
+    fn loads(
+        &mut self,
+        spec: &crate::case::ContactSpec,
+        (h, scales): (f64, [f64; 3]),
+        bins: &DiskBins,
+        domain: &crate::case::Domain,
+    ) -> Vec<[f64; 3]> {
+        if self.contact.is_none() && !spec.disabled && self.unilateral.is_none() {
+            let model = derive_contact(spec, h, &self.disks, &self.magnetic, scales);
+            tracing::info!(contact = ?model, "contact repulsion (Glowinski et al. 2001)");
+            self.contact = Some(model);
+        }
+        let mut loads = self.external.clone();
+        if let Some(model) = &self.contact {
+            for (l, c) in loads
+                .iter_mut()
+                .zip(model.forces(&self.disks, bins, domain))
+            {
+                l[0] += c[0];
+                l[1] += c[1];
+            }
+        }
+        loads
+    }
+}
+
+impl<'p> Flow<'p> {
+    /// The Stokes part for `disks`: collocation counts (or the fitted mesh's boundary nodes),
+    /// DOF layout with contact slots when hard contacts are on, and the coupled system.
+    fn new(
+        petsc: &'p Petsc<'_>,
+        case: &Case,
+        mesh: &Mesh,
+        dist: &Distribution,
+        fitted: Option<super::FittedParts>,
+        disks: &[Disk],
+        phases: &mut Phases,
+    ) -> Result<Self, RunError> {
+        let counts: Vec<usize> = match &fitted {
+            Some(f) => vec![f.boundary_nodes.len()],
+            None => disks
+                .iter()
+                .map(|d| match case.stokes.collocation_points {
+                    Some(c) => c,
+                    None => collocation_count(d.radius, mesh.h, case.stokes.collocation_density),
+                })
+                .collect(),
+        };
+        let split = fitted.as_ref().map(|f| PressureSplit {
+            inside: &f.inside,
+            boundary_nodes: &f.boundary_nodes,
+        });
+        let ring_schur = match case.solver.stokes_method {
+            StokesMethod::Auto | StokesMethod::Monolithic => false,
+            StokesMethod::RingSchur => true,
+        };
+        let slots = match hard_contacts(case, ring_schur, fitted.is_some()) {
+            true => contact_slots(disks.len()),
+            false => 0,
+        };
+        let dofs = StokesDofs::new(mesh, dist, &counts, split).with_contact_slots(slots);
+        let system = phases.time("stokes_assembly", || {
+            StokesSystem::new(petsc, mesh, dist, &dofs, case.fluid.viscosity, ring_schur)
+        })?;
+        let ghosts = VelocityGhosts::new(petsc, mesh, dist, &dofs, &system.solution)?;
+        Ok(Flow {
+            dofs,
+            system,
+            counts,
+            ring: Vec::new(),
+            fitted_boundary: fitted.map(|f| f.boundary_nodes),
+            ghosts,
+            eta: case.fluid.viscosity,
+        })
+    }
+}
+
 /// Everything a run holds between steps.
 pub struct Simulation<'p> {
     pub domain: crate::case::Domain,
@@ -107,54 +219,18 @@ impl<'p> Simulation<'p> {
         let hard_gap = hard_gap(&case.contact, mesh.h, &disks);
         // Touching particles (a chain) start `hard_gap` apart; round-off overlaps go too.
         let initial_projections = remove_overlaps(&mut disks, &case.domain, hard_gap);
-        let n = disks.len();
-        let flow = if n == 0 || !case.stokes.enabled {
-            None // no particles (or flow switched off): nothing moves
-        } else {
-            let counts: Vec<usize> = match &built.fitted {
-                Some(f) => vec![f.boundary_nodes.len()],
-                None => disks
-                    .iter()
-                    .map(|d| match case.stokes.collocation_points {
-                        Some(c) => c,
-                        None => {
-                            collocation_count(d.radius, mesh.h, case.stokes.collocation_density)
-                        }
-                    })
-                    .collect(),
-            };
-            let split = built.fitted.as_ref().map(|f| PressureSplit {
-                inside: &f.inside,
-                boundary_nodes: &f.boundary_nodes,
-            });
-            let ring_schur = match case.solver.stokes_method {
-                StokesMethod::Auto | StokesMethod::Monolithic => false,
-                StokesMethod::RingSchur => true,
-            };
-            let slots = match hard_contacts(case, ring_schur, built.fitted.is_some()) {
-                true => contact_slots(n),
-                false => 0,
-            };
-            let dofs = StokesDofs::new(&mesh, &dist, &counts, split).with_contact_slots(slots);
-            let system = phases.time("stokes_assembly", || {
-                StokesSystem::new(petsc, &mesh, &dist, &dofs, case.fluid.viscosity, ring_schur)
-            })?;
-            let ghosts = VelocityGhosts::new(petsc, &mesh, &dist, &dofs, &system.solution)?;
-            Some(Flow {
-                dofs,
-                system,
-                counts,
-                ring: Vec::new(),
-                fitted_boundary: built.fitted.map(|f| f.boundary_nodes),
-                ghosts,
-                eta: case.fluid.viscosity,
-            })
+        let flow = match disks.is_empty() || !case.stokes.enabled {
+            true => None, // no particles (or flow switched off): nothing moves
+            false => Some(Flow::new(
+                petsc,
+                case,
+                &mesh,
+                &dist,
+                built.fitted,
+                &disks,
+                phases,
+            )?),
         };
-        let external = case
-            .particles
-            .iter()
-            .map(|p| [p.force[0], p.force[1], p.torque])
-            .collect();
         let unilateral = flow
             .as_ref()
             .filter(|f| f.dofs.contact_slots > 0)
@@ -167,19 +243,7 @@ impl<'p> Simulation<'p> {
             dist,
             magnetics,
             flow,
-            particles: Particles {
-                disks,
-                theta: vec![0.0; n],
-                velocity: vec![[0.0; 3]; n],
-                magnetic: vec![[0.0; 3]; n],
-                external,
-                kinematics: Kinematics::new(),
-                contact: None,
-                gap: f64::INFINITY,
-                min_gap: f64::INFINITY,
-                projections: initial_projections,
-                unilateral,
-            },
+            particles: Particles::new(case, disks, initial_projections, unilateral),
             time_dependent_field,
             last_magnetic: None,
             last_stokes: None,
@@ -232,13 +296,12 @@ impl<'p> Simulation<'p> {
         };
         let p = &mut self.particles;
         let bins = DiskBins::new(&p.disks);
+        let (mesh, dist, mag) = (&self.mesh, &self.dist, &self.magnetics);
+        let (sub, mu0) = (mag.cut_subdivisions, mag.mu0());
         let perm = Permeability {
             disks: &p.disks,
             bins: &bins,
         };
-        let (mesh, dist, mag) = (&self.mesh, &self.dist, &self.magnetics);
-        let sub = mag.cut_subdivisions;
-        let mu0 = mag.mu0();
         p.magnetic = phases.time("particles", || {
             mag.local_potential(|a| magnetic_forces(mesh, dist, a, &perm, mu0, sub, petsc.world()))
         })?;
@@ -251,26 +314,13 @@ impl<'p> Simulation<'p> {
                 message: e.to_string(),
             })?,
         };
-        if p.contact.is_none() && !self.contact_spec.disabled && p.unilateral.is_none() {
-            p.contact = Some(derive_contact(
-                &self.contact_spec,
-                mesh.h,
-                &p.disks,
-                &p.magnetic,
-                self.contact_scales,
-            ));
-            tracing::info!(contact = ?p.contact, "contact repulsion (Glowinski et al. 2001)");
-        }
-        let mut loads = p.external.clone();
-        if let Some(model) = &p.contact {
-            for (l, c) in loads
-                .iter_mut()
-                .zip(model.forces(&p.disks, &bins, &self.domain))
-            {
-                l[0] += c[0];
-                l[1] += c[1];
-            }
-        }
+        let scales = (mesh.h, self.contact_scales);
+        let loads = p.loads(&self.contact_spec, scales, &bins, &self.domain);
+        // Again: `loads` may fix the repulsion, so it borrowed the particles mutably.
+        let perm = Permeability {
+            disks: &p.disks,
+            bins: &bins,
+        };
         if let Some(u) = p.unilateral.as_mut() {
             let previous = p.kinematics.previous.as_deref();
             u.start_step(&p.disks, &self.domain, previous, self.contact_scales[0]);

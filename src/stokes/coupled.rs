@@ -118,6 +118,56 @@ struct SchurParts<'p> {
     current: Option<Matrix<'p>>,
 }
 
+/// Default MUMPS controls of every factorisation of the Stokes problem (coupled system,
+/// ring-Schur fluid factor, patches), under the user's options; returns the ordering
+/// (ICNTL(7)) for the coupled system when PETSc drives its factorisation.
+fn mumps_defaults(petsc: &Petsc<'_>, dofs: &StokesDofs) -> Result<&'static str> {
+    // MUMPS ordering when PETSc drives it (the monolithic system's own driver, `direct`,
+    // orders by METIS once per run). Regular meshes: AMF (0.76 s against 1.06 s with METIS
+    // per LU of the 17-particle chain system on 2 ranks; METIS's analysis 3.5–5× longer
+    // with the LDLᵀ, and the chain needs one every 2.4 steps). The fitted O-grid (the only
+    // mesh with a pressure split): METIS (LDLᵀ of the wire reference at n = 64 and 128:
+    // 0.51 and 1.9 s against 2.1 and 13 s with AMF). The ring-Schur fluid factor, made
+    // once per run and then solved with every CG iteration: METIS (chain, 2 ranks: 15.5M
+    // factor entries against AMF's 18.0M, so each triangular solve reads 14 % less).
+    let fluid_prefix = super::ring_schur::FLUID_PREFIX;
+    petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), "5")?;
+    // No matching-based scaling (ICNTL(6)) and compressed ordering (ICNTL(12)) in MUMPS's
+    // LDLᵀ of these saddle-point systems: on one rank the analysis of the chain system took
+    // 7.3 s with them and 0.15 s without (numeric 0.9 against 1.0 s); on two ranks it made
+    // no difference (±5 %); the ring-Schur patches' analysis fell from 0.5 to 0.2 s.
+    // ICNTL(14): 100 % more working space than the analysis estimates. The LDLᵀ pivots
+    // (2×2 and delayed pivots) can outgrow the default 20 %: the full Ma = 0.002 chain run
+    // stopped with MUMPS INFOG(1) = -9 (workspace too small) at step 163 or 207; from the
+    // step-150 checkpoint it runs on with 50 % or 100 %.
+    let patch = super::ring_patch::PATCH_PREFIX;
+    for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX, patch] {
+        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_6"), "0")?;
+        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_12"), "1")?;
+        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_14"), "100")?;
+    }
+    let fitted = dofs.inside.iter().any(|&c| c);
+    Ok(if fitted { "5" } else { "2" })
+}
+
+/// Diagonal- and off-diagonal-block nonzeros of this rank's fluid rows of `operator` (the
+/// preallocation of each new coupled matrix starts from them).
+fn fluid_row_counts(operator: &Matrix, dofs: &StokesDofs) -> Result<(Vec<i32>, Vec<i32>)> {
+    let (lo, hi) = dofs.my_range();
+    let (flo, fhi) = dofs.my_fluid_range();
+    let mut d = vec![0i32; fhi - flo];
+    let mut o = vec![0i32; fhi - flo];
+    operator.for_each_row(|row, cols, _| {
+        let nd = cols
+            .iter()
+            .filter(|&&c| (lo..hi).contains(&(c as usize)))
+            .count();
+        d[row - flo] = nd as i32;
+        o[row - flo] = (cols.len() - nd) as i32;
+    })?;
+    Ok((d, o))
+}
+
 impl<'p> StokesSystem<'p> {
     /// Assemble the fixed blocks and create the solver: the rigid-ring Schur complement
     /// method if `ring_schur`, else the monolithic system.
@@ -130,32 +180,7 @@ impl<'p> StokesSystem<'p> {
         ring_schur: bool,
     ) -> Result<Self> {
         let fluid = FluidBlocks::assemble(petsc, mesh, dist, dofs, eta)?;
-        // MUMPS ordering when PETSc drives it (the monolithic system's own driver, `direct`,
-        // orders by METIS once per run). Regular meshes: AMF (0.76 s against 1.06 s with METIS
-        // per LU of the 17-particle chain system on 2 ranks; METIS's analysis 3.5–5× longer
-        // with the LDLᵀ, and the chain needs one every 2.4 steps). The fitted O-grid (the only
-        // mesh with a pressure split): METIS (LDLᵀ of the wire reference at n = 64 and 128:
-        // 0.51 and 1.9 s against 2.1 and 13 s with AMF). The ring-Schur fluid factor, made
-        // once per run and then solved with every CG iteration: METIS (chain, 2 ranks: 15.5M
-        // factor entries against AMF's 18.0M, so each triangular solve reads 14 % less).
-        let fitted = dofs.inside.iter().any(|&c| c);
-        let ordering = if fitted { "5" } else { "2" };
-        let fluid_prefix = super::ring_schur::FLUID_PREFIX;
-        petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), "5")?;
-        // No matching-based scaling (ICNTL(6)) and compressed ordering (ICNTL(12)) in MUMPS's
-        // LDLᵀ of these saddle-point systems: on one rank the analysis of the chain system took
-        // 7.3 s with them and 0.15 s without (numeric 0.9 against 1.0 s); on two ranks it made
-        // no difference (±5 %); the ring-Schur patches' analysis fell from 0.5 to 0.2 s.
-        // ICNTL(14): 100 % more working space than the analysis estimates. The LDLᵀ pivots
-        // (2×2 and delayed pivots) can outgrow the default 20 %: the full Ma = 0.002 chain run
-        // stopped with MUMPS INFOG(1) = -9 (workspace too small) at step 163 or 207; from the
-        // step-150 checkpoint it runs on with 50 % or 100 %.
-        let patch = super::ring_patch::PATCH_PREFIX;
-        for prefix in [PREFIX, super::ring_schur::FLUID_PREFIX, patch] {
-            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_6"), "0")?;
-            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_12"), "1")?;
-            petsc.default_option(&format!("-{prefix}mat_mumps_icntl_14"), "100")?;
-        }
+        let ordering = mumps_defaults(petsc, dofs)?;
         let ring_schur = match ring_schur {
             true => Some(RingSchur::new(
                 petsc,
@@ -167,23 +192,13 @@ impl<'p> StokesSystem<'p> {
             )?),
             false => None,
         };
+        let fluid_nnz = fluid_row_counts(&fluid.operator, dofs)?;
         let (lo, hi) = dofs.my_range();
-        let (flo, fhi) = dofs.my_fluid_range();
-        let mut d = vec![0i32; fhi - flo];
-        let mut o = vec![0i32; fhi - flo];
-        fluid.operator.for_each_row(|row, cols, _| {
-            let nd = cols
-                .iter()
-                .filter(|&&c| (lo..hi).contains(&(c as usize)))
-                .count();
-            d[row - flo] = nd as i32;
-            o[row - flo] = (cols.len() - nd) as i32;
-        })?;
         let rhs = Vector::mpi(petsc, hi - lo)?;
         let solution = rhs.duplicate()?;
         Ok(StokesSystem {
             fluid,
-            fluid_nnz: (d, o),
+            fluid_nnz,
             matrix: None,
             factored: None,
             factored_pattern: 0,
