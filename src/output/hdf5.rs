@@ -21,6 +21,17 @@ pub struct NodalField<'a> {
     pub components: usize,
 }
 
+impl<'a> NodalField<'a> {
+    /// `values` of a field of `components` per node, written under `name`.
+    pub fn new(name: &'a str, values: &'a [f64], components: usize) -> Self {
+        NodalField {
+            name,
+            values,
+            components,
+        }
+    }
+}
+
 impl FieldFile {
     /// Create the file and write `/mesh/nodes` (N×2), `/mesh/cells` (E×9, Quadrilateral_9
     /// order) and `/mesh/partition` (E, owning rank).

@@ -202,18 +202,7 @@ impl<'p> Writer<'p> {
             )?);
         }
         let b = finish_nodal_flux_density(&b_sums);
-        let mut fields = vec![
-            NodalField {
-                name: "A",
-                values: &a,
-                components: 1,
-            },
-            NodalField {
-                name: "B",
-                values: &b,
-                components: 2,
-            },
-        ];
+        let mut fields = vec![NodalField::new("A", &a, 1), NodalField::new("B", &b, 2)];
         let derived;
         if let Some((u, pv)) = &flow {
             let bins = DiskBins::new(&sim.particles.disks);
@@ -222,21 +211,9 @@ impl<'p> Writer<'p> {
                 bins: &bins,
             };
             derived = (nodal_pressure(mesh, pv, &perm), nodal_shear_rate(mesh, u));
-            fields.push(NodalField {
-                name: "u",
-                values: u,
-                components: 2,
-            });
-            fields.push(NodalField {
-                name: "p",
-                values: &derived.0,
-                components: 1,
-            });
-            fields.push(NodalField {
-                name: "shear_rate",
-                values: &derived.1,
-                components: 1,
-            });
+            fields.push(NodalField::new("u", u, 2));
+            fields.push(NodalField::new("p", &derived.0, 1));
+            fields.push(NodalField::new("shear_rate", &derived.1, 1));
         }
         let series = self.series.as_mut().expect("set above");
         series.write_step(step, t, &fields)?;

@@ -63,6 +63,30 @@ pub struct SolvedState<'a> {
     pub sub: usize,
 }
 
+/// Raise `dev[i]` to the relative deviation from particle i's rigid motion of the velocity
+/// `uc` at the nodes `coords` of one cell that lie within half a radius of its centre.
+fn interior_deviation(
+    s: &SolvedState,
+    coords: &[[f64; 2]; NN],
+    uc: &[[f64; 2]; NN],
+    dev: &mut [f64],
+) {
+    for (k, x) in coords.iter().enumerate() {
+        s.perm.bins.for_each_near(*x, 0.0, |i| {
+            let d = s.perm.disks[i];
+            let r = [x[0] - d.center[0], x[1] - d.center[1]];
+            if r[0].hypot(r[1]) <= 0.5 * d.radius {
+                let w = s.velocity[i];
+                let rigid = [w[0] - w[2] * r[1], w[1] + w[2] * r[0]];
+                let scale = w[0].hypot(w[1]) + w[2].abs() * d.radius;
+                let e =
+                    (uc[k][0] - rigid[0]).hypot(uc[k][1] - rigid[1]) / scale.max(f64::MIN_POSITIVE);
+                dev[i] = f64::max(dev[i], e);
+            }
+        });
+    }
+}
+
 /// Compute the diagnostics (collective). `local_a` is A at `dist.local_nodes`.
 pub fn diagnose<'p>(
     petsc: &Petsc,
@@ -97,20 +121,7 @@ pub fn diagnose<'p>(
                     * s.eta
                     * (g[0][0] * g[0][0] + g[1][1] * g[1][1] + 2.0 * d01 * d01);
             });
-            for (k, x) in coords.iter().enumerate() {
-                s.perm.bins.for_each_near(*x, 0.0, |i| {
-                    let d = s.perm.disks[i];
-                    let r = [x[0] - d.center[0], x[1] - d.center[1]];
-                    if r[0].hypot(r[1]) <= 0.5 * d.radius {
-                        let w = s.velocity[i];
-                        let rigid = [w[0] - w[2] * r[1], w[1] + w[2] * r[0]];
-                        let scale = w[0].hypot(w[1]) + w[2].abs() * d.radius;
-                        let e = (uc[k][0] - rigid[0]).hypot(uc[k][1] - rigid[1])
-                            / scale.max(f64::MIN_POSITIVE);
-                        dev[i] = f64::max(dev[i], e);
-                    }
-                });
-            }
+            interior_deviation(s, &coords, &uc, &mut dev);
         }
     })?;
     all_sum(petsc.world(), &mut sums);
