@@ -37,15 +37,18 @@ def rotation_of_first(tracks, center=(0.5, 0.5)):
 
 def reversals(angles, threshold=math.radians(1.0)):
     """How often a motion along `angles` turns back by more than `threshold` (forward and
-    backward oscillation; smaller wiggles are ignored)."""
+    backward oscillation; smaller wiggles are ignored). The first move beyond the threshold
+    sets the direction; each later turn-back beyond it counts."""
     count, direction, extreme = 0, 0, angles[0]
     for a in angles:
-        if direction >= 0 and a > extreme or direction < 0 and a < extreme:
+        if direction == 0:
+            if abs(a - extreme) > threshold:
+                direction, extreme = (1 if a > extreme else -1), a
+        elif (a - extreme) * direction > 0:
             extreme = a
         elif abs(a - extreme) > threshold:
-            count += direction != 0
-            direction = 1 if a > extreme else -1
-            extreme = a
+            count += 1
+            direction, extreme = -direction, a
     return count
 
 
@@ -116,10 +119,15 @@ REGIMES = {
 if __name__ == "__main__":
     # python3 scripts/lib/chains.py OUT... : chain counts of finished runs against the threshold.
     import sys
+    import json
     for out in sys.argv[1:]:
         tracks = read_tracks(out)
-        for f in (0.29, 0.5, 1.0, 1.5):
-            c = counts_at_gap(tracks, 0.025, f * 0.025)
+        info = json.load(open(f"{out}/run.json"))
+        # The run's default threshold 2ρ, ρ = the soft model's range or min(h/2, a/4).
+        model = info.get("contact", {}).get("model") or {}
+        own = 2 * model.get("range", min(info["mesh"]["h"] / 2, 0.025 / 4))
+        for gap in (own, 0.5 * 0.025, 0.025, 1.5 * 0.025):
+            c = counts_at_gap(tracks, 0.025, gap)
             first = next((tracks[0][i][0] for i, n in enumerate(c) if n > 1), None)
-            print(f"{out}: gap < {f:.2f} a: first break t* = {first}, max {max(c)}, final {c[-1]}, "
+            print(f"{out}: gap < {gap / 0.025:.3f} a: first break t* = {first}, max {max(c)}, final {c[-1]}, "
                   f"one chain in {100 * c.count(1) / len(c):.0f} % of samples")
