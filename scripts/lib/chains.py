@@ -117,17 +117,18 @@ REGIMES = {
 
 
 if __name__ == "__main__":
-    # python3 scripts/lib/chains.py OUT... : chain counts of finished runs against the threshold.
+    # python3 scripts/lib/chains.py OUT... : chain counts of finished chain runs (a = 0.025), the
+    # run's own (contacts.csv, at contact.chain_gap) and for wider gaps.
     import sys
-    import json
+
+    def report(out, label, c, times):
+        first = next((t for t, n in zip(times, c) if n > 1), None)
+        print(f"{out}: {label}: first break t* = {first}, max {max(c)}, final {c[-1]}, "
+              f"one chain in {100 * c.count(1) / len(c):.0f} % of samples")
     for out in sys.argv[1:]:
+        own = read_chains(out)
+        report(out, "the run's count", [n for _, _, n in own], [t for t, _, _ in own])
         tracks = read_tracks(out)
-        info = json.load(open(f"{out}/run.json"))
-        # The run's default threshold 2ρ, ρ = the soft model's range or min(h/2, a/4).
-        model = info.get("contact", {}).get("model") or {}
-        own = 2 * model.get("range", min(info["mesh"]["h"] / 2, 0.025 / 4))
-        for gap in (own, 0.5 * 0.025, 0.025, 1.5 * 0.025):
-            c = counts_at_gap(tracks, 0.025, gap)
-            first = next((tracks[0][i][0] for i, n in enumerate(c) if n > 1), None)
-            print(f"{out}: gap < {gap / 0.025:.3f} a: first break t* = {first}, max {max(c)}, final {c[-1]}, "
-                  f"one chain in {100 * c.count(1) / len(c):.0f} % of samples")
+        times = [t for t, _, _ in tracks[0]]
+        for f in (0.5, 1.0, 1.5):
+            report(out, f"gap < {f} a", counts_at_gap(tracks, 0.025, f * 0.025), times)

@@ -92,9 +92,7 @@ impl Particles {
             unilateral,
         }
     }
-}
 
-impl Particles {
     /// The prescribed external loads plus the soft repulsion's forces. The repulsion is
     /// derived at the first solve from the magnetic forces, unless contacts are off or hard;
     /// `scales` as in `derive_contact`.
