@@ -220,25 +220,25 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
     );
     // The partitions differ in the solves' last digits: the sums, and preconditioners that
     // depend on the partition (BoomerAMG's coarsening, the Chebyshev eigenvalue estimate), so
-    // solutions agree to the solver tolerance. The chain's break-up (7 chains
-    // by step 100 on this coarse mesh) amplifies that, smoothly (a 1e-12 move of the first
-    // particle on 1 rank grows to 1.9e-8 by step 100) and in jumps whenever a difference
-    // shifts a contact event by a step. Measured: 1.2e-13 at step 10, 1.7e-12 at 20, 1.1e-9
-    // at 50, 3.2e-6 at 100 (with BoomerAMG on the whole Q2 matrix instead of the two-level
-    // magnetic preconditioner: 4.4e-14, 5.9e-13, 5.0e-10, 6.2e-9). So: round-off level before
-    // the break-up, the same chain count at every step, and no visible difference after it.
+    // solutions agree to the solver tolerance. The chain's break-up (7 chains by step 100 on
+    // this coarse mesh) amplifies that smoothly, about 1.3x per step from step 10 (a physical
+    // instability: its rate scales as 1/Ma). Measured at commit 133ffdf+: 7.5e-13 at step 20,
+    // 7.9e-10 at 50, 3.9e-8 at 100 (with `-stokes_ksp_type preonly`, whose solves are not
+    // stopped at a tolerance: 3.0e-14, 1.6e-11, 9.5e-10). Before the active-set slack went from
+    // 1e-3 to 1e-9 g*, a contact event shifted by round-off made the difference jump to 1.2e-6
+    // by step 100; the bound at step 100 catches such jumps.
     assert!(
-        worst[20] < 1e-10,
+        worst[20] < 1e-11,
         "positions differ by {} by step 20",
         worst[20]
     );
     assert!(
-        worst[50] < 1e-7,
+        worst[50] < 1e-8,
         "positions differ by {} by step 50",
         worst[50]
     );
     assert!(
-        worst[100] < 1e-4,
+        worst[100] < 1e-6,
         "positions differ by {} by step 100",
         worst[100]
     );
@@ -247,6 +247,29 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
         chain_counts(&chains[1]),
         "chain counts differ"
     );
+}
+
+/// Issue 4's rank criterion on a chain that does not break up: the coarse Ma = 0.1 chain
+/// (it hardly rotates; its pairs open and close) on 1 and 2 ranks agrees to 1e-8 after 100
+/// steps (measured 2.6e-15; on the paper's mesh n = 136, 4.1e-15).
+#[test]
+fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(Path::new(ROOT).join("cases/chain-ma0.1.toml"))
+        .unwrap()
+        .replace("n = 136", "n = 80");
+    let case = common::write_case(dir.path(), "chain.toml", &text);
+    let runs: Vec<_> = [1usize, 2]
+        .into_iter()
+        .map(|ranks| {
+            let out = dir.path().join(format!("out{ranks}"));
+            run_chain(ranks, &case, &out, 100, &[]);
+            rows(&out)
+        })
+        .collect();
+    let worst = running_difference(&runs[0], &runs[1], 100);
+    println!("Ma = 0.1: max |x_1 - x_2| by step 100: {:.1e}", worst[100]);
+    assert!(worst[100] < 1e-8, "positions differ by {}", worst[100]);
 }
 
 /// The reserved pattern (`stokes::reserved`) only saves work: 30 steps of the coarse chain

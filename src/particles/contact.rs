@@ -106,18 +106,27 @@ pub fn min_gap(disks: &[Disk], bins: &DiskBins, domain: &Domain, reach: f64) -> 
     g
 }
 
+/// Gaps within this fraction of `min_gap` below it are left alone by [`remove_overlaps`]: a
+/// hard contact lands its pair on g* only up to round-off, and pushing every such pair by a
+/// fixed amount injected a partition-dependent displacement of 2.5e-14 into about 37 pairs
+/// per step of the chain (which pairs depends on the last bits of the solve), the seed of the
+/// difference between runs on 1 and 2 ranks.
+pub const PROJECTION_TOLERANCE: f64 = 1e-9;
+
 /// Push pairs closer than `min_gap` apart (half each, along the line of centres) and particles
 /// closer than `min_gap` to the wall back inside, sweeping until none is (at most 200 sweeps);
 /// returns the number of corrections. Each pair is moved 1 % past `min_gap`, so sweeps
-/// terminate.
+/// terminate. Deficits below [`PROJECTION_TOLERANCE`] `min_gap` are not corrected, so a
+/// positive `min_gap` still keeps every gap positive.
 pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain, min_gap: f64) -> usize {
     let mut corrections = 0;
+    let floor = min_gap * (1.0 - PROJECTION_TOLERANCE);
     for _ in 0..200 {
         let bins = DiskBins::new(disks);
         let mut moves = vec![[0.0; 2]; disks.len()];
         let mut any = false;
         let tiny = 1e-12 * disks.iter().map(|d| d.radius).fold(0.0, f64::max);
-        for_each_close_pair(disks, &bins, min_gap, |i, j, gap, n| {
+        for_each_close_pair(disks, &bins, floor, |i, j, gap, n| {
             // Half the deficit each, 1 % more, and at least `tiny` so that a round-off overlap
             // (below one ulp of the coordinates) is resolved too.
             let push = (0.505 * (min_gap - gap)).max(tiny);
@@ -130,7 +139,7 @@ pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain, min_gap: f64) -> usi
         });
         for (i, d) in disks.iter().enumerate() {
             let (gap, n) = wall_gap(domain, d);
-            if gap < min_gap {
+            if gap < floor {
                 moves[i][0] += 1.01 * (gap - min_gap) * n[0];
                 moves[i][1] += 1.01 * (gap - min_gap) * n[1];
                 any = true;
