@@ -109,6 +109,10 @@ REGIMES = {
                lambda s: s["max_chains"] == 1 and abs(s["rotation_deg"]) > 90),
     "0.002": ("breaks into two and re-forms",
               lambda s: s["max_chains"] >= 2 and s["reformed"]),
+    # The paper's Ma = 0.002 regime at the Mason number our held gap makes equivalent
+    # (cases/chain-ma0.00138.toml).
+    "0.00138": ("breaks and re-forms (the paper's Ma = 0.002, held-gap corrected)",
+                lambda s: s["max_chains"] >= 2 and s["reformed"]),
     "0.005": ("breaks into three", lambda s: s["max_chains"] >= 3),
     "0.01": ("rotates counter-clockwise overall, forward and backward",
              lambda s: s["rotation_deg"] > 0 and s["reversals"] >= 10),

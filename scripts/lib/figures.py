@@ -98,9 +98,12 @@ def events(out):
     return [chains[split][0], chains[merge][0]], reformed
 
 
-def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
+def fig14(ma="0.002", suffix=""):
+    """Fig. 14 from out/chain-ma{ma}: the shipped Ma = 0.002 case, and (suffix "_ma0.00138") the
+    same regime at the held-gap-corrected Mason number."""
+    out = os.path.join(ROOT, "out", f"chain-ma{ma}")
     if not os.path.exists(os.path.join(out, "fields.h5")):
-        print("fig14: no Ma = 0.002 chain run in out/; skipped")
+        print(f"fig14: no Ma = {ma} chain run in out/; skipped")
         return
     with h5py.File(os.path.join(out, "fields.h5")) as f:
         nodes = f["mesh/nodes"][:]
@@ -129,11 +132,11 @@ def fig14(out=os.path.join(ROOT, "out", "chain-ma0.002")):
             ax.set_xticks([])
             ax.set_yticks([])
     bottom = "reformation into one chain" if reformed else "pieces joining (it never re-forms one chain)"
-    plt.suptitle(f"Fig. 14: Ma = 0.002, break-up (top) and {bottom} (bottom)")
+    plt.suptitle(f"Fig. 14: Ma = {ma}, break-up (top) and {bottom} (bottom)")
     plt.tight_layout()
-    plt.savefig(os.path.join(FIG, "fig14_chain_snapshots.png"), dpi=110)
+    plt.savefig(os.path.join(FIG, f"fig14_chain_snapshots{suffix}.png"), dpi=110)
     shown = table[np.isin(table[:, 0], [int(s) for s in picks])]  # the snapshots' rows only
-    write_csv(os.path.join(FIG, "fig14_particles.csv"), ["step", "t", "id", "x", "y", "theta", "u", "v",
+    write_csv(os.path.join(FIG, f"fig14_particles{suffix}.csv"), ["step", "t", "id", "x", "y", "theta", "u", "v",
                                                          "omega", "fx", "fy", "torque"], shown.tolist())
 
 
@@ -149,8 +152,10 @@ def magsim_plots():
             print(f"magsim-mpi plot {out} -> {dest}")
 
 
-fig11()
-fig13()
-fig14()
-magsim_plots()
-print(f"figures in {FIG}")
+if __name__ == "__main__":
+    fig11()
+    fig13()
+    fig14()
+    fig14("0.00138", "_ma0.00138")
+    magsim_plots()
+    print(f"figures in {FIG}")
