@@ -213,6 +213,30 @@ pub(crate) mod tests {
         );
     }
 
+    /// A pair round-off put a hair below g* stays where it is (bit for bit); one 1e-6 g* below
+    /// is pushed to g* or beyond; the wall likewise.
+    #[test]
+    fn projection_ignores_round_off_deficits_only() {
+        let g = 0.02;
+        let hair = [disk(0.5, 0.5), disk(0.7 + g * (1.0 - 1e-12), 0.5)];
+        let mut moved = hair.to_vec();
+        assert_eq!(remove_overlaps(&mut moved, &DOMAIN, g), 0);
+        assert_eq!(moved[1].center, hair[1].center);
+        let mut short = vec![disk(0.5, 0.5), disk(0.7 + g * (1.0 - 1e-6), 0.5)];
+        assert_eq!(remove_overlaps(&mut short, &DOMAIN, g), 1);
+        let gap = short[1].center[0] - short[0].center[0] - 0.2;
+        assert!(gap >= g && gap < g * (1.0 + 1e-7), "gap {gap}");
+        let mut wall = vec![disk(0.1 + g * (1.0 - 1e-12), 0.5)];
+        assert_eq!(remove_overlaps(&mut wall, &DOMAIN, g), 0);
+        let mut wall = vec![disk(0.1 + g * (1.0 - 1e-6), 0.5)];
+        assert_eq!(remove_overlaps(&mut wall, &DOMAIN, g), 1);
+        assert!(
+            wall[0].center[0] - 0.1 >= g,
+            "wall gap {}",
+            wall[0].center[0] - 0.1
+        );
+    }
+
     #[test]
     fn overlaps_are_removed_and_chains_counted() {
         let mut disks = vec![
