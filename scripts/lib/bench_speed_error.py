@@ -3,8 +3,8 @@
 For regular meshes M1–M4 and finer (up to > 1M Stokes DOFs) and for the boundary-fitted
 reference: the wall time of the coupled solve (magnetics + Stokes, the first solve and a later
 time step) against the relative error of U versus the finest fitted mesh, for the two Stokes
-strategies side by side: monolithic (GMRES + lagged MUMPS LU; the first solve is a fresh LU)
-and ring-schur (fluid LU once, then CG on the multipliers). Writes bench/speed-error.csv,
+strategies side by side: monolithic (FGMRES + lagged MUMPS LDLᵀ; the first solve is a fresh
+factorisation) and ring-schur (fluid LDLᵀ once, then CG on the multipliers). Writes bench/speed-error.csv,
 bench/speed-error.png (log–log) and prints a Markdown table."""
 import os
 import sys
@@ -33,8 +33,12 @@ def timed(text, method, name):
     """(U, DOFs, first solve [s], later step [s]) of a case under a Stokes strategy."""
     text = text.rstrip() + f'\n[solver]\nstokes_method = "{method}"\n'
     first, _ = run_case(replace_keys(text, t_end="0.0"), name=name + "-0")
-    three, _ = run_case(replace_keys(text, t_end="0.06"), name=name + "-3")
-    later = (solve_time(three) - solve_time(first)) / 3
+    # Later steps from two time-stepping runs: a run of 0 steps is a single solve (PETSc's own
+    # MUMPS ordering), while a time-stepping run pays the fixed pivot order's nested dissection
+    # once at its first solve; 4 steps minus 1 step cancels that and leaves 3 later steps.
+    one, _ = run_case(replace_keys(text, t_end="0.02"), name=name + "-1")
+    four, _ = run_case(replace_keys(text, t_end="0.08"), name=name + "-4")
+    later = (solve_time(four) - solve_time(one)) / 3
     u = first["particles"][0]["velocity"][0]
     return u, first["dofs"]["stokes"] + first["dofs"]["multipliers"], solve_time(first), later
 
