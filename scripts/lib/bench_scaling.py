@@ -6,7 +6,8 @@
     (10, 100, 1000 at area fraction 0.1) on a fixed mesh; log–log slopes printed;
 (c) peak resident memory per rank (RSS) and per DOF.
 
-Time per step = (wall(S steps) - wall(0 steps)) / S, so set-up is excluded. Writes
+Time per step = (wall(1 + S steps) - wall(1 step)) / S, so set-up, the first solve and the
+fixed pivot order's one nested dissection are excluded. Writes
 bench/scaling.csv, bench/scaling.png and prints Markdown tables."""
 import json
 import math
@@ -57,10 +58,13 @@ def run(text, ranks, steps, name):
 
 def per_step(text, ranks, name):
     """(seconds per step, DOFs, peak RSS per rank [MB], velocities of step 0)."""
-    zero, _ = run(text, ranks, 0, name)
-    some, rss = run(text, ranks, STEPS, name)
-    dofs = sum(zero["dofs"].get(k, 0) for k in ("magnetic", "stokes", "multipliers"))
-    return (some["wall_s"] - zero["wall_s"]) / STEPS, dofs, rss, [p["velocity"] for p in zero["particles"]]
+    # A run of 0 steps is a single solve (PETSc's own MUMPS ordering); a time-stepping run pays
+    # the fixed pivot order's nested dissection once, at its first solve. So both runs step:
+    # 1 + STEPS steps minus 1 step leaves STEPS steps without any one-time cost.
+    one, _ = run(text, ranks, 1, name)
+    some, rss = run(text, ranks, 1 + STEPS, name)
+    dofs = sum(one["dofs"].get(k, 0) for k in ("magnetic", "stokes", "multipliers"))
+    return (some["wall_s"] - one["wall_s"]) / STEPS, dofs, rss, [p["velocity"] for p in one["particles"]]
 
 
 def slope(xs, ys):
