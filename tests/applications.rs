@@ -221,12 +221,12 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
     // The partitions differ in the solves' last digits: the sums, and preconditioners that
     // depend on the partition (BoomerAMG's coarsening, the Chebyshev eigenvalue estimate), so
     // solutions agree to the solver tolerance. The chain's break-up (7 chains by step 100 on
-    // this coarse mesh) amplifies that smoothly, about 1.3x per step from step 10 (a physical
-    // instability: its rate scales as 1/Ma). Measured at commit 133ffdf+: 7.5e-13 at step 20,
+    // this coarse mesh) amplifies that smoothly: about 1.3x per step from step 10 to 40, 1.08x
+    // from 50 to 100 (its rate scales as 1/Ma). Measured at commit 189fab6: 7.5e-13 at step 20,
     // 7.9e-10 at 50, 3.9e-8 at 100 (with `-stokes_ksp_type preonly`, whose solves are not
     // stopped at a tolerance: 3.0e-14, 1.6e-11, 9.5e-10). Before the active-set slack went from
-    // 1e-3 to 1e-9 g*, a contact event shifted by round-off made the difference jump to 1.2e-6
-    // by step 100; the bound at step 100 catches such jumps.
+    // 1e-3 to 1e-9 g*, a contact event shifted by round-off made the difference jump from
+    // 3e-8 to 1.4e-6 between steps 98 and 99; the bound at step 100 catches such jumps.
     assert!(
         worst[20] < 1e-11,
         "positions differ by {} by step 20",

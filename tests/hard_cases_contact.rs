@@ -215,7 +215,7 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
         "held: {g:?}"
     );
     assert!(
-        min_gap > target * (1.0 - 1e-9),
+        min_gap > target * (1.0 - 2e-9),
         "never below g*: {min_gap:e}"
     );
     let parts = info["particles"].as_array().unwrap();

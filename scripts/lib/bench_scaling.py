@@ -57,7 +57,7 @@ def run(text, ranks, steps, name):
 
 
 def per_step(text, ranks, name):
-    """(seconds per step, DOFs, peak RSS per rank [MB], velocities of step 0)."""
+    """(seconds per step, DOFs, peak RSS per rank [MB], velocities after step 1)."""
     # A run of 0 steps is a single solve (PETSc's own MUMPS ordering); a time-stepping run pays
     # the fixed pivot order's nested dissection once, at its first solve. So both runs step:
     # 1 + STEPS steps minus 1 step leaves STEPS steps without any one-time cost.

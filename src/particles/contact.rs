@@ -226,8 +226,10 @@ pub(crate) mod tests {
         assert_eq!(remove_overlaps(&mut short, &DOMAIN, g), 1);
         let gap = short[1].center[0] - short[0].center[0] - 0.2;
         assert!(gap >= g && gap < g * (1.0 + 1e-7), "gap {gap}");
-        let mut wall = vec![disk(0.1 + g * (1.0 - 1e-12), 0.5)];
+        let near = disk(0.1 + g * (1.0 - 1e-12), 0.5);
+        let mut wall = vec![near];
         assert_eq!(remove_overlaps(&mut wall, &DOMAIN, g), 0);
+        assert_eq!(wall[0].center, near.center);
         let mut wall = vec![disk(0.1 + g * (1.0 - 1e-6), 0.5)];
         assert_eq!(remove_overlaps(&mut wall, &DOMAIN, g), 1);
         assert!(
