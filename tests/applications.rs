@@ -143,11 +143,17 @@ fn pair_from_90_degrees_separates() {
     );
 }
 
-/// The shipped Ma = 0.002 chain on the coarse mesh n = 80 (4 elements per diameter).
-fn coarse_chain() -> String {
-    std::fs::read_to_string(Path::new(ROOT).join("cases/chain-ma0.002.toml"))
+/// The shipped chain `cases/chain-ma{mason}.toml` on the coarse mesh n = 80 (4 elements per
+/// diameter).
+fn coarse_chain_at(mason: &str) -> String {
+    std::fs::read_to_string(Path::new(ROOT).join(format!("cases/chain-ma{mason}.toml")))
         .unwrap()
         .replace("n = 136", "n = 80")
+}
+
+/// The shipped Ma = 0.002 chain on the coarse mesh.
+fn coarse_chain() -> String {
+    coarse_chain_at("0.002")
 }
 
 /// Largest |x|, |y| difference between two particles.csv tables up to each step.
@@ -255,10 +261,7 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
 #[test]
 fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(Path::new(ROOT).join("cases/chain-ma0.1.toml"))
-        .unwrap()
-        .replace("n = 136", "n = 80");
-    let case = common::write_case(dir.path(), "chain.toml", &text);
+    let case = common::write_case(dir.path(), "chain.toml", &coarse_chain_at("0.1"));
     let runs: Vec<_> = [1usize, 2]
         .into_iter()
         .map(|ranks| {

@@ -4,8 +4,8 @@ For regular meshes M1–M4 and finer (up to > 1M Stokes DOFs) and for the bounda
 reference: the wall time of the coupled solve (magnetics + Stokes, the first solve and a later
 time step) against the relative error of U versus the finest fitted mesh, for the two Stokes
 strategies side by side: monolithic (FGMRES + lagged MUMPS LDLᵀ; the first solve is a fresh
-factorisation) and ring-schur (fluid LDLᵀ once, then CG on the multipliers). Writes bench/speed-error.csv,
-bench/speed-error.png (log–log) and prints a Markdown table."""
+factorisation) and ring-schur (fluid LDLᵀ once, then CG on the multipliers). Writes
+bench/speed-error.csv, bench/speed-error.png (log–log) and prints a Markdown table."""
 import os
 import sys
 

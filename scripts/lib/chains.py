@@ -103,16 +103,19 @@ def loose_summary(counts):
     return {"max_chains": max(counts), "one_chain_fraction": counts.count(1) / len(counts)}
 
 
+def breaks_and_reforms(s):
+    """Broken into two or more chains, and one chain again later."""
+    return s["max_chains"] >= 2 and s["reformed"]
+
+
 # The paper's regimes (§5.2.2) as checks on `classify`'s numbers.
 REGIMES = {
     "0.0005": ("one chain, rotating with a phase lag",
                lambda s: s["max_chains"] == 1 and abs(s["rotation_deg"]) > 90),
-    "0.002": ("breaks into two and re-forms",
-              lambda s: s["max_chains"] >= 2 and s["reformed"]),
+    "0.002": ("breaks into two and re-forms", breaks_and_reforms),
     # The paper's Ma = 0.002 regime at the Mason number our held gap makes equivalent
     # (cases/chain-ma0.00138.toml).
-    "0.00138": ("breaks and re-forms (the paper's Ma = 0.002, held-gap corrected)",
-                lambda s: s["max_chains"] >= 2 and s["reformed"]),
+    "0.00138": ("breaks and re-forms (the paper's Ma = 0.002, held-gap corrected)", breaks_and_reforms),
     "0.005": ("breaks into three", lambda s: s["max_chains"] >= 3),
     "0.01": ("rotates counter-clockwise overall, forward and backward",
              lambda s: s["rotation_deg"] > 0 and s["reversals"] >= 10),

@@ -98,10 +98,11 @@ def events(out):
     return [chains[split][0], chains[merge][0]], reformed
 
 
-def fig14(ma="0.002", suffix=""):
-    """Fig. 14 from out/chain-ma{ma}: the shipped Ma = 0.002 case, and (suffix "_ma0.00138") the
-    same regime at the held-gap-corrected Mason number."""
+def fig14(ma="0.002"):
+    """Fig. 14 from out/chain-ma{ma}: the shipped Ma = 0.002 case (fig14_*.png/csv), or another
+    Mason number such as the held-gap-corrected 0.00138 (fig14_*_ma{ma}.png/csv)."""
     out = os.path.join(ROOT, "out", f"chain-ma{ma}")
+    suffix = "" if ma == "0.002" else f"_ma{ma}"
     if not os.path.exists(os.path.join(out, "fields.h5")):
         print(f"fig14: no Ma = {ma} chain run in out/; skipped")
         return
@@ -156,6 +157,6 @@ if __name__ == "__main__":
     fig11()
     fig13()
     fig14()
-    fig14("0.00138", "_ma0.00138")
+    fig14("0.00138")
     magsim_plots()
     print(f"figures in {FIG}")

@@ -93,8 +93,9 @@ pub struct HardContactSummary {
 /// A free pair becomes active when the step would carry it this fraction of g* below g*.
 /// Whatever it is, a pair that the step carries to just above g* - slack lands there, and one
 /// just below lands on g*: the outcome jumps by slack g*. So the slack only needs to exceed
-/// the round-off of a released pair's landing gap (about 1e-16 absolute, 1e-14 of g*); at 1e-3 the jumps
-/// (6e-6 on the coarse chain) made runs on 1 and 2 ranks part by 1e-6 within 100 steps.
+/// the round-off of a released pair's landing gap (about 1e-16 absolute, 1e-14 of g*); at
+/// 1e-3 the jumps (6e-6 on the coarse chain) made runs on 1 and 2 ranks part by 1e-6 within
+/// 100 steps.
 const ACTIVE_SET_SLACK: f64 = 1e-9;
 
 /// Re-solves of one step at most; the last solve stands after that.
