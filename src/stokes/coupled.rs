@@ -22,7 +22,7 @@ use super::contact_rows::{add_contact_sparsity, set_contact_rows};
 use super::direct::FixedOrderLdlt;
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
-use super::lag::{LagPolicy, Outcome, MAX_LAGGED_ITERATIONS};
+use super::lag::{LagPolicy, Outcome, MAX_LAGGED_ITERATIONS, MAX_LAG_DRIFT};
 use super::reserved::{CellBlocks, Reservation};
 use super::ring_schur::{RingSchur, RingStep};
 use super::schur::{pressure_mass, schur_preconditioner, SchurLayout};
@@ -72,6 +72,8 @@ pub struct StokesSystem<'p> {
     /// values in the same pattern, or an older pattern's), and the pattern it has.
     factored: Option<Matrix<'p>>,
     factored_pattern: usize,
+    /// The collocation points x_k of the factorised matrix (see [`ring_drift`]).
+    factored_points: Vec<[f64; 2]>,
     /// Where the ring and contact couplings may lie, the cell blocks it is built from, and the
     /// number of patterns built so far (the current pattern's id).
     reservation: Option<Reservation>,
@@ -202,6 +204,7 @@ impl<'p> StokesSystem<'p> {
             matrix: None,
             factored: None,
             factored_pattern: 0,
+            factored_points: Vec::new(),
             reservation: None,
             blocks: CellBlocks::new(mesh),
             reserve: petsc
@@ -213,7 +216,11 @@ impl<'p> StokesSystem<'p> {
             direct: None,
             petsc_ordering: ordering,
             single_solve: false,
-            lag: LagPolicy::default(),
+            lag: LagPolicy::with_max_drift(
+                petsc
+                    .option_real(&format!("-{PREFIX}lag_max_drift"))?
+                    .unwrap_or(MAX_LAG_DRIFT),
+            ),
             factorisations: 0,
             rhs,
             solution,
@@ -510,7 +517,7 @@ impl<'p> StokesSystem<'p> {
     ) -> Result<SolveStats> {
         match self.ring_schur.as_mut() {
             Some(rs) => rs.solve(petsc, step, &self.rhs, &mut self.solution),
-            None if self.lagged => self.solve_lagged(resolve),
+            None if self.lagged => self.solve_lagged(step, resolve),
             None => {
                 self.factorisations += 1;
                 if let (Some(d), Some(m)) = (self.direct.as_mut(), self.matrix.as_ref()) {
@@ -536,9 +543,11 @@ impl<'p> StokesSystem<'p> {
     /// FGMRES preconditioned by an earlier matrix's factorisation, warm-started from the last
     /// solution, when [`LagPolicy`] says it may win; else, or if it fails to converge within
     /// [`MAX_LAGGED_ITERATIONS`], a factorisation of this step's matrix.
-    fn solve_lagged(&mut self, resolve: bool) -> Result<SolveStats> {
+    fn solve_lagged(&mut self, step: &RingStep, resolve: bool) -> Result<SolveStats> {
         self.ksp.set_initial_guess_nonzero(true)?;
-        let try_lag = self.lag.begin_solve(resolve);
+        let points = ring_positions(step);
+        let drift = ring_drift(&self.factored_points, &points) / step.mesh.h;
+        let try_lag = self.lag.begin_solve(resolve, drift);
         let (stats, outcome) = match (&self.factored, &self.matrix) {
             (Some(old), Some(current)) if try_lag => {
                 self.ksp.set_operators(current, old)?;
@@ -552,11 +561,15 @@ impl<'p> StokesSystem<'p> {
             }
             _ => (self.solve_refactorised()?, Outcome::Fresh),
         };
+        if outcome != Outcome::Lagged {
+            self.factored_points = points;
+        }
         self.lag.record(resolve, outcome, stats.iterations);
         tracing::debug!(
             resolve,
             ?outcome,
             iterations = stats.iterations,
+            drift,
             "coupled solve"
         );
         Ok(stats)
@@ -705,4 +718,44 @@ fn field_rows(dofs: &StokesDofs) -> Vec<(&'static str, Vec<i32>)> {
     let (u, mut c) = dofs.my_velocity_pressure_rows();
     c.extend((fhi..hi).map(|g| g as i32));
     vec![("u", u), ("c", c)]
+}
+
+/// The collocation points x_k = X_i + r_k of this step, in ring order (the same on every
+/// rank: particle data is replicated).
+fn ring_positions(step: &RingStep) -> Vec<[f64; 2]> {
+    step.points
+        .iter()
+        .map(|p| {
+            let c = step.disks[p.particle].center;
+            [c[0] + p.r[0], c[1] + p.r[1]]
+        })
+        .collect()
+}
+
+/// How far the collocation points moved since `then` [length]: the largest |x_k - x_k'|,
+/// infinite when the rings differ (another particle count or ring size), so that the rows
+/// of a lagged factorisation cannot be compared.
+fn ring_drift(then: &[[f64; 2]], now: &[[f64; 2]]) -> f64 {
+    if then.len() != now.len() || now.is_empty() {
+        return f64::INFINITY;
+    }
+    then.iter()
+        .zip(now)
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ring_drift;
+
+    #[test]
+    fn ring_drift_is_the_largest_move_or_infinite_for_other_rings() {
+        let then = [[0.0, 0.0], [1.0, 1.0], [2.0, 0.5]];
+        let now = [[0.0, 0.1], [1.3, 1.4], [2.0, 0.5]];
+        assert!((ring_drift(&then, &now) - 0.5).abs() < 1e-15);
+        assert_eq!(ring_drift(&then, &then), 0.0);
+        assert_eq!(ring_drift(&then, &now[..2]), f64::INFINITY);
+        assert_eq!(ring_drift(&[], &[]), f64::INFINITY);
+    }
 }

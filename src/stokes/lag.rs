@@ -5,8 +5,10 @@
 //! The mesh never moves, so a step's coupled matrix differs from an earlier one only in the
 //! rigid-ring rows, by O(|U| dt / h), and the earlier factorisation preconditions FGMRES in a
 //! few iterations. Where the ring points cross a cell per step (the rotating chain) it cannot
-//! win, and each failed try costs [`MAX_LAGGED_ITERATIONS`] triangular solves; so a failed try
-//! across steps makes the next ones wait 1, 2, 4, … up to [`MAX_LAG_BACKOFF`] steps. A re-solve
+//! win, and each failed try costs [`MAX_LAGGED_ITERATIONS`] triangular solves; so a try is not
+//! made once the points have drifted more than [`MAX_LAG_DRIFT`] element lengths since the
+//! factorisation, and a failed try across steps makes the next ones wait 1, 2, 4, … up to
+//! [`MAX_LAG_BACKOFF`] steps. A re-solve
 //! within a step (its contact set changed) tries the factorisation the step's first solve used
 //! or made, whose matrix differs from this one mostly in the contact rows, unless a slow solve
 //! asked for a refresh; it says nothing about the next step, so it neither counts as a step of
@@ -22,6 +24,14 @@ pub const MAX_LAGGED_ITERATIONS: i32 = 10;
 /// Longest wait (steps) between lagged tries after repeated failures.
 pub const MAX_LAG_BACKOFF: usize = 64;
 
+/// Default largest drift of the collocation points since the lagged factorisation, in
+/// element lengths, at which a lagged solve is tried. The rows of C change by O(drift/h), and
+/// the tries measured (2 ranks, first 12–40 steps) won at drifts up to 0.013 h (`wire-single`
+/// 0.0014–0.0042 h in 6–7 iterations, the Ma = 0.1 chain up to 0.013 h in 10) and failed from
+/// 0.061 h on (the Ma = 0.002 chain 0.061–0.23 h, the coarse two-particle pair 0.08–0.09 h,
+/// `suspension-200` 0.48–0.50 h, where FGMRES had not gained a factor 3 in 60 iterations).
+pub const MAX_LAG_DRIFT: f64 = 0.03;
+
 /// How one solve was done.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -35,7 +45,7 @@ pub enum Outcome {
 }
 
 /// State kept between solves.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LagPolicy {
     /// Refactorise at the next solve (the last one needed more than [`REFRESH_ITERATIONS`]).
     refresh: bool,
@@ -43,6 +53,8 @@ pub struct LagPolicy {
     /// skips.
     wait: usize,
     backoff: usize,
+    /// Largest drift of the collocation points (element lengths) at which a lag is tried.
+    max_drift: f64,
 }
 
 impl Default for LagPolicy {
@@ -51,6 +63,7 @@ impl Default for LagPolicy {
             refresh: true,
             wait: 0,
             backoff: 1,
+            max_drift: MAX_LAG_DRIFT,
         }
     }
 }
@@ -59,13 +72,16 @@ impl LagPolicy {
     /// Start a solve; returns whether it should try the lagged factorisation (given that one
     /// exists). `resolve`: a re-solve within the step. A step's first solve counts one step of
     /// waiting.
-    pub fn begin_solve(&mut self, resolve: bool) -> bool {
+    /// `drift`: how far the collocation points moved since the lagged factorisation, in
+    /// element lengths; beyond `max_drift` the try is predicted to fail and not made.
+    pub fn begin_solve(&mut self, resolve: bool, drift: f64) -> bool {
+        let near = drift <= self.max_drift;
         if resolve {
-            return !self.refresh;
+            return !self.refresh && near;
         }
         let waiting = self.wait > 0;
         self.wait = self.wait.saturating_sub(1);
-        !self.refresh && !waiting
+        !self.refresh && !waiting && near
     }
 
     /// Record how the solve was done, and in how many iterations (of its last Krylov solve).
@@ -83,9 +99,18 @@ impl LagPolicy {
         self.refresh = iterations > REFRESH_ITERATIONS;
     }
 
+    /// A policy that tries a lag only while the points drifted at most `max_drift` element
+    /// lengths (`-stokes_lag_max_drift`).
+    pub fn with_max_drift(max_drift: f64) -> Self {
+        LagPolicy {
+            max_drift,
+            ..LagPolicy::default()
+        }
+    }
+
     /// Forget the history: the next solve refactorises (a checkpoint, see `restart_point`).
     pub fn reset(&mut self) {
-        *self = LagPolicy::default();
+        *self = LagPolicy::with_max_drift(self.max_drift);
     }
 }
 
@@ -98,7 +123,7 @@ mod tests {
         let mut p = LagPolicy::default();
         let mut tries = Vec::new();
         for step in 0..steps {
-            let outcome = if p.begin_solve(false) {
+            let outcome = if p.begin_solve(false, 0.0) {
                 tries.push(step);
                 Outcome::LagFailed
             } else {
@@ -125,7 +150,7 @@ mod tests {
     /// A step's first solve with the given outcome when it tried (else a fresh one); returns
     /// whether it tried.
     fn step(p: &mut LagPolicy, (lagged, iterations): (Outcome, i32)) -> bool {
-        let tried = p.begin_solve(false);
+        let tried = p.begin_solve(false, 0.0);
         let (outcome, iterations) = if tried { (lagged, iterations) } else { FRESH };
         p.record(false, outcome, iterations);
         tried
@@ -140,23 +165,23 @@ mod tests {
         assert!(!step(&mut p, FAIL)); // first step: a fresh factorisation
         assert!(step(&mut p, FAIL));
         // Re-solves of that step try the lag, win in 4 or fail, and change nothing.
-        assert!(p.begin_solve(true));
+        assert!(p.begin_solve(true, 0.0));
         p.record(true, Outcome::Lagged, 4);
-        assert!(p.begin_solve(true));
+        assert!(p.begin_solve(true, 0.0));
         p.record(true, FAIL.0, FAIL.1);
         // The next step still waits (backoff 1: one step skipped), then tries again.
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
         // The backoff doubled: two steps skipped now, re-solves or not.
         assert!(!step(&mut p, FAIL));
-        p.begin_solve(true);
+        p.begin_solve(true, 0.0);
         p.record(true, Outcome::Lagged, 2);
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
         // A slow re-solve asks for a refresh: the next re-solve does not lag.
-        p.begin_solve(true);
+        p.begin_solve(true, 0.0);
         p.record(true, Outcome::Lagged, 9);
-        assert!(!p.begin_solve(true));
+        assert!(!p.begin_solve(true, 0.0));
     }
 
     #[test]
@@ -178,7 +203,7 @@ mod tests {
         assert!(step(&mut p, FAIL));
         // Two skipped now; a fresh solve in 2 iterations during them is no win, so after the
         // next failure four are skipped, not one.
-        assert!(!p.begin_solve(false));
+        assert!(!p.begin_solve(false, 0.0));
         p.record(false, Outcome::Fresh, 2);
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
@@ -186,6 +211,28 @@ mod tests {
             assert!(!step(&mut p, FAIL));
         }
         assert!(step(&mut p, FAIL));
+    }
+
+    #[test]
+    fn no_try_beyond_the_drift_limit_and_no_change_to_the_wait() {
+        let mut p = LagPolicy::with_max_drift(0.03);
+        assert!(!p.begin_solve(false, 0.0), "nothing to lag yet");
+        p.record(false, Outcome::Fresh, 1);
+        // Drifted too far: a fresh factorisation, re-solves included; the wait stays 0.
+        assert!(!p.begin_solve(false, 0.2));
+        assert!(!p.begin_solve(true, 0.2));
+        p.record(false, Outcome::Fresh, 1);
+        assert!(p.begin_solve(false, 0.03), "at the limit it tries");
+        p.record(false, Outcome::Lagged, 5);
+        assert!(p.begin_solve(true, 0.01));
+        // A reset keeps the limit.
+        p.reset();
+        assert_eq!(p, LagPolicy::with_max_drift(0.03));
+        // The default limit is MAX_LAG_DRIFT.
+        let mut d = LagPolicy::default();
+        d.record(false, Outcome::Fresh, 1);
+        assert!(!d.begin_solve(false, 2.0 * MAX_LAG_DRIFT));
+        assert!(d.begin_solve(false, MAX_LAG_DRIFT));
     }
 
     #[test]
@@ -197,7 +244,7 @@ mod tests {
         p.reset();
         assert_eq!(p, LagPolicy::default());
         assert!(
-            !p.begin_solve(false),
+            !p.begin_solve(false, 0.0),
             "the first solve after a reset refactorises"
         );
     }
