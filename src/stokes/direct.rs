@@ -160,8 +160,11 @@ impl<'p> FixedOrderLdlt<'p> {
             }
             _ => None,
         };
+        let start = std::time::Instant::now();
         self.ldlt
             .analyse(self.n, (rows, cols, values), position.as_deref())?;
+        let mumps_analysis_s = start.elapsed().as_secs_f64();
+        tracing::debug!(mumps_analysis_s, "pattern analysed");
         self.pattern = Some(pattern);
         Ok(())
     }
