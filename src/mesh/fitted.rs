@@ -151,10 +151,11 @@ fn check_args(name: &str, wall: &str, center: [f64; 2], extent: f64, radius: f64
 
 #[cfg(test)]
 mod tests {
-    use super::layers::{growth_for, quarter_turns};
+    use super::layers::growth_for;
     use super::*;
     use crate::fem::geometry::map_point;
     use crate::mesh::locate::CellLocator;
+    use crate::mesh::ogrid::quarter_turns;
     use crate::mesh::testkit::{
         area, assert_identical, assert_positive_jacobians, check_topology, det_j, gauss3,
     };

@@ -1,11 +1,12 @@
-//! Shared generator of the boundary-fitted meshes in [`super`]: block sizes and the purely
-//! topological node numbering (core square, inner ring, outer ring), node placement by linear
+//! Shared generator of the boundary-fitted meshes in [`super`]: block sizes (core square,
+//! inner ring, outer ring, numbered as one O-grid, [`OGrid`]), node placement by linear
 //! transfinite blends, the outer ring's geometric radial stretching, and the assembly of a
 //! [`FittedMesh`]. The square and the circular cavity differ only in the outer curve of the
 //! outer ring, [`Wall`].
 
 use super::{outer_layers, FittedMesh};
-use crate::mesh::{q2_cell, Mesh, EDGES};
+use crate::mesh::ogrid::{quarter_turns, OGrid};
+use crate::mesh::{Mesh, EDGES};
 use std::f64::consts::FRAC_PI_4;
 
 /// The cavity wall, centred on the particle (lengths in the caller's unit). It is given by the
@@ -43,11 +44,7 @@ impl Wall {
 /// diameter inside `wall` (arguments already validated by the caller).
 pub(super) fn build(center: [f64; 2], radius: f64, n: usize, wall: Wall) -> FittedMesh {
     let (k2, growth) = outer_layers(wall.extent(), radius, n);
-    let grid = Grid {
-        m: n / 2,
-        k1: n / 4,
-        k2,
-    };
+    let grid = Grid::new(n / 2, n / 4, k2);
     let blocks = Blocks {
         core: 0.5 * radius,
         radius,
@@ -59,13 +56,14 @@ pub(super) fn build(center: [f64; 2], radius: f64, n: usize, wall: Wall) -> Fitt
         .iter()
         .map(|p| [center[0] + p[0], center[1] + p[1]])
         .collect();
-    let cells = grid.cells();
-    let mut on_wall = vec![false; grid.num_nodes()];
-    on_wall[grid.ring_node(grid.rings(), 0)..].fill(true);
+    let topology = &grid.topology;
+    let cells = topology.cells();
+    let mut on_wall = vec![false; topology.num_nodes()];
+    on_wall[topology.ring_node(grid.rings(), 0)..].fill(true);
     let mut inside = vec![false; cells.len()];
     inside[..grid.inside_cells()].fill(true);
-    let boundary_nodes = (0..grid.ring_len())
-        .map(|j| grid.ring_node(2 * grid.k1, grid.m + j))
+    let boundary_nodes = (0..topology.ring_len())
+        .map(|j| topology.ring_node(2 * grid.k1, topology.m + j))
         .collect();
     let h = largest_width(&nodes, &cells);
     FittedMesh {
@@ -137,103 +135,49 @@ fn largest_width(nodes: &[[f64; 2]], cells: &[[usize; 9]]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Block sizes and the purely topological node numbering (the O-grid's, with `k1 + k2`
-/// radial cells per curved block).
+/// Block sizes, numbered as an O-grid of `k1 + k2` radial cells per curved block.
 struct Grid {
-    /// Cells per side of the core square = tangential cells per curved block.
-    m: usize,
+    /// The O-grid numbering; `topology.m` cells per side of the core square = tangential cells
+    /// per curved block.
+    topology: OGrid,
     /// Radial cells of the inner ring (inside the particle).
     k1: usize,
-    /// Radial cells of the outer ring (fluid).
-    k2: usize,
 }
 
 impl Grid {
-    /// Lattice nodes per side of the core square.
-    fn side(&self) -> usize {
-        2 * self.m + 1
-    }
-
-    /// Nodes per ring (each block contributes `2m`; its last column is the next block's first).
-    fn ring_len(&self) -> usize {
-        8 * self.m
+    fn new(m: usize, k1: usize, k2: usize) -> Self {
+        Grid {
+            topology: OGrid { m, k: k1 + k2 },
+            k1,
+        }
     }
 
     /// Radial lattice index of the wall (rings `1..=rings()` follow the core).
     fn rings(&self) -> usize {
-        2 * (self.k1 + self.k2)
-    }
-
-    fn num_nodes(&self) -> usize {
-        self.side() * self.side() + self.rings() * self.ring_len()
+        2 * self.topology.k
     }
 
     /// Cells of layers 1 and 2 (they come first in cell order).
     fn inside_cells(&self) -> usize {
-        self.m * self.m + 4 * self.m * self.k1
-    }
-
-    /// Core lattice node `(i, j)`, `i` along x.
-    fn core_node(&self, i: usize, j: usize) -> usize {
-        j * self.side() + i
-    }
-
-    /// Node at ring position `p` (modulo the ring length, which closes the ring) and radial
-    /// lattice index `r ∈ 0..=rings()`; ring 0 is the core square's perimeter.
-    fn ring_node(&self, r: usize, p: usize) -> usize {
-        let p = p % self.ring_len();
-        if r > 0 {
-            return self.side() * self.side() + (r - 1) * self.ring_len() + p;
-        }
-        let (top, a) = (2 * self.m, p % (2 * self.m));
-        match p / (2 * self.m) {
-            0 => self.core_node(top, a),       // east side, going north
-            1 => self.core_node(top - a, top), // north side, going west
-            2 => self.core_node(0, top - a),   // west side, going south
-            _ => self.core_node(a, 0),         // south side, going east
-        }
+        let m = self.topology.m;
+        m * m + 4 * m * self.k1
     }
 
     /// Node coordinates relative to the centre, in node-index order.
     fn local_nodes(&self, blocks: &Blocks) -> Vec<[f64; 2]> {
-        let (m, c) = (self.m as f64, blocks.core);
-        let mut out = Vec::with_capacity(self.num_nodes());
-        // c·(i - m)/m is exactly antisymmetric in i, so the core is exactly symmetric.
-        for j in 0..self.side() {
-            let y = c * (j as f64 - m) / m;
-            for i in 0..self.side() {
-                out.push([c * (i as f64 - m) / m, y]);
-            }
-        }
+        let topology = &self.topology;
+        let (m, c) = (topology.m as f64, blocks.core);
+        let mut out = Vec::with_capacity(topology.num_nodes());
+        topology.push_square(c, &mut out);
         for r in 1..=self.rings() {
             for b in 0..4 {
-                for a in 0..2 * self.m {
+                for a in 0..2 * topology.m {
                     let s = (a as f64 - m) / m;
                     out.push(quarter_turns(blocks.east_point(self, r, s), b));
                 }
             }
         }
         out
-    }
-
-    /// Cell connectivity: core first, then the ring layers outwards.
-    fn cells(&self) -> Vec<[usize; 9]> {
-        let k = self.k1 + self.k2;
-        let mut cells = Vec::with_capacity(self.m * self.m + 4 * self.m * k);
-        for ej in 0..self.m {
-            for ei in 0..self.m {
-                // ξ along +x, η along +y.
-                cells.push(q2_cell(|u, v| self.core_node(2 * ei + u, 2 * ej + v)));
-            }
-        }
-        for er in 0..k {
-            for ep in 0..4 * self.m {
-                // ξ radially outwards, η tangentially counter-clockwise: ξ × η points out of
-                // the plane, so the cell is counter-clockwise.
-                cells.push(q2_cell(|u, v| self.ring_node(2 * er + u, 2 * ep + v)));
-            }
-        }
-        cells
     }
 }
 
@@ -270,16 +214,5 @@ impl Blocks {
             (1.0 - t) * inner[0] + t * outer[0],
             (1.0 - t) * inner[1] + t * outer[1],
         ]
-    }
-}
-
-/// Rotates `p` by `b` quarter turns counter-clockwise; exact (component swaps and negations),
-/// so the four blocks are exact images of each other.
-pub(super) fn quarter_turns(p: [f64; 2], b: usize) -> [f64; 2] {
-    match b % 4 {
-        0 => p,
-        1 => [-p[1], p[0]],
-        2 => [-p[0], -p[1]],
-        _ => [p[1], -p[0]],
     }
 }

@@ -87,17 +87,7 @@ pub(crate) mod testkit {
     use std::collections::HashMap;
 
     /// Reference coordinates of the nine local nodes.
-    pub const REF: [[f64; 2]; 9] = [
-        [-1.0, -1.0],
-        [1.0, -1.0],
-        [1.0, 1.0],
-        [-1.0, 1.0],
-        [0.0, -1.0],
-        [1.0, 0.0],
-        [0.0, 1.0],
-        [-1.0, 0.0],
-        [0.0, 0.0],
-    ];
+    pub use crate::fem::q2::NODES as REF;
 
     /// 1D quadratic Lagrange basis on the nodes -1, 0, 1: values and derivatives at `t`.
     fn lagrange(t: f64) -> ([f64; 3], [f64; 3]) {

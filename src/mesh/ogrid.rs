@@ -56,28 +56,42 @@ pub fn circle(center: [f64; 2], radius: f64, n: usize) -> Mesh {
     }
 }
 
-/// Block sizes and the (purely topological) node numbering of the O-grid.
-struct OGrid {
+/// Block sizes and the (purely topological) node numbering of the O-grid; the fitted meshes'
+/// generator (`fitted::layers`) numbers its two radial rings with it too.
+pub(in crate::mesh) struct OGrid {
     /// Cells per side of the central square = tangential cells per curved block.
-    m: usize,
+    pub m: usize,
     /// Radial cells per curved block.
-    k: usize,
+    pub k: usize,
 }
 
 impl OGrid {
     /// Lattice nodes per side of the central square.
-    fn side(&self) -> usize {
+    pub fn side(&self) -> usize {
         2 * self.m + 1
     }
 
     /// Nodes per ring (each of the four blocks contributes `2m`; its last column is the next
     /// block's first).
-    fn ring_len(&self) -> usize {
+    pub fn ring_len(&self) -> usize {
         8 * self.m
     }
 
-    fn num_nodes(&self) -> usize {
+    pub fn num_nodes(&self) -> usize {
         self.side() * self.side() + 2 * self.k * self.ring_len()
+    }
+
+    /// Appends the nodes of the central square `[-c, c]²` in node-index order (row by row, x
+    /// fastest). `c·(i - m)/m` is exactly antisymmetric in `i`, so the square is exactly
+    /// symmetric.
+    pub fn push_square(&self, c: f64, out: &mut Vec<[f64; 2]>) {
+        let m = self.m as f64;
+        for j in 0..self.side() {
+            let y = c * (j as f64 - m) / m;
+            for i in 0..self.side() {
+                out.push([c * (i as f64 - m) / m, y]);
+            }
+        }
     }
 
     /// Square lattice node `(i, j)`, `i` along x.
@@ -87,7 +101,7 @@ impl OGrid {
 
     /// Node at ring position `p` (taken modulo the ring length, which closes the ring) and
     /// radial lattice index `r ∈ 0..=2k`; ring 0 is the square's perimeter.
-    fn ring_node(&self, r: usize, p: usize) -> usize {
+    pub fn ring_node(&self, r: usize, p: usize) -> usize {
         let p = p % self.ring_len();
         if r > 0 {
             return self.side() * self.side() + (r - 1) * self.ring_len() + p;
@@ -105,13 +119,7 @@ impl OGrid {
     fn local_nodes(&self, radius: f64) -> Vec<[f64; 2]> {
         let (m, c) = (self.m as f64, 0.5 * radius);
         let mut out = Vec::with_capacity(self.num_nodes());
-        // Square: c·(i - m)/m is exactly antisymmetric in i, so the mesh is exactly symmetric.
-        for j in 0..self.side() {
-            let y = c * (j as f64 - m) / m;
-            for i in 0..self.side() {
-                out.push([c * (i as f64 - m) / m, y]);
-            }
-        }
+        self.push_square(c, &mut out);
         // East-block end points (square edge, circle) per tangential lattice position.
         let ends: Vec<([f64; 2], [f64; 2])> = (0..2 * self.m)
             .map(|a| {
@@ -136,7 +144,7 @@ impl OGrid {
     }
 
     /// Cell connectivity: square first, then the ring layers.
-    fn cells(&self) -> Vec<[usize; 9]> {
+    pub fn cells(&self) -> Vec<[usize; 9]> {
         let mut cells = Vec::with_capacity(self.m * self.m + 4 * self.m * self.k);
         for ej in 0..self.m {
             for ei in 0..self.m {
@@ -157,7 +165,7 @@ impl OGrid {
 
 /// Rotates `p` by `b` quarter turns counter-clockwise; exact (component swaps and negations),
 /// so nodes on block interfaces agree bit for bit with their neighbours' construction.
-fn quarter_turns(p: [f64; 2], b: usize) -> [f64; 2] {
+pub(in crate::mesh) fn quarter_turns(p: [f64; 2], b: usize) -> [f64; 2] {
     match b % 4 {
         0 => p,
         1 => [-p[1], p[0]],
