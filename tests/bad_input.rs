@@ -174,6 +174,21 @@ fn missing_case_file_and_bad_options_exit_2() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
+    let o = common::magsim(1)
+        .arg(&case)
+        .args(["--output", out.to_str().unwrap(), "--max-wall-time", "2h"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--max-wall-time") && err.contains("[[D-]HH:]MM:SS"),
+        "{err}"
+    );
+    assert!(
+        !out.exists(),
+        "output directory left behind after a bad flag"
+    );
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! Checkpoint / restart (issue: reliability): a real `mpirun -n 2` run is killed with SIGKILL
 //! mid-way; its HDF5 file is still readable; `--restart` continues from the newest checkpoint
 //! and the final `particles.csv` equals the uninterrupted run's (same rows, values to 1e-12
-//! relative), also when the restart uses another rank count (to round-off).
+//! relative), also when the restart uses another rank count (to round-off). A run asked to
+//! stop (SIGUSR1 to `mpirun`, or `--max-wall-time`) ends at a step boundary with exit code 4
+//! and a checkpoint, and `--restart` completes it.
 mod common;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -251,4 +253,83 @@ fn restart_without_checkpoint_is_bad_input() {
     assert!(err.contains("checkpoint_every"), "{err}");
     let o = restart(1, &case, &dir.path().join("missing"));
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// Start a 1-rank run; once step `at` is written, send SIGUSR1 to `mpirun` (which forwards it
+/// to the rank). Returns the run's output.
+fn run_and_signal(case: &Path, out: &Path, at: usize) -> std::process::Output {
+    let mut cmd = common::magsim(1);
+    cmd.arg(case).arg("--output").arg(out);
+    cmd.stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let child = cmd.spawn().expect("spawn mpirun");
+    let start = Instant::now();
+    while last_step(out).is_none_or(|s| s < at) {
+        assert!(start.elapsed() < Duration::from_secs(120), "run too slow");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let sent = std::process::Command::new("kill")
+        .args(["-USR1", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(sent.success(), "SIGUSR1 not delivered");
+    child.wait_with_output().expect("wait")
+}
+
+/// What a stopped run must leave: exit code 4, the step and `--restart` named, a checkpoint
+/// of that step, no `run.json` (the run is not finished); returns the step.
+fn assert_stopped(o: &std::process::Output, out: &Path, why: &str) -> usize {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(4), "exit code; stderr: {err}");
+    assert!(
+        err.contains(why) && err.contains("--restart"),
+        "message: {err}"
+    );
+    let step: usize = err
+        .split("stopped after step ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no step in: {err}"));
+    assert!(step < STEPS, "stopped at {step}, not before the end");
+    let cp = out.join(format!("checkpoints/step-{step:08}.json"));
+    assert!(cp.exists(), "{} missing", cp.display());
+    assert_eq!(last_step(out), Some(step), "rows up to the stop step");
+    assert!(!out.join("run.json").exists(), "a stopped run is not done");
+    step
+}
+
+/// SIGUSR1 and the wall-clock limit stop a 1-rank run with a checkpoint; the restart finishes
+/// it, equal to the uninterrupted run up to the lagged solves' tolerance (the stop's
+/// checkpoint makes the Stokes solver refactorise where the uninterrupted run lagged).
+#[test]
+fn stopped_runs_leave_a_checkpoint_and_restart_to_the_same_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "wire-stop.toml", &case());
+    let full = dir.path().join("full");
+    common::run_ok(1, &case, &full, &[]);
+    let signalled = dir.path().join("signalled");
+    let o = run_and_signal(&case, &signalled, 23);
+    let step = assert_stopped(&o, &signalled, "SIGUSR1");
+    println!("SIGUSR1: stopped after step {step}");
+    let timed = dir.path().join("timed");
+    let o = common::magsim(1)
+        .arg(&case)
+        .arg("--output")
+        .arg(&timed)
+        .args(["--max-wall-time", "00:02"])
+        .output()
+        .unwrap();
+    let step = assert_stopped(&o, &timed, "wall-clock limit 2 s");
+    println!("--max-wall-time 00:02: stopped after step {step}");
+    for out in [&signalled, &timed] {
+        let o = restart(1, &case, out);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let d = max_difference(&rows(&full), &rows(out));
+        println!(
+            "{}: restarted, max relative difference {d:.2e}",
+            out.display()
+        );
+        assert!(d <= 1e-9, "{}: restart differs by {d:e}", out.display());
+    }
 }

@@ -1,9 +1,10 @@
-//! `magsim-mpi CASE.toml [--output DIR] [--force] [--steps N] [--dry-run] [-- PETSc options]`,
+//! `magsim-mpi CASE.toml [--output DIR] [--force] [--steps N] [--max-wall-time T] [--dry-run]
+//! [-- PETSc options]`,
 //! `magsim-mpi check CASE.toml`, `magsim-mpi plot OUTDIR`.
 //!
 //! Start-up order: MPI → PETSc → run → PETSc finalised → MPI finalised (the lifetimes of
 //! `Universe` and `Petsc` enforce it). Exit codes: 0 success, 2 bad input, 3 numerical
-//! failure, 1 other errors.
+//! failure, 4 stopped early (signal or wall time) with a checkpoint, 1 other errors.
 use clap::{Args, Parser, Subcommand};
 use magsim::petsc::Petsc;
 use magsim::run::{run, RunOptions};
@@ -22,7 +23,9 @@ use std::path::PathBuf;
         mpirun -n 2 magsim-mpi cases/wire-single.toml --output out/w --force -- -stokes_ksp_monitor -log_view\n  \
         magsim-mpi plot out/w\n\n\
         Exit codes: 0 success, 2 bad input (case file, command line, PETSc options),\n\
-        3 numerical failure (divergence, NaN, blow-up; the last good state is kept), 1 other."
+        3 numerical failure (divergence, NaN, blow-up; the last good state is kept),\n\
+        4 stopped early by SIGUSR1/SIGUSR2/SIGTERM/SIGINT or --max-wall-time, with a\n\
+        checkpoint to continue from with --restart; 1 other."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -68,6 +71,10 @@ struct RunArgs {
     /// Stop after N time steps (overrides `time.t_end`).
     #[arg(long, value_name = "N")]
     steps: Option<usize>,
+    /// Stop at a step boundary with a checkpoint before the run has taken this long: seconds
+    /// or [[D-]HH:]MM:SS (exit code 4; continue with --restart). SIGUSR1 does the same at once.
+    #[arg(long, value_name = "T", value_parser = magsim::run::stop::parse_wall_time)]
+    max_wall_time: Option<std::time::Duration>,
     /// Set everything up (options, mesh, partition, unknowns), print the plan, solve nothing.
     #[arg(long)]
     dry_run: bool,
@@ -164,6 +171,7 @@ fn run_mpi(cli: RunArgs) -> i32 {
         force: cli.force,
         petsc_args: cli.petsc,
         steps: cli.steps,
+        max_wall_time: cli.max_wall_time,
     };
     let code = match run(&petsc, &opts) {
         Ok(info) => {

@@ -1,5 +1,6 @@
 //! Run errors and the exit codes they map to: 0 success, 2 bad input (case file, command line,
-//! PETSc options), 3 numerical failure (divergence, NaN), 1 anything else.
+//! PETSc options), 3 numerical failure (divergence, NaN), 4 stopped early on a signal or the
+//! wall-clock limit with a checkpoint to restart from, 1 anything else.
 use crate::case::CaseError;
 use crate::output::OutputError;
 use crate::petsc::PetscError;
@@ -29,6 +30,13 @@ pub enum RunError {
         time: f64,
         message: String,
     },
+    /// Stopped at a step boundary on request (see `run::stop`), a checkpoint written.
+    #[error("stopped after step {step} (t = {time}): {reason}; a checkpoint of step {step} is written: continue with `--restart`")]
+    Stopped {
+        step: usize,
+        time: f64,
+        reason: super::stop::StopReason,
+    },
     #[error(transparent)]
     Partition(#[from] crate::mesh::partition::PartitionError),
     /// The explicit time integration blew up (see `particles::stability`).
@@ -50,6 +58,7 @@ impl RunError {
             RunError::Numerical { .. }
             | RunError::ParticleLeft { .. }
             | RunError::Unstable { .. } => 3,
+            RunError::Stopped { .. } => 4,
             _ => 1,
         }
     }
@@ -63,10 +72,17 @@ impl RunError {
                 | RunError::Numerical { .. }
                 | RunError::ParticleLeft { .. }
                 | RunError::Unstable { .. }
+                | RunError::Stopped { .. }
                 | RunError::Partition(_)
                 | RunError::Petsc(PetscError::Options { .. })
                 | RunError::Output(OutputError::NotEmpty(_) | OutputError::Corrupt { .. })
         )
+    }
+
+    /// True if the output directory stays: the steps before a numerical failure, or a
+    /// stopped run to restart.
+    pub fn keeps_output(&self) -> bool {
+        matches!(self.exit_code(), 3 | 4)
     }
 
     /// Wrap a solver failure at `step`: divergence (or a failed MUMPS phase) becomes a numerical failure (exit 3).

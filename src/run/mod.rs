@@ -6,6 +6,7 @@ pub mod plan;
 mod progress;
 mod restart;
 pub mod simulation;
+pub mod stop;
 mod writer;
 
 use crate::case::{Case, Domain, MeshKind};
@@ -38,6 +39,8 @@ pub struct RunOptions {
     pub dry_run: bool,
     /// Continue from the newest checkpoint in the output directory.
     pub restart: bool,
+    /// Stop with a checkpoint before the run has taken this long (`--max-wall-time`).
+    pub max_wall_time: Option<std::time::Duration>,
 }
 
 /// The mesh a case asks for and, for the boundary-fitted reference, the nodes on the
@@ -182,8 +185,8 @@ pub fn run(petsc: &Petsc, opts: &RunOptions) -> Result<RunInfo, RunError> {
     };
     let result = simulate(petsc, &case, opts, &mut out_dir, resume.as_ref(), start);
     if let Err(e) = &result {
-        // A numerical failure (exit code 3) keeps the steps written before it.
-        if petsc.rank() == 0 && e.exit_code() != 3 {
+        // A numerical failure keeps the steps written before it, a stopped run its checkpoint.
+        if petsc.rank() == 0 && !e.keeps_output() {
             out_dir.abandon();
         }
     }
@@ -221,6 +224,7 @@ fn simulate(
         }
         first = cp.step + 1;
     }
+    let mut stop = stop::StopWatch::new(start, opts.max_wall_time)?;
     let looped = time_loop(
         petsc,
         case,
@@ -228,7 +232,10 @@ fn simulate(
         &mut sim,
         &mut writer,
         &mut phases,
-        first..=steps,
+        Steps {
+            range: first..=steps,
+            stop: &mut stop,
+        },
     );
     if let Err(e) = &looped {
         abort_if_local(petsc, e);
@@ -288,8 +295,15 @@ fn abort_if_local(petsc: &Petsc, e: &RunError) {
     }
 }
 
-/// The steps of `range` (0..=steps, or from a checkpoint on): magnetics, flow, output,
-/// motion, checkpoint.
+/// The steps a run makes: `range` (0..=steps, or from a checkpoint on), unless `stop` ends
+/// it earlier.
+struct Steps<'s> {
+    range: std::ops::RangeInclusive<usize>,
+    stop: &'s mut stop::StopWatch,
+}
+
+/// The steps: magnetics, flow, output, motion, checkpoint; a requested stop (signal or wall
+/// time) ends the loop with a checkpoint after the motion (`RunError::Stopped`, exit code 4).
 fn time_loop<'p>(
     petsc: &'p Petsc<'_>,
     case: &Case,
@@ -297,7 +311,7 @@ fn time_loop<'p>(
     sim: &mut Simulation<'p>,
     writer: &mut Writer<'p>,
     phases: &mut Phases,
-    range: std::ops::RangeInclusive<usize>,
+    Steps { range, stop }: Steps<'_>,
 ) -> Result<(), RunError> {
     sim.record_gap();
     let dt = case.time.dt;
@@ -305,6 +319,7 @@ fn time_loop<'p>(
     let progress = progress::Progress::new(petsc.rank(), steps);
     let every = case.output.checkpoint_every;
     for step in range {
+        let step_start = Instant::now();
         let t = step as f64 * dt;
         // Particles move only when there is flow; a static field is then solved once.
         let moved = step > 0 && sim.flow.is_some();
@@ -323,10 +338,21 @@ fn time_loop<'p>(
         })?;
         if step < steps {
             phases.time("particles", || sim.advance(dt, step, t))?;
-            if every > 0 && (step + 1) % every == 0 {
+            let scheduled = every > 0 && (step + 1) % every == 0;
+            stop.step_took(step_start.elapsed().as_secs_f64());
+            let reason = stop.poll(petsc.world());
+            if scheduled || reason.is_some() {
                 phases.time("output", || {
                     restart::write_checkpoint(petsc, sim, writer, out_dir, step)
                 })?;
+            }
+            if let Some(reason) = reason {
+                progress.finish();
+                return Err(RunError::Stopped {
+                    step,
+                    time: t,
+                    reason,
+                });
             }
         }
         progress.step(step, t);
