@@ -10,14 +10,14 @@
 //!   it as a margin for the checkpoint, is the forecast).
 //!
 //! Ranks receive signals at different moments, so the decision is collective: one
-//! all-reduce of a small integer per step.
+//! all-reduce of a small integer per step. A second SIGINT or SIGTERM ends the process at once.
 use super::RunError;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1, SIGUSR2};
 use signal_hook::SigId;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -70,16 +70,29 @@ impl StopWatch {
     /// then (`--max-wall-time`).
     pub fn new(start: Instant, limit: Option<Duration>) -> Result<Self, RunError> {
         let received = Arc::new(AtomicUsize::new(0));
-        let mut handlers = Vec::with_capacity(SIGNALS.len());
+        let asked = Arc::new(AtomicBool::new(false));
+        let failed = |e: std::io::Error| RunError::Input(format!("cannot handle signals: {e}"));
+        let mut handlers = Vec::with_capacity(SIGNALS.len() + 2);
         for signal in SIGNALS {
-            let flag = Arc::clone(&received);
-            // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+            if signal == SIGINT || signal == SIGTERM {
+                // A second Ctrl-C (or SIGTERM) ends the process at once, as without the
+                // handler; the handlers run in order, so this one sees the first's flag.
+                let second = Arc::clone(&asked);
+                let exit = 128 + signal;
+                handlers.push(
+                    signal_hook::flag::register_conditional_shutdown(signal, exit, second)
+                        .map_err(failed)?,
+                );
+            }
+            let (flag, asked) = (Arc::clone(&received), Arc::clone(&asked));
+            // SAFETY: the handler only stores to atomics, which is async-signal-safe.
             let id = unsafe {
                 signal_hook::low_level::register(signal, move || {
-                    flag.store(signal as usize, Ordering::SeqCst)
+                    flag.store(signal as usize, Ordering::SeqCst);
+                    asked.store(true, Ordering::SeqCst);
                 })
             }
-            .map_err(|e| RunError::Input(format!("cannot install a handler for {signal}: {e}")))?;
+            .map_err(failed)?;
             handlers.push(id);
         }
         Ok(StopWatch {
