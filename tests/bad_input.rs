@@ -182,7 +182,7 @@ fn missing_case_file_and_bad_options_exit_2() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("--max-wall-time") && err.contains("[[D-]HH:]MM:SS"),
+        err.contains("--max-wall-time") && err.contains("D-HH[:MM[:SS]]"),
         "{err}"
     );
     assert!(

@@ -2,8 +2,8 @@
 //! mid-way; its HDF5 file is still readable; `--restart` continues from the newest checkpoint
 //! and the final `particles.csv` equals the uninterrupted run's (same rows, values to 1e-12
 //! relative), also when the restart uses another rank count (to round-off). A run asked to
-//! stop (SIGUSR1 to `mpirun`, or `--max-wall-time`) ends at a step boundary with exit code 4
-//! and a checkpoint, and `--restart` completes it.
+//! stop (SIGUSR1 to `mpirun -n 2`, or `--max-wall-time` on 1 rank) ends at a step boundary with
+//! exit code 4 and a checkpoint, and `--restart` completes it.
 mod common;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -255,17 +255,24 @@ fn restart_without_checkpoint_is_bad_input() {
     assert_eq!(o.status.code(), Some(2));
 }
 
-/// Start a 1-rank run; once step `at` is written, send SIGUSR1 to `mpirun` (which forwards it
-/// to the rank). Returns the run's output.
+/// Start `mpirun -n 2`; once step `at` is written, send SIGUSR1 to `mpirun` (which forwards it
+/// to the ranks). Returns the run's output.
 fn run_and_signal(case: &Path, out: &Path, at: usize) -> std::process::Output {
-    let mut cmd = common::magsim(1);
+    let mut cmd = common::magsim(2);
     cmd.arg(case).arg("--output").arg(out);
     cmd.stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped());
-    let child = cmd.spawn().expect("spawn mpirun");
+    let mut child = cmd.spawn().expect("spawn mpirun");
     let start = Instant::now();
     while last_step(out).is_none_or(|s| s < at) {
-        assert!(start.elapsed() < Duration::from_secs(120), "run too slow");
+        if child.try_wait().unwrap().is_some() || start.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            let o = child.wait_with_output().unwrap();
+            panic!(
+                "run ended or too slow before step {at}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
         std::thread::sleep(Duration::from_millis(10));
     }
     let sent = std::process::Command::new("kill")
@@ -299,33 +306,39 @@ fn assert_stopped(o: &std::process::Output, out: &Path, why: &str) -> usize {
     step
 }
 
-/// SIGUSR1 and the wall-clock limit stop a 1-rank run with a checkpoint; the restart finishes
-/// it, equal to the uninterrupted run up to the lagged solves' tolerance (the stop's
-/// checkpoint makes the Stokes solver refactorise where the uninterrupted run lagged).
+/// SIGUSR1 to `mpirun -n 2` and the wall-clock limit on 1 rank stop a run with a checkpoint;
+/// the restart finishes it, equal to the uninterrupted run up to the lagged solves' tolerance
+/// (the stop's checkpoint makes the Stokes solver refactorise where the uninterrupted run
+/// lagged) and, on 2 ranks, MUMPS's run-to-run spread (6e-12).
 #[test]
 fn stopped_runs_leave_a_checkpoint_and_restart_to_the_same_result() {
     let dir = tempfile::tempdir().unwrap();
     let case = common::write_case(dir.path(), "wire-stop.toml", &case());
-    let full = dir.path().join("full");
-    common::run_ok(1, &case, &full, &[]);
+    let full = |ranks: usize| {
+        let out = dir.path().join(format!("full-{ranks}"));
+        common::run_ok(ranks, &case, &out, &[]);
+        out
+    };
+    let (full1, full2) = (full(1), full(2));
     let signalled = dir.path().join("signalled");
     let o = run_and_signal(&case, &signalled, 23);
     let step = assert_stopped(&o, &signalled, "SIGUSR1");
-    println!("SIGUSR1: stopped after step {step}");
+    println!("SIGUSR1 to mpirun -n 2: stopped after step {step}");
     let timed = dir.path().join("timed");
     let o = common::magsim(1)
         .arg(&case)
         .arg("--output")
         .arg(&timed)
-        .args(["--max-wall-time", "00:02"])
+        .args(["--max-wall-time", "0:01"])
         .output()
         .unwrap();
-    let step = assert_stopped(&o, &timed, "wall-clock limit 2 s");
-    println!("--max-wall-time 00:02: stopped after step {step}");
-    for out in [&signalled, &timed] {
-        let o = restart(1, &case, out);
+    // The set-up alone takes about a second; 80 steps take 5 s on an idle 2-core machine.
+    let step = assert_stopped(&o, &timed, "wall-clock limit 1 s");
+    println!("--max-wall-time 0:01: stopped after step {step}");
+    for (out, ranks, full) in [(&signalled, 2, &full2), (&timed, 1, &full1)] {
+        let o = restart(ranks, &case, out);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let d = max_difference(&rows(&full), &rows(out));
+        let d = max_difference(&rows(full), &rows(out));
         println!(
             "{}: restarted, max relative difference {d:.2e}",
             out.display()

@@ -71,8 +71,9 @@ struct RunArgs {
     /// Stop after N time steps (overrides `time.t_end`).
     #[arg(long, value_name = "N")]
     steps: Option<usize>,
-    /// Stop at a step boundary with a checkpoint before the run has taken this long: seconds
-    /// or [[D-]HH:]MM:SS (exit code 4; continue with --restart). SIGUSR1 does the same at once.
+    /// Stop at a step boundary with a checkpoint before the run has taken this long: seconds,
+    /// [HH:]MM:SS or D-HH[:MM[:SS]] (exit code 4; continue with --restart). SIGUSR1 stops at
+    /// the end of the current step.
     #[arg(long, value_name = "T", value_parser = magsim::run::stop::parse_wall_time)]
     max_wall_time: Option<std::time::Duration>,
     /// Set everything up (options, mesh, partition, unknowns), print the plan, solve nothing.

@@ -37,6 +37,9 @@ pub enum RunError {
         time: f64,
         reason: super::stop::StopReason,
     },
+    /// The stop signal handlers could not be installed (see `run::stop`).
+    #[error("cannot install the stop signal handlers: {0}")]
+    Signals(std::io::Error),
     #[error(transparent)]
     Partition(#[from] crate::mesh::partition::PartitionError),
     /// The explicit time integration blew up (see `particles::stability`).

@@ -201,6 +201,8 @@ fn simulate(
     resume: Option<&Checkpoint>,
     start: Instant,
 ) -> Result<RunInfo, RunError> {
+    // Installed before the set-up, so that a signal during it stops after the first step.
+    let mut stop = stop::StopWatch::new(start, opts.max_wall_time)?;
     let mut phases = Phases::register()?;
     let built = phases.time("mesh", || build_mesh(case));
     let part = phases.time("partition", || partition(petsc, &built.mesh))?;
@@ -224,7 +226,6 @@ fn simulate(
         }
         first = cp.step + 1;
     }
-    let mut stop = stop::StopWatch::new(start, opts.max_wall_time)?;
     let looped = time_loop(
         petsc,
         case,

@@ -4,19 +4,23 @@
 //!
 //! - a signal arrives: SIGUSR1 or SIGUSR2 (OpenMPI's `mpirun` forwards both to every rank;
 //!   Slurm's `--signal=USR1@300` sends one to the tasks of `srun` ahead of the limit), or
-//!   SIGTERM / SIGINT sent to the ranks themselves (`srun`, `kill`). `mpirun` answers SIGTERM by killing the ranks
-//!   within about a second, too soon for a step to end, so send it SIGUSR1;
-//! - or the next step would end past `--max-wall-time` (the slowest step so far, plus half of
-//!   it as a margin for the checkpoint, is the forecast).
+//!   SIGTERM / SIGINT sent to the ranks themselves (`srun`, `kill`). `mpirun` answers SIGTERM
+//!   by killing the ranks within about a second, too soon for a step to end, so send it
+//!   SIGUSR1. A PETSc built with an MPI other than Open MPI installs its own SIGTERM handler,
+//!   which runs first and aborts: there too, use SIGUSR1;
+//! - or the next step would end past `--max-wall-time`. The forecast is the slowest step so
+//!   far plus half of it for the checkpoint; the clock starts when the run reads its case (MPI
+//!   start-up is not counted), at least one step is made, and the last step's field output is
+//!   not forecast: leave the batch limit a few minutes beyond it.
 //!
-//! Ranks receive signals at different moments, so the decision is collective: one
-//! all-reduce of a small integer per step. A second SIGINT or SIGTERM ends the process at once.
+//! Ranks receive signals at different moments, so the decision is collective: one all-reduce
+//! of a small integer per step. A second SIGINT or SIGTERM ends the process at once; a signal
+//! during set-up stops the run after its first step.
 use super::RunError;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1, SIGUSR2};
-use signal_hook::SigId;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -54,11 +58,14 @@ fn signal_name(signal: i32) -> String {
     }
 }
 
-/// Watches for stop signals and the wall-clock limit; the handlers are removed on drop.
+/// Watches for stop signals and the wall-clock limit. After it is dropped, the signals take
+/// their default action again (signal-hook cannot uninstall its handler, so each signal's
+/// first action is a default action armed by `done`).
 pub struct StopWatch {
     /// The last stop signal received (0: none), set by the handlers.
     received: Arc<AtomicUsize>,
-    handlers: Vec<SigId>,
+    /// Set on drop: from then on every handled signal acts as if unhandled.
+    done: Arc<AtomicBool>,
     start: Instant,
     limit: Option<Duration>,
     /// Longest step so far, in seconds (the forecast of the next one).
@@ -70,34 +77,36 @@ impl StopWatch {
     /// then (`--max-wall-time`).
     pub fn new(start: Instant, limit: Option<Duration>) -> Result<Self, RunError> {
         let received = Arc::new(AtomicUsize::new(0));
-        let asked = Arc::new(AtomicBool::new(false));
-        let failed = |e: std::io::Error| RunError::Input(format!("cannot handle signals: {e}"));
-        let mut handlers = Vec::with_capacity(SIGNALS.len() + 2);
+        let done = Arc::new(AtomicBool::new(false));
+        // Set by a first SIGINT or SIGTERM only: a second one ends the process at once, as
+        // without the handler (a SIGUSR1 does not arm it).
+        let terminating = Arc::new(AtomicBool::new(false));
+        let default_if = |signal, flag: &Arc<AtomicBool>| {
+            signal_hook::flag::register_conditional_default(signal, Arc::clone(flag))
+                .map_err(RunError::Signals)
+        };
         for signal in SIGNALS {
-            if signal == SIGINT || signal == SIGTERM {
-                // A second Ctrl-C (or SIGTERM) ends the process at once, as without the
-                // handler; the handlers run in order, so this one sees the first's flag.
-                let second = Arc::clone(&asked);
-                let exit = 128 + signal;
-                handlers.push(
-                    signal_hook::flag::register_conditional_shutdown(signal, exit, second)
-                        .map_err(failed)?,
-                );
+            // The actions run in the order they were registered: the armed defaults first.
+            default_if(signal, &done)?;
+            let terminal = signal == SIGINT || signal == SIGTERM;
+            if terminal {
+                default_if(signal, &terminating)?;
             }
-            let (flag, asked) = (Arc::clone(&received), Arc::clone(&asked));
+            let (flag, terminating) = (Arc::clone(&received), Arc::clone(&terminating));
             // SAFETY: the handler only stores to atomics, which is async-signal-safe.
-            let id = unsafe {
+            unsafe {
                 signal_hook::low_level::register(signal, move || {
                     flag.store(signal as usize, Ordering::SeqCst);
-                    asked.store(true, Ordering::SeqCst);
+                    if terminal {
+                        terminating.store(true, Ordering::SeqCst);
+                    }
                 })
             }
-            .map_err(failed)?;
-            handlers.push(id);
+            .map_err(RunError::Signals)?;
         }
         Ok(StopWatch {
             received,
-            handlers,
+            done,
             start,
             limit,
             slowest: 0.0,
@@ -130,38 +139,50 @@ impl StopWatch {
 
 impl Drop for StopWatch {
     fn drop(&mut self) {
-        for id in self.handlers.drain(..) {
-            signal_hook::low_level::unregister(id);
-        }
+        self.done.store(true, Ordering::SeqCst);
     }
 }
 
-/// Parses `--max-wall-time`: seconds (`3600`, `90.5`) or `[[D-]HH:]MM:SS` as batch systems
-/// write it (`1-00:00:00`, `12:00:00`, `45:00`).
+/// Parses `--max-wall-time`: seconds (`3600`, `90.5`), `[HH:]MM:SS`, or with days as Slurm
+/// writes them, `D-HH[:MM[:SS]]` (`1-12` and `1-12:00` are 36 hours).
 pub fn parse_wall_time(text: &str) -> Result<Duration, String> {
-    let bad =
-        || format!("invalid wall time `{text}`: give seconds (3600) or [[D-]HH:]MM:SS (01:00:00)");
-    let (days, clock) = match text.split_once('-') {
-        Some((d, rest)) => (d.parse::<u64>().map_err(|_| bad())?, rest),
-        None => (0, text),
+    let bad = || {
+        format!(
+            "invalid wall time `{text}`: give seconds (3600), [HH:]MM:SS (01:00:00) or \
+             D-HH[:MM[:SS]] (1-12:00)"
+        )
     };
-    let parts: Vec<&str> = clock.split(':').collect();
-    let seconds = if parts.len() == 1 && days == 0 {
-        parts[0].parse::<f64>().map_err(|_| bad())?
-    } else if (2..=3).contains(&parts.len()) {
-        let mut total = 0.0;
-        for p in &parts {
-            let v = p.parse::<u64>().map_err(|_| bad())?;
-            total = total * 60.0 + v as f64;
+    let fields = |clock: &str| -> Result<Vec<u64>, String> {
+        clock
+            .split(':')
+            .map(|f| f.parse().map_err(|_| bad()))
+            .collect()
+    };
+    let seconds = match text.split_once('-') {
+        Some((days, clock)) => {
+            let days: u64 = days.parse().map_err(|_| bad())?;
+            let f = fields(clock)?;
+            if f.len() > 3 {
+                return Err(bad());
+            }
+            // Hours first: D-H, D-H:M, D-H:M:S.
+            let hms = [3600.0, 60.0, 1.0];
+            86_400.0 * days as f64 + f.iter().zip(hms).map(|(&v, w)| v as f64 * w).sum::<f64>()
         }
-        total + 86_400.0 * days as f64
-    } else {
-        return Err(bad());
+        None if !text.contains(':') => text.parse::<f64>().map_err(|_| bad())?,
+        None => {
+            let f = fields(text)?;
+            if f.len() > 3 {
+                return Err(bad());
+            }
+            // Seconds last: M:S, H:M:S.
+            f.iter().fold(0.0, |total, &v| total * 60.0 + v as f64)
+        }
     };
     if !(seconds.is_finite() && seconds > 0.0) {
         return Err(bad());
     }
-    Ok(Duration::from_secs_f64(seconds))
+    Duration::try_from_secs_f64(seconds).map_err(|_| bad())
 }
 
 #[cfg(test)]
@@ -176,9 +197,25 @@ mod tests {
         assert_eq!(s("45:00"), Ok(2700.0));
         assert_eq!(s("12:00:00"), Ok(43_200.0));
         assert_eq!(s("1-00:00:01"), Ok(86_401.0));
-        for bad in ["", "0", "-5", "1:2:3:4", "ab", "1-", "inf", "10:xx"] {
+        // Slurm's day forms count hours first.
+        assert_eq!(s("1-12"), Ok(129_600.0));
+        assert_eq!(s("1-12:00"), Ok(129_600.0));
+        assert_eq!(s("2-0:30"), Ok(174_600.0));
+        let huge = ["1e20", "999999999999999-00:00:00", "inf", "NaN"];
+        let malformed = [
+            "",
+            "0",
+            "-5",
+            "1:2:3:4",
+            "ab",
+            "1-",
+            "10:xx",
+            "1-1:2:3:4",
+            "0:00",
+        ];
+        for bad in huge.iter().chain(&malformed) {
             let e = parse_wall_time(bad).expect_err(bad);
-            assert!(e.contains("[[D-]HH:]MM:SS"), "{bad}: {e}");
+            assert!(e.contains("D-HH[:MM[:SS]]"), "{bad}: {e}");
         }
     }
 }
