@@ -60,7 +60,8 @@ fn signal_name(signal: i32) -> String {
 
 /// Watches for stop signals and the wall-clock limit. After it is dropped, the signals take
 /// their default action again (signal-hook cannot uninstall its handler, so each signal's
-/// first action is a default action armed by `done`).
+/// first action is a default action armed by `done`). So there is one per process: a second
+/// would find the first's armed defaults ahead of its own handlers.
 pub struct StopWatch {
     /// The last stop signal received (0: none), set by the handlers.
     received: Arc<AtomicUsize>,
