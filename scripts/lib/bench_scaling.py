@@ -96,48 +96,68 @@ def strong(rows):
                           "KB per DOF (all ranks)", "max |U - U(1 rank)| / max |U|"], table))
 
 
-def size(rows):
-    pts = []
+def size_study(rows, ranks):
+    """Time per step against DOFs and against particle count on `ranks` ranks; the slopes."""
+    pts, counts = [], []
     for cells in (64, 128, 256, 384):
-        t, dofs, rss, _ = per_step(suspension(10, 0.1, cells), 2, f"size{cells}")
+        t, dofs, rss, _ = per_step(suspension(10, 0.1, cells), ranks, f"size{cells}")
         pts.append((cells, dofs, t, max(rss)))
-        rows.append(("dofs", cells, 2, dofs, t, max(rss), 0.0))
+        rows.append(("dofs", cells, ranks, dofs, t, max(rss), 0.0))
         print(pts[-1], flush=True)
-    counts = []
     for n in (10, 100, 1000):
-        t, dofs, rss, _ = per_step(suspension(n, 0.1, 360), 2, f"count{n}")
+        t, dofs, rss, _ = per_step(suspension(n, 0.1, 360), ranks, f"count{n}")
         counts.append((n, dofs, t, max(rss)))
-        rows.append(("particles", n, 2, dofs, t, max(rss), 0.0))
+        rows.append(("particles", n, ranks, dofs, t, max(rss), 0.0))
         print(counts[-1], flush=True)
     s1 = slope([p[1] for p in pts], [p[2] for p in pts])
     s2 = slope([c[0] for c in counts], [c[2] for c in counts])
-    print("\n(b) Time per step on 2 ranks against DOFs (10 particles) and particle count (360² cells)\n")
+    print(f"\n(b) Time per step on {ranks} rank(s) against DOFs (10 particles) and particle count "
+          "(360² cells)\n")
     print(markdown_table(["mesh", "DOFs", "s/step", "peak RSS/rank [MB]"],
                          [(f"{c}²", f"{d:,}", f"{t:.3f}", f"{r:.0f}") for c, d, t, r in pts]))
     print(f"\nlog–log slope against DOFs: {s1:.2f}\n")
     print(markdown_table(["particles", "DOFs", "s/step", "peak RSS/rank [MB]"],
                          [(n, f"{d:,}", f"{t:.3f}", f"{r:.0f}") for n, d, t, r in counts]))
     print(f"\nlog–log slope against particle count: {s2:.2f}")
+    return pts, counts, s1, s2
+
+
+def size(rows, rank_counts, png):
+    """The size study on each of `rank_counts`, drawn into `png`."""
     fig, ax = plt.subplots(1, 2, figsize=(9, 4))
-    ax[0].loglog([p[1] for p in pts], [p[2] for p in pts], "o-")
-    ax[0].set(xlabel="DOFs", ylabel="s per step (2 ranks)", title=f"10 particles, slope {s1:.2f}")
-    ax[1].loglog([c[0] for c in counts], [c[2] for c in counts], "s-")
-    ax[1].set(xlabel="particles", ylabel="s per step (2 ranks)", title=f"360² cells, slope {s2:.2f}")
+    for ranks in rank_counts:
+        pts, counts, s1, s2 = size_study(rows, ranks)
+        ax[0].loglog([p[1] for p in pts], [p[2] for p in pts], "o-",
+                     label=f"{ranks} rank(s), slope {s1:.2f}")
+        ax[1].loglog([c[0] for c in counts], [c[2] for c in counts], "s-",
+                     label=f"{ranks} rank(s), slope {s2:.2f}")
+    ax[0].set(xlabel="DOFs", ylabel="s per step", title="10 particles")
+    ax[1].set(xlabel="particles", ylabel="s per step", title="360² cells")
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
+        a.legend()
     fig.tight_layout()
-    fig.savefig(os.path.join(ROOT, "bench", "scaling.png"), dpi=120)
+    fig.savefig(png, dpi=120)
 
 
 def main():
+    """`--size-only RANKS` (e.g. `1` or `1,2`): only the size study, on those rank counts,
+    into bench/scaling-size-r<RANKS>.{csv,png}; otherwise the whole bench on 2 ranks."""
     os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
     print(f"bench-scaling, commit {commit}, load average {load_average()}")
     rows = []
-    strong(rows)
-    size(rows)
-    write_csv(os.path.join(ROOT, "bench", "scaling.csv"),
+    if len(sys.argv) == 3 and sys.argv[1] == "--size-only":
+        counts = [int(r) for r in sys.argv[2].split(",")]
+        stem = os.path.join(ROOT, "bench", "scaling-size-r" + "-".join(map(str, counts)))
+    elif len(sys.argv) == 1:
+        counts, stem = [2], os.path.join(ROOT, "bench", "scaling")
+        strong(rows)
+    else:
+        sys.exit("usage: scripts/bench-scaling [--size-only RANKS]  (RANKS: 1 or 1,2)")
+    size(rows, counts, stem + ".png")
+    write_csv(stem + ".csv",
               ["study", "case", "ranks", "dofs", "s_per_step", "peak_rss_mb", "rel_diff_vs_1_rank"], rows)
     print(f"\nload average at the end {load_average()}")
 
