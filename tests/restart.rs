@@ -96,17 +96,7 @@ fn run_and_kill(ranks: usize, case: &Path, out: &Path, at: usize) -> usize {
         .stderr(std::process::Stdio::null());
     let mut child = cmd.spawn().expect("spawn setsid mpirun");
     let start = Instant::now();
-    while last_step(out).is_none_or(|s| s < at) {
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "run too slow to kill"
-        );
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "run ended before the kill"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_step(&mut child, out, at);
     let session = child.id().to_string();
     let pkill = |signal: &str| {
         std::process::Command::new("pkill")
@@ -125,6 +115,23 @@ fn run_and_kill(ranks: usize, case: &Path, out: &Path, at: usize) -> usize {
         std::thread::sleep(Duration::from_millis(20));
     }
     last_step(out).expect("rows written before the kill")
+}
+
+/// Wait until `child` has written step `at` to `out`; panics (with its stderr, if piped) if it
+/// ends or takes more than 120 s before.
+fn wait_for_step(child: &mut std::process::Child, out: &Path, at: usize) {
+    let start = Instant::now();
+    while last_step(out).is_none_or(|s| s < at) {
+        if child.try_wait().unwrap().is_some() || start.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            let mut err = String::new();
+            if let Some(mut e) = child.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut e, &mut err);
+            }
+            panic!("run ended or too slow before step {at}: {err}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
 }
 
 fn restart(ranks: usize, case: &Path, out: &Path) -> std::process::Output {
@@ -263,18 +270,7 @@ fn run_and_signal(case: &Path, out: &Path, at: usize) -> std::process::Output {
     cmd.stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped());
     let mut child = cmd.spawn().expect("spawn mpirun");
-    let start = Instant::now();
-    while last_step(out).is_none_or(|s| s < at) {
-        if child.try_wait().unwrap().is_some() || start.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            let o = child.wait_with_output().unwrap();
-            panic!(
-                "run ended or too slow before step {at}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_step(&mut child, out, at);
     let sent = std::process::Command::new("kill")
         .args(["-USR1", &child.id().to_string()])
         .status()

@@ -723,12 +723,8 @@ fn field_rows(dofs: &StokesDofs) -> Vec<(&'static str, Vec<i32>)> {
 /// The collocation points x_k = X_i + r_k of this step, in ring order (the same on every
 /// rank: particle data is replicated).
 fn ring_positions(step: &RingStep) -> Vec<[f64; 2]> {
-    step.points
-        .iter()
-        .map(|p| {
-            let c = step.disks[p.particle].center;
-            [c[0] + p.r[0], c[1] + p.r[1]]
-        })
+    (0..step.points.len())
+        .map(|j| step.point_position(j))
         .collect()
 }
 

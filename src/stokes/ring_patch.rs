@@ -297,14 +297,7 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// Current positions x_k = X_i + r_k of `points`.
 fn positions(scene: &RingStep, points: &[usize]) -> Vec<[f64; 2]> {
-    points
-        .iter()
-        .map(|&j| {
-            let p = &scene.points[j];
-            let c = scene.disks[p.particle].center;
-            [c[0] + p.r[0], c[1] + p.r[1]]
-        })
-        .collect()
+    points.iter().map(|&j| scene.point_position(j)).collect()
 }
 
 /// The local system of one cluster's patch (cells, numbering, K_p, C_p, G).

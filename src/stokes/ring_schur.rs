@@ -111,6 +111,15 @@ pub struct RingStep<'a> {
     pub bins: &'a DiskBins,
 }
 
+impl RingStep<'_> {
+    /// The position x_k = X_i + r_k of collocation point `j` [length].
+    pub fn point_position(&self, j: usize) -> [f64; 2] {
+        let p = &self.points[j];
+        let c = self.disks[p.particle].center;
+        [c[0] + p.r[0], c[1] + p.r[1]]
+    }
+}
+
 impl<'p> RingSchur<'p> {
     /// Solvers for the fixed fluid operator `k` (factorised on the first solve).
     pub fn new(
