@@ -15,7 +15,6 @@ and reports FGMRES iterations to rtol 1e-12 with the timings of each ingredient 
 the cost per step each would have against a fresh numeric factorisation plus one solve. Runs under
 Debian's python3 with petsc4py (installed here if missing); writes bench/lag-patch.{csv,md}.
 """
-import csv
 import json
 import os
 import re
@@ -30,14 +29,14 @@ petsc4py.init(sys.argv[:1])
 from petsc4py import PETSc  # noqa: E402
 import scipy.sparse as sp  # noqa: E402
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BINARY = os.path.join(ROOT, "target", "release", "magsim-mpi")
+sys.path.insert(0, os.path.dirname(__file__))
+from common import BINARY, ENV, MPIRUN, ROOT, load_average, markdown_table, write_csv  # noqa: E402
+
 WORK = os.path.join(ROOT, "out", "bench-lag-patch")
 CASE = os.path.join(ROOT, "cases", "chain-ma0.002.toml")
 STEPS = (1, 40)
 DEPTHS = (2, 4, 8)
 RTOL = 1e-12
-MPIRUN = ["mpirun", "--oversubscribe", "--bind-to", "none", "-n", "1"]
 MUMPS = {"mat_mumps_icntl_6": 0, "mat_mumps_icntl_12": 1, "mat_mumps_icntl_14": 100}
 
 
@@ -49,9 +48,8 @@ def dump(steps):
     for f in (mat, rhs):
         if os.path.exists(f):
             os.remove(f)
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMP_NUM_THREADS="1", RUST_LOG="magsim::stokes::coupled=debug")
-    cmd = MPIRUN + [BINARY, CASE, "--output", out, "--force", "--steps", str(steps), "--",
+    env = dict(ENV, RUST_LOG="magsim::stokes::coupled=debug")
+    cmd = MPIRUN + ["-n", "1", BINARY, CASE, "--output", out, "--force", "--steps", str(steps), "--",
                     "-stokes_lag_max_drift", "0", "-stokes_ksp_view_mat", f"binary:{mat}",
                     "-stokes_ksp_view_rhs", f"binary:{rhs}"]
     log = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stderr
@@ -210,22 +208,17 @@ def main():
     os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
-    load = open("/proc/loadavg").read().split()[:3]
+    load = load_average()
     header = ["step", "drift [h]", "preconditioner", "patch unknowns", "FGMRES its", "converged",
               "global numeric factor [s]", "global solve [s]", "patch factor [s]", "patch solve [s]",
               "est. step [s]", "fresh step [s]"]
     rows = [r for s in STEPS for r in study(s)]
     fmt = [[f"{v:.3g}" if isinstance(v, float) else str(v) for v in r] for r in rows]
-    table = "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-                      + ["| " + " | ".join(r) + " |" for r in fmt])
     text = (f"bench-lag-patch, commit {commit}, `{os.path.relpath(CASE, ROOT)}`, 1 rank, "
-            f"load average {' '.join(load)}\n\n{table}\n")
+            f"load average {load}\n\n{markdown_table(header, fmt)}\n")
     print(text)
     open(os.path.join(ROOT, "bench", "lag-patch.md"), "w").write(text)
-    with open(os.path.join(ROOT, "bench", "lag-patch.csv"), "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(header)
-        w.writerows(rows)
+    write_csv(os.path.join(ROOT, "bench", "lag-patch.csv"), header, rows)
 
 
 if __name__ == "__main__":
