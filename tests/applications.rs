@@ -146,9 +146,10 @@ fn pair_from_90_degrees_separates() {
 /// The shipped chain `cases/chain-ma{mason}.toml` on the coarse mesh n = 80 (4 elements per
 /// diameter).
 fn coarse_chain_at(mason: &str) -> String {
-    std::fs::read_to_string(Path::new(ROOT).join(format!("cases/chain-ma{mason}.toml")))
-        .unwrap()
-        .replace("n = 136", "n = 80")
+    common::coarse_chain_text(
+        &std::fs::read_to_string(Path::new(ROOT).join(format!("cases/chain-ma{mason}.toml")))
+            .unwrap(),
+    )
 }
 
 /// The shipped Ma = 0.002 chain on the coarse mesh.

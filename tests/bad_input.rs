@@ -134,6 +134,11 @@ fn broken_case_files_are_rejected_with_the_key_named() {
             edited("mu_r = 2.0", "mu_r = -3.0"),
             "particles[0].mu_r",
         ),
+        (
+            "negative_magnetic_range",
+            format!("{GOOD}[contact]\nmagnetic_range = -0.01\n"),
+            "contact.magnetic_range",
+        ),
     ];
     for (name, text, key) in &cases {
         assert_rejected(name, text, key);

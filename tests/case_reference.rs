@@ -291,6 +291,7 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
                 ("range", "0.01"),
                 ("strength", "2.0"),
                 ("chain_gap", "0.02"),
+                ("magnetic_range", "0.03"),
                 ("min_gap", "0.005"),
             ],
         ),

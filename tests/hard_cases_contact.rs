@@ -128,7 +128,9 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
         let sum = f64s(&d["multiplier_sum"][i]);
         let (u, fm) = (f64s(&p["velocity"]), f64s(&p["magnetic_force"]));
         let fh = f64s(&d["hydrodynamic_force"][i]);
-        let err = (sum[0] + fc[i][0]).hypot(sum[1] + fc[i][1]) / strength;
+        // The near-contact magnetic forces act as a load beside the contact's.
+        let fx = near_contact_load(p);
+        let err = (sum[0] + fc[i][0] + fx[0]).hypot(sum[1] + fc[i][1] + fx[1]) / strength;
         // Reported, not asserted: F_h + F_mag + F_ext = 0 holds only when the cut-off ψ_i
         // (reach 2.5 h, src/magnetics/force.rs) neither touches the wall nor splits a gap
         // narrower than an element; here it does both (see the hard-cases report).
@@ -150,11 +152,11 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
             fc[i]
         );
         assert!(
-            sum[2].abs() < 1e-9 * strength * A,
+            (sum[2] + fx[2]).abs() < 1e-9 * strength * A,
             "{name}: central contact force, no torque: {}",
-            sum[2]
+            sum[2] + fx[2]
         );
-        ext_power += fc[i][0] * u[0] + fc[i][1] * u[1];
+        ext_power += (fc[i][0] + fx[0]) * u[0] + (fc[i][1] + fx[1]) * u[1] + fx[2] * u[2];
         largest = largest.max(fc[i][0].hypot(fc[i][1]));
     }
     assert!(
@@ -168,6 +170,19 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
         "{name}: dissipation {diss:.10e} = magnetic power {pow:.10e} + contact power {ext_power:.4e}, relative residual {balance:.1e}"
     );
     assert!(balance.abs() < 1e-8, "{name}: power balance {balance:e}");
+}
+
+/// The near-contact replacement's load on a particle (run.json): magnetic_force minus the
+/// mesh's resolved force, zero when the particle was not in a cluster.
+fn near_contact_load(p: &serde_json::Value) -> [f64; 3] {
+    let fm = f64s(&p["magnetic_force"]);
+    match p.get("resolved_magnetic_force") {
+        Some(r) => {
+            let r = f64s(r);
+            [fm[0] - r[0], fm[1] - r[1], fm[2] - r[2]]
+        }
+        None => [0.0; 3],
+    }
 }
 
 #[test]
@@ -224,7 +239,8 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
     for (i, p) in parts.iter().enumerate() {
         let (fc, u) = (f64s(&p["contact_force"]), f64s(&p["velocity"]));
         let sum = f64s(&d["multiplier_sum"][i]);
-        let err = (sum[0] + fc[0]).hypot(sum[1] + fc[1]) / fc[0].hypot(fc[1]);
+        let fx = near_contact_load(p);
+        let err = (sum[0] + fc[0] + fx[0]).hypot(sum[1] + fc[1] + fx[1]) / fc[0].hypot(fc[1]);
         println!(
             "particle {i}: F_contact = {}, Σλ = {}, |Σλ + F_contact|/|F_contact| = {err:.1e}",
             sci(&fc, 6),
@@ -234,7 +250,7 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
         // Compressive: particle 0 (left) pushed to -x, particle 1 to +x.
         let sign = if i == 0 { -1.0 } else { 1.0 };
         assert!(sign * fc[0] > 0.0, "compressive contact force {fc:?}");
-        contact_power += fc[0] * u[0] + fc[1] * u[1];
+        contact_power += (fc[0] + fx[0]) * u[0] + (fc[1] + fx[1]) * u[1] + fx[2] * u[2];
     }
     let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
     let balance = (diss - pow - contact_power) / diss;
@@ -258,7 +274,10 @@ fn approaching_pair(dt: f64, contact: &str) -> String {
 /// A stiff soft repulsion set by hand: F0 = 10 (≈ 3 max|F_mag|, the earlier default) and no hard
 /// core. The default contact caps F0 at the explicit limit of dt and keeps the pair a range
 /// apart, so it cannot go unstable; this one overshoots once the pair is within range.
-const STIFF: &str = "[contact]\nkind = \"soft\"\nmin_gap = 0.0\nstrength = 10.0\n";
+/// The mesh's own magnetic forces (`magnetic_range = 0`): F0 was set against them, and the
+/// exact near-contact attraction is stronger.
+const STIFF: &str =
+    "[contact]\nkind = \"soft\"\nmin_gap = 0.0\nstrength = 10.0\nmagnetic_range = 0.0\n";
 
 /// The number after `key` in `text` (e.g. "at step 6" → 6).
 fn number_after(text: &str, key: &str) -> Option<f64> {
@@ -485,9 +504,8 @@ fn coarse_chain_for_2000_steps_stays_finite_apart_and_inside() {
     // HARD_CHAIN_STEPS (2000) and HARD_CHAIN_DT (the case's 0.02) override.
     let steps: usize = env_or("HARD_CHAIN_STEPS", 2000);
     let dt: f64 = env_or("HARD_CHAIN_DT", 0.02);
-    let text = std::fs::read_to_string(Path::new(ROOT).join("cases/chain-ma0.002.toml"))
-        .unwrap()
-        .replace("n = 136", "n = 80")
+    let shipped = std::fs::read_to_string(Path::new(ROOT).join("cases/chain-ma0.002.toml"));
+    let text = common::coarse_chain_text(&shipped.unwrap())
         .replace("every = 10", "every = 500")
         .replace("dt = 0.02", &format!("dt = {dt:?}"));
     assert!(text.contains("n = 80") && text.contains("every = 500"));

@@ -140,6 +140,7 @@ fn scenes() -> Vec<Scene> {
                 "chain-ma0.002.toml",
                 &[
                     ("n = 136", "n = 80"),
+                    ("min_gap = 0.00125", "min_gap = 0.0025"),
                     ("dt = 0.02", "dt = 0.01"),
                     ("every = 10", "every = 1"),
                 ],

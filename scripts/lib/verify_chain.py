@@ -22,7 +22,8 @@ print(f"load average {load_average()}")
 for ma in args.mason:
     text = open(os.path.join(ROOT, "cases", f"chain-ma{ma}.toml")).read()
     if args.coarse:
-        text = text.replace("n = 136", "n = 80")
+        # g* doubles with h: at h = 0.5 a a held gap of 0.05 a let the zig-zag grow.
+        text = text.replace("n = 136", "n = 80").replace("min_gap = 0.00125", "min_gap = 0.0025")
     text = text.replace("t_end = 40.0", f"t_end = {args.t_end}")
     start = time.time()
     info, out = run_case(text, ranks=2, workdir=out_root, name=f"ma{ma}")

@@ -244,6 +244,12 @@ pub struct ContactSpec {
     /// Gap below which two particles count as one chain (length). Default twice the range.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub chain_gap: Option<f64>,
+    /// Gap below which particles' magnetic forces come from the exact multipole solution of
+    /// the cylinders in the applied field instead of the mesh (length; the cluster's total
+    /// force and torque stay the mesh's: `magnetics::near_contact`). Default 3 h; 0 turns the
+    /// replacement off (the paper's plain Maxwell-stress forces).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnetic_range: Option<f64>,
 }
 
 /// `contact.kind`.

@@ -94,6 +94,13 @@ fn check_stokes(case: &Case) -> Check {
     if let Some(g) = c.min_gap {
         non_negative(g, "contact.min_gap", "the smallest gap")?;
     }
+    if let Some(g) = c.magnetic_range {
+        non_negative(
+            g,
+            "contact.magnetic_range",
+            "the near-contact magnetic range",
+        )?;
+    }
     for (i, p) in case.particles.iter().enumerate() {
         finite_pair(p.force, &format!("particles[{i}].force"))?;
         finite(p.torque, &format!("particles[{i}].torque"))?;

@@ -3,6 +3,8 @@
 //! (eq. 15 or 38); B = curl A, H = B/μ and the Maxwell stress (eq. 16).
 pub mod field;
 pub mod force;
+pub mod multipole;
+pub mod near_contact;
 pub mod nodal;
 pub mod permeability;
 pub mod problem;

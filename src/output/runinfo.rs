@@ -112,6 +112,10 @@ pub struct ParticleSummary {
     /// Hard-contact force (F_x, F_y, 0) of the last solve (hard contacts only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_force: Option<[f64; 3]>,
+    /// The mesh's Maxwell-stress force before the near-contact replacement, when the particle
+    /// was in a cluster at the last solve (`magnetic_force` minus this acts as an external load).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resolved_magnetic_force: Option<[f64; 3]>,
 }
 
 /// Contact model and what it did.
@@ -129,4 +133,9 @@ pub struct ContactSummary {
     pub projections: usize,
     /// Chains at the end.
     pub chains: usize,
+    /// Near-contact magnetic forces: the cluster gap (None: off) and the most particles in
+    /// clusters at one solve.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnetic_range: Option<f64>,
+    pub most_clustered: usize,
 }

@@ -159,6 +159,13 @@ pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain, min_gap: f64) -> usi
 
 /// Number of chains: connected groups of particles whose gaps are below `contact`.
 pub fn count_chains(disks: &[Disk], bins: &DiskBins, contact: f64) -> usize {
+    let labels = cluster_labels(disks, bins, contact);
+    labels.iter().enumerate().filter(|&(i, &l)| l == i).count()
+}
+
+/// Label of each particle's cluster: the smallest index among the particles it reaches
+/// through gaps below `contact` (union–find over the binned close pairs, O(N)).
+pub fn cluster_labels(disks: &[Disk], bins: &DiskBins, contact: f64) -> Vec<usize> {
     let mut parent: Vec<usize> = (0..disks.len()).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {
         while p[i] != i {
@@ -171,9 +178,7 @@ pub fn count_chains(disks: &[Disk], bins: &DiskBins, contact: f64) -> usize {
         let (a, b) = (root(&mut parent, i), root(&mut parent, j));
         parent[a.max(b)] = a.min(b);
     });
-    (0..disks.len())
-        .filter(|&i| root(&mut parent, i) == i)
-        .count()
+    (0..disks.len()).map(|i| root(&mut parent, i)).collect()
 }
 
 #[cfg(test)]

@@ -404,6 +404,11 @@ fn summary(
             velocity: p.velocity[id],
             magnetic_force: p.magnetic[id],
             contact_force: contact.as_ref().map(|f| f[id]),
+            resolved_magnetic_force: p
+                .resolved_magnetic
+                .as_ref()
+                .map(|r| r[id])
+                .filter(|&r| r != p.magnetic[id]),
         })
         .collect();
     info.case = opts.case_path.display().to_string();
@@ -436,6 +441,8 @@ fn summary(
             min_gap: p.min_gap,
             projections: p.projections,
             chains: sim.chains(),
+            magnetic_range: sim.magnetic_range(),
+            most_clustered: sim.most_clustered,
         });
     }
     info.wall_s = start.elapsed().as_secs_f64();

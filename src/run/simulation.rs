@@ -7,6 +7,7 @@ use super::RunError;
 use crate::case::Case;
 use crate::case::{ContactKind, StokesMethod};
 use crate::magnetics::force::magnetic_forces;
+use crate::magnetics::near_contact::{NearContact, NearContactStats, DEFAULT_RANGE_IN_H};
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
@@ -48,6 +49,8 @@ pub struct Particles {
     pub projections: usize,
     /// Hard contacts solved with the flow (`particles::unilateral`); None: repulsion only.
     pub unilateral: Option<UnilateralContacts>,
+    /// The mesh's magnetic forces of the last solve, before the near-contact replacement.
+    pub resolved_magnetic: Option<Vec<[f64; 3]>>,
 }
 
 /// The Stokes part: DOF layout, system, collocation counts.
@@ -90,6 +93,7 @@ impl Particles {
             min_gap: f64::INFINITY,
             projections,
             unilateral,
+            resolved_magnetic: None,
         }
     }
 
@@ -192,6 +196,11 @@ pub struct Simulation<'p> {
     contact_scales: [f64; 3],
     /// The smallest gap the overlap projection allows (`contact.min_gap`).
     pub hard_gap: f64,
+    /// Exact magnetic forces within close clusters (None: `contact.magnetic_range = 0`).
+    near_contact: Option<NearContact>,
+    /// What the last replacement did, and the most particles clustered at one solve.
+    pub near_contact_stats: NearContactStats,
+    pub most_clustered: usize,
 }
 
 impl<'p> Simulation<'p> {
@@ -207,6 +216,7 @@ impl<'p> Simulation<'p> {
         let wall = WallPotential::from_case(case);
         let time_dependent_field = wall.is_time_dependent();
         let mu0 = case.fluid.permeability;
+        let near_contact = near_contact(case, mesh.h, &wall, built.fitted.is_some());
         let mut magnetics = Magnetostatics::new(petsc, &mesh, &dist, wall, mu0)?;
         // A fitted mesh has no cut cells: its edges follow the particle boundary.
         magnetics.cut_subdivisions = match built.fitted {
@@ -247,6 +257,9 @@ impl<'p> Simulation<'p> {
             last_stokes: None,
             stability: BlowUpMonitor::default(),
             hard_gap,
+            near_contact,
+            near_contact_stats: NearContactStats::default(),
+            most_clustered: 0,
             contact_scales: [
                 case.time.dt,
                 case.fluid.viscosity,
@@ -312,8 +325,24 @@ impl<'p> Simulation<'p> {
                 message: e.to_string(),
             })?,
         };
+        if let Some(nc) = &self.near_contact {
+            let resolved = p.magnetic.clone();
+            let stats = nc.replace(&p.disks, &bins, &mut p.magnetic, t);
+            self.most_clustered = self.most_clustered.max(stats.clustered);
+            self.near_contact_stats = stats;
+            p.resolved_magnetic = Some(resolved);
+        }
         let scales = (mesh.h, self.contact_scales);
-        let loads = p.loads(&self.contact_spec, scales, &bins, &self.domain);
+        let mut loads = p.loads(&self.contact_spec, scales, &bins, &self.domain);
+        // The body force of eq. (33) carries the mesh's forces; the loads add the difference.
+        for (l, (m, r)) in loads
+            .iter_mut()
+            .zip(p.magnetic.iter().zip(p.resolved_magnetic.iter().flatten()))
+        {
+            for c in 0..3 {
+                l[c] += m[c] - r[c];
+            }
+        }
         // Again: `loads` may fix the repulsion, so it borrowed the particles mutably.
         let perm = Permeability {
             disks: &p.disks,
@@ -420,6 +449,11 @@ impl<'p> Simulation<'p> {
         p.min_gap = p.min_gap.min(p.gap);
     }
 
+    /// The near-contact cluster gap (None: the replacement is off).
+    pub fn magnetic_range(&self) -> Option<f64> {
+        self.near_contact.as_ref().map(|nc| nc.range)
+    }
+
     /// Number of chains: groups of particles closer than the chain gap.
     pub fn chains(&self) -> usize {
         let p = &self.particles;
@@ -429,6 +463,27 @@ impl<'p> Simulation<'p> {
             .unwrap_or_else(|| 2.0 * contact_range(spec, self.mesh.h, &p.disks));
         count_chains(&p.disks, &DiskBins::new(&p.disks), gap)
     }
+}
+
+/// The near-contact replacement of the magnetic forces, unless the case turns it off or the mesh
+/// is boundary-fitted (one particle, no gaps); range `contact.magnetic_range`, default 3 h.
+fn near_contact(case: &Case, h: f64, wall: &WallPotential, fitted: bool) -> Option<NearContact> {
+    let range = case
+        .contact
+        .magnetic_range
+        .unwrap_or(DEFAULT_RANGE_IN_H * h);
+    if fitted || range <= 0.0 || case.particles.len() < 2 {
+        return None;
+    }
+    tracing::info!(
+        range,
+        "near-contact magnetic forces from the multipole solution"
+    );
+    Some(NearContact::new(
+        range,
+        wall.clone(),
+        case.fluid.permeability,
+    ))
 }
 
 /// The repulsion's range and strength: as given, or range = min(h/2, a_min/4) and strength =

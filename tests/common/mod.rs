@@ -3,6 +3,15 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// A shipped chain case (`cases/chain-ma*.toml`, n = 136) on the coarse mesh n = 80 (4
+/// elements per diameter), its held gap g* = `contact.min_gap` doubled to 0.1 a with the
+/// element length: at h = 0.5 a, 0.05 a let the chain's zig-zag grow (exit 3 at step 30).
+pub fn coarse_chain_text(text: &str) -> String {
+    assert!(text.contains("n = 136") && text.contains("min_gap = 0.00125"));
+    text.replace("n = 136", "n = 80")
+        .replace("min_gap = 0.00125", "min_gap = 0.0025")
+}
+
 /// Path of the built binary.
 pub fn binary() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_magsim-mpi"))
