@@ -100,10 +100,7 @@ impl NearContact {
         let (members, exact, sweeps) = self.multipole(disks, bins, &clustered, t);
         stats.solved = members.len();
         stats.sweeps = sweeps;
-        let mut local = vec![usize::MAX; disks.len()];
-        for (k, &i) in members.iter().enumerate() {
-            local[i] = k;
-        }
+        let local = local_index(&members, disks.len());
         let mut groups: Vec<Vec<usize>> = vec![Vec::new(); disks.len()];
         for i in (0..disks.len()).filter(|&i| clustered[i]) {
             groups[labels[i]].push(i);
@@ -136,10 +133,7 @@ impl NearContact {
             }
         });
         let members: Vec<usize> = (0..disks.len()).filter(|&i| involved[i]).collect();
-        let mut local = vec![usize::MAX; disks.len()];
-        for (k, &i) in members.iter().enumerate() {
-            local[i] = k;
-        }
+        let local = local_index(&members, disks.len());
         let cyl: Vec<Cylinder> = members
             .iter()
             .map(|&i| Cylinder {
@@ -152,6 +146,15 @@ impl NearContact {
         let (f, sweeps) = cylinder_forces(&cyl, &pairs, &self.applied(t), self.mu0, &self.options);
         (members, f, sweeps)
     }
+}
+
+/// Position of each of `n` particles in `members` (usize::MAX if absent).
+fn local_index(members: &[usize], n: usize) -> Vec<usize> {
+    let mut local = vec![usize::MAX; n];
+    for (k, &i) in members.iter().enumerate() {
+        local[i] = k;
+    }
+    local
 }
 
 /// Within one cluster (`group`, ≥ 2 particles): forces = the multipole forces `exact` plus the
