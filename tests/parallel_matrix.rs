@@ -136,15 +136,10 @@ fn scenes() -> Vec<Scene> {
         // keeps the scene clear of that check whatever the contact default.
         Scene {
             name: "chain",
-            text: shipped(
+            text: common::coarse_chain_text(&shipped(
                 "chain-ma0.002.toml",
-                &[
-                    ("n = 136", "n = 80"),
-                    ("min_gap = 0.00125", "min_gap = 0.0025"),
-                    ("dt = 0.02", "dt = 0.01"),
-                    ("every = 10", "every = 1"),
-                ],
-            ),
+                &[("dt = 0.02", "dt = 0.01"), ("every = 10", "every = 1")],
+            )),
             steps: 3,
             radius: 0.025,
         },

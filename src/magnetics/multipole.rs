@@ -60,9 +60,8 @@ impl AppliedField {
     }
 }
 
-/// One cylinder's re-expansion of another's response: γ_k += T α_j.
+/// Cylinder j's response re-expanded about cylinder k (kept in k's links): γ_k += T α_j.
 struct Transfer {
-    k: usize,
     j: usize,
     /// Row-major (order × order): T[m-1][n-1] = C(n+m-1, m) (-1)^m (a_k/d)^m (a_j/d)^n.
     t: Vec<C64>,
@@ -98,7 +97,7 @@ fn transfer(cyl: &[Cylinder], k: usize, j: usize, order: usize, binom: &[Vec<f64
             t.push(u[m] * v[n] * binom[n + m - 1][m]);
         }
     }
-    Transfer { k, j, t }
+    Transfer { j, t }
 }
 
 /// Truncation and stopping rule of the multipole solve.
@@ -156,7 +155,6 @@ pub fn cylinder_forces(
         for k in 0..cyl.len() {
             gamma[k].clone_from(&ext[k]);
             for l in &links[k] {
-                debug_assert_eq!(l.k, k);
                 for m in 1..=n {
                     let row = &l.t[(m - 1) * n..m * n];
                     let s: C64 = row.iter().zip(&alpha[l.j][1..]).map(|(t, a)| t * a).sum();

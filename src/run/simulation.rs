@@ -7,7 +7,7 @@ use super::RunError;
 use crate::case::Case;
 use crate::case::{ContactKind, StokesMethod};
 use crate::magnetics::force::magnetic_forces;
-use crate::magnetics::near_contact::{NearContact, NearContactStats, DEFAULT_RANGE_IN_H};
+use crate::magnetics::near_contact::{NearContact, DEFAULT_RANGE_IN_H};
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
@@ -198,8 +198,7 @@ pub struct Simulation<'p> {
     pub hard_gap: f64,
     /// Exact magnetic forces within close clusters (None: `contact.magnetic_range = 0`).
     near_contact: Option<NearContact>,
-    /// What the last replacement did, and the most particles clustered at one solve.
-    pub near_contact_stats: NearContactStats,
+    /// The most particles in near-contact clusters at one solve.
     pub most_clustered: usize,
 }
 
@@ -258,7 +257,6 @@ impl<'p> Simulation<'p> {
             stability: BlowUpMonitor::default(),
             hard_gap,
             near_contact,
-            near_contact_stats: NearContactStats::default(),
             most_clustered: 0,
             contact_scales: [
                 case.time.dt,
@@ -329,7 +327,7 @@ impl<'p> Simulation<'p> {
             let resolved = p.magnetic.clone();
             let stats = nc.replace(&p.disks, &bins, &mut p.magnetic, t);
             self.most_clustered = self.most_clustered.max(stats.clustered);
-            self.near_contact_stats = stats;
+            tracing::debug!(?stats, step, "near-contact magnetic forces");
             p.resolved_magnetic = Some(resolved);
         }
         let scales = (mesh.h, self.contact_scales);
