@@ -1,7 +1,11 @@
 """Run the chain cases (§5.2) and check each against the paper's regime; exit non-zero if any
-regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [MA ...]"""
+regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--ranks N] [MA ...]
+
+--min-gap sets the held gap g* = contact.min_gap of every case run (the contact-range study);
+its runs and results go to verify/chain/g<G>/ so that they do not replace the shipped cases'."""
 import argparse
 import os
+import re
 import sys
 import time
 
@@ -12,10 +16,12 @@ from common import ROOT, load_average, markdown_table, run_case, write_csv  # no
 ap = argparse.ArgumentParser()
 ap.add_argument("--coarse", action="store_true", help="n = 80 (4 elements per diameter) instead of 136")
 ap.add_argument("--t-end", type=float, default=40.0)
+ap.add_argument("--min-gap", type=float, help="held gap g* for every case (default: the case's own)")
+ap.add_argument("--ranks", type=int, default=2)
 ap.add_argument("mason", nargs="*", default=list(REGIMES))
 args = ap.parse_args()
 
-out_root = os.path.join(ROOT, "verify", "chain")
+out_root = os.path.join(ROOT, "verify", "chain", *([f"g{args.min_gap:g}"] if args.min_gap else []))
 os.makedirs(out_root, exist_ok=True)
 rows, failed = [], []
 print(f"load average {load_average()}")
@@ -25,8 +31,12 @@ for ma in args.mason:
         # g* doubles with h: at h = 0.5 a a held gap of 0.05 a let the zig-zag grow.
         text = text.replace("n = 136", "n = 80").replace("min_gap = 0.00125", "min_gap = 0.0025")
     text = text.replace("t_end = 40.0", f"t_end = {args.t_end}")
+    if args.min_gap is not None:
+        text, found = re.subn(r"(?m)^min_gap = .*$", f"min_gap = {args.min_gap}", text)
+        if not found:
+            sys.exit(f"cases/chain-ma{ma}.toml has no `min_gap = ` line for --min-gap to replace")
     start = time.time()
-    info, out = run_case(text, ranks=2, workdir=out_root, name=f"ma{ma}")
+    info, out = run_case(text, ranks=args.ranks, workdir=out_root, name=f"ma{ma}")
     wall = time.time() - start
     s = classify(out)
     want, check = REGIMES.get(ma, ("(no regime check)", lambda s: True))
@@ -43,5 +53,7 @@ table = markdown_table(header, rows)
 print(table)
 write_csv(os.path.join(out_root, "regimes.csv"), header, rows)
 with open(os.path.join(out_root, "results.md"), "w") as f:
-    f.write(f"# Chain regimes (mesh {'n = 80' if args.coarse else 'n = 136'}, t* = {args.t_end})\n\n{table}\n")
+    gap = f", g* = {args.min_gap}" if args.min_gap is not None else ""
+    f.write(f"# Chain regimes (mesh {'n = 80' if args.coarse else 'n = 136'}, t* = {args.t_end}{gap}, "
+            f"{args.ranks} ranks)\n\n{table}\n")
 sys.exit(f"wrong regime for Ma = {failed}" if failed else 0)
