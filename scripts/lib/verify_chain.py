@@ -2,7 +2,8 @@
 regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--ranks N] [MA ...]
 
 --min-gap sets the held gap g* = contact.min_gap of every case run (the contact-range study);
-its runs and results go to verify/chain/g<G>/ so that they do not replace the shipped cases'."""
+its runs go to verify/chain/g<G>/ and its tables to verify/chain/results-g<G>.md and
+regimes-g<G>.csv, so that they do not replace the shipped cases'."""
 import argparse
 import os
 import re
@@ -21,7 +22,10 @@ ap.add_argument("--ranks", type=int, default=2)
 ap.add_argument("mason", nargs="*", default=list(REGIMES))
 args = ap.parse_args()
 
-out_root = os.path.join(ROOT, "verify", "chain", *([f"g{args.min_gap:g}"] if args.min_gap else []))
+# The runs of a --min-gap study go to verify/chain/g<G>/; the tables (kept in git) beside the others.
+tag = f"-g{args.min_gap:g}" if args.min_gap is not None else ""
+table_root = os.path.join(ROOT, "verify", "chain")
+out_root = os.path.join(table_root, tag[1:])
 os.makedirs(out_root, exist_ok=True)
 rows, failed = [], []
 print(f"load average {load_average()}")
@@ -51,8 +55,8 @@ header = ["Ma", "paper", "max chains", "final chains", "re-formed", "rotation of
           "wall [s]", "regime"]
 table = markdown_table(header, rows)
 print(table)
-write_csv(os.path.join(out_root, "regimes.csv"), header, rows)
-with open(os.path.join(out_root, "results.md"), "w") as f:
+write_csv(os.path.join(table_root, f"regimes{tag}.csv"), header, rows)
+with open(os.path.join(table_root, f"results{tag}.md"), "w") as f:
     gap = f", g* = {args.min_gap}" if args.min_gap is not None else ""
     f.write(f"# Chain regimes (mesh {'n = 80' if args.coarse else 'n = 136'}, t* = {args.t_end}{gap}, "
             f"{args.ranks} ranks)\n\n{table}\n")
