@@ -45,23 +45,26 @@ fn rows(out: &Path) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Radial component of the relative velocity (U2 - U1)·e at t = 0 for the pair at `deg`.
-fn radial_velocity(dir: &Path, deg: f64) -> f64 {
-    let case = common::write_case(dir, &format!("angle{deg}.toml"), &pair_at(deg));
-    let out = dir.join(format!("angle{deg}"));
+/// Radial component of the relative velocity (U2 - U1)·e at t = 0 for the pair at `deg`, the
+/// case text edited by `edit`.
+fn radial_velocity(dir: &Path, deg: f64, edit: &dyn Fn(String) -> String) -> f64 {
+    let name = format!("angle{deg}-{}", dir.read_dir().unwrap().count());
+    let case = common::write_case(dir, &format!("{name}.toml"), &edit(pair_at(deg)));
+    let out = dir.join(name);
     common::run_ok(1, &case, &out, &[]);
     let r = rows(&out);
     let (s, c) = deg.to_radians().sin_cos();
     (r[1][6] - r[0][6]) * c + (r[1][7] - r[0][7]) * s
 }
 
-#[test]
-fn critical_angle_is_about_45_degrees() {
+/// The angle where the radial relative velocity changes sign over `angles` (linear
+/// interpolation), after asserting that it changes sign exactly once, from attraction to
+/// repulsion.
+fn critical_angle(angles: &[f64], edit: &dyn Fn(String) -> String) -> f64 {
     let dir = tempfile::tempdir().unwrap();
-    let angles: Vec<f64> = (0..=18).map(|k| 5.0 * k as f64).collect();
     let v: Vec<f64> = angles
         .iter()
-        .map(|&d| radial_velocity(dir.path(), d))
+        .map(|&d| radial_velocity(dir.path(), d, edit))
         .collect();
     for (d, vr) in angles.iter().zip(&v) {
         println!(
@@ -77,9 +80,42 @@ fn critical_angle_is_about_45_degrees() {
         v[..=k].iter().all(|&x| x < 0.0) && v[k + 1..].iter().all(|&x| x >= 0.0),
         "one sign change only"
     );
-    let crit = angles[k] + 5.0 * v[k] / (v[k] - v[k + 1]);
+    let step = angles[k + 1] - angles[k];
+    angles[k] + step * v[k] / (v[k] - v[k + 1])
+}
+
+#[test]
+fn critical_angle_is_about_45_degrees() {
+    let angles: Vec<f64> = (0..=18).map(|k| 5.0 * k as f64).collect();
+    let crit = critical_angle(&angles, &|t| t);
     println!("critical angle (linear interpolation): {crit:.2}°");
     assert!((crit - 45.0).abs() <= 5.0, "critical angle {crit}");
+}
+
+/// Issue 4 asks that the critical angle not depend on the contact model. At the sweep's
+/// centre distance of 4a the hard contact and its held gap are inactive, but the pair is a
+/// cluster once `contact.magnetic_range` exceeds its gap of 2a: then the pair's forces are the
+/// exact multipole ones instead of the mesh's (which are within 2 % at this gap), and the
+/// critical angle must stay where it is.
+#[test]
+fn critical_angle_does_not_depend_on_the_near_contact_forces() {
+    let angles: Vec<f64> = (6..=12).map(|k| 5.0 * k as f64).collect();
+    let with_range = |range: f64| {
+        move |t: String| {
+            t.replace(
+                "[time]",
+                &format!("[contact]\nmagnetic_range = {range}\n\n[time]"),
+            )
+        }
+    };
+    let mesh = critical_angle(&angles, &with_range(0.0));
+    let multipole = critical_angle(&angles, &with_range(0.1));
+    println!("critical angle: mesh forces {mesh:.2}°, multipole forces {multipole:.2}°");
+    assert!((mesh - 45.0).abs() <= 5.0, "critical angle {mesh}");
+    assert!(
+        (mesh - multipole).abs() <= 1.0,
+        "critical angle {mesh}° with the mesh's forces, {multipole}° with the near-contact ones"
+    );
 }
 
 /// Run a shipped coarse case; return (final angle of the line of centres in degrees, final
