@@ -1,5 +1,6 @@
 """Chain runs of §5.2: read particles.csv / contacts.csv of a chain output and classify it."""
 import csv
+import json
 import math
 
 
@@ -52,11 +53,11 @@ def reversals(angles, threshold=math.radians(1.0)):
     return count
 
 
-def counts_at_gap(tracks, radius, gap):
-    """Chains at every output sample when two particles count as one chain below `gap`
-    (union-find over the pairs; the run's own count, contacts.csv, uses contact.chain_gap)."""
+def pieces_at_gap(tracks, radius, gap):
+    """Sizes of the pieces (sorted, smallest first) at every output sample when two particles
+    belong to one piece below `gap` (union-find over the pairs)."""
     ids = sorted(tracks)
-    counts = []
+    pieces = []
     for k in range(min(len(tracks[i]) for i in ids)):
         pts = [tracks[i][k][1:] for i in ids]
         parent = list(range(len(pts)))
@@ -70,8 +71,32 @@ def counts_at_gap(tracks, radius, gap):
             for j in range(i + 1, len(pts)):
                 if math.dist(pts[i], pts[j]) - 2 * radius < gap:
                     parent[root(i)] = root(j)
-        counts.append(len({root(i) for i in range(len(pts))}))
-    return counts
+        roots = [root(i) for i in range(len(pts))]
+        pieces.append(tuple(sorted(roots.count(r) for r in set(roots))))
+    return pieces
+
+
+def counts_at_gap(tracks, radius, gap):
+    """Chains at every output sample when two particles count as one chain below `gap` (the
+    run's own count, contacts.csv, uses contact.chain_gap)."""
+    return [len(p) for p in pieces_at_gap(tracks, radius, gap)]
+
+
+def chain_gap(out, radius):
+    """The run's default chain gap 2ρ, ρ = min(h/2, a/4) (`contact.chain_gap` unset)."""
+    with open(f"{out}/run.json") as f:
+        h = json.load(f)["mesh"]["h"]
+    return 2 * min(h / 2, radius / 4)
+
+
+def multi_summary(pieces):
+    """Chains of two or more particles (a particle shed on its own is not a chain): the largest
+    count, the final one, the most frequent one over the second half of the run, and the final
+    sizes."""
+    multi = [sum(1 for n in p if n >= 2) for p in pieces]
+    late = multi[len(multi) // 2:]
+    return {"max": max(multi), "final": multi[-1], "late_mode": max(set(late), key=late.count),
+            "final_sizes": pieces[-1]}
 
 
 def classify(out, radius=0.025):
@@ -95,6 +120,7 @@ def classify(out, radius=0.025):
         # Pieces that stay within one radius of each other (a breathing chain, whose pairs open
         # and close every half field period, is one chain by this count).
         "loose": loose_summary(counts_at_gap(tracks, radius, radius)),
+        "multi": multi_summary(pieces_at_gap(tracks, radius, chain_gap(out, radius))),
     }
 
 
@@ -108,15 +134,21 @@ def breaks_and_reforms(s):
     return s["max_chains"] >= 2 and s["reformed"]
 
 
+def splits_in_two_and_reforms(s):
+    """One chain again after the break-up, and two chains of two or more particles most of
+    the second half of the run (particles shed on their own are not chains)."""
+    return s["reformed"] and s["multi"]["late_mode"] == 2
+
+
 # The paper's regimes (§5.2.2) as checks on `classify`'s numbers.
 REGIMES = {
     "0.0005": ("one chain, rotating with a phase lag",
                lambda s: s["max_chains"] == 1 and abs(s["rotation_deg"]) > 90),
-    "0.002": ("breaks into two and re-forms", breaks_and_reforms),
+    "0.002": ("breaks into two and re-forms", splits_in_two_and_reforms),
     # The paper's Ma = 0.002 regime at the Mason number our held gap makes equivalent
-    # (cases/chain-ma0.00138.toml).
+    # (cases/chain-ma0.00138.toml); checked by the earlier rule, with which its run was made.
     "0.00138": ("breaks and re-forms (the paper's Ma = 0.002, held-gap corrected)", breaks_and_reforms),
-    "0.005": ("breaks into three", lambda s: s["max_chains"] >= 3),
+    "0.005": ("breaks into three", lambda s: s["multi"]["late_mode"] == 3),
     "0.01": ("rotates counter-clockwise overall, forward and backward",
              lambda s: s["rotation_deg"] > 0 and s["reversals"] >= 10),
     "0.1": ("hardly rotates", lambda s: abs(s["rotation_deg"]) < 15 and s["displacement_over_a"] < 2),

@@ -3,6 +3,8 @@ of the first particle for the Mason numbers (Fig. 13), and snapshots of the Ma =
 with streamlines and the field direction (Fig. 14). Reads out/<case>/ when present, otherwise
 runs the case (two-particle cases on their coarse twins unless --fine). PNG + CSV in figures/."""
 import argparse
+import csv
+import json
 import math
 import os
 import sys
@@ -61,23 +63,46 @@ def fig11():
     plt.savefig(os.path.join(FIG, "fig11_trajectories.png"), dpi=120)
 
 
+def fig13_tracks():
+    """{Ma: (build head, [(t, x, y)])} of P1 for the four Mason numbers of Fig. 13: from the runs
+    in out/chain-ma<Ma>/, else from the CSV an earlier call wrote, so that the figure can be
+    redrawn after rerunning only some of the cases. The build head is run.json's `versions.git`:
+    the commit the binary was built at (uncommitted changes in that build do not show)."""
+    masons = ("0.0005", "0.002", "0.005", "0.01")
+    old = {}
+    csv_path = os.path.join(FIG, "fig13_first_particle.csv")
+    if os.path.exists(csv_path):
+        with open(csv_path) as f:
+            for r in csv.DictReader(f):
+                _, rows = old.setdefault(r["mason"], [r.get("build_head", "unknown"), []])
+                rows.append((float(r["t"]), float(r["x"]), float(r["y"])))
+    tracks = {}
+    for ma in masons:
+        out = os.path.join(ROOT, "out", f"chain-ma{ma}")
+        if os.path.exists(os.path.join(out, "particles.csv")):
+            with open(os.path.join(out, "run.json")) as f:
+                commit = json.load(f).get("versions", {}).get("git", "unknown")
+            tracks[ma] = (commit, read_tracks(out)[0])
+        elif ma in old:
+            tracks[ma] = tuple(old[ma])
+    return tracks
+
+
 def fig13():
-    masons = [m for m in ("0.0005", "0.002", "0.005", "0.01")
-              if os.path.exists(os.path.join(ROOT, "out", f"chain-ma{m}", "particles.csv"))]
-    if not masons:
+    tracks = fig13_tracks()
+    if not tracks:
         print("fig13: no chain runs in out/ (run scripts/run cases/chain-maX.toml first); skipped")
         return
-    fig, axes = plt.subplots(len(masons), 1, figsize=(6, 2.2 * len(masons)), squeeze=False)
+    fig, axes = plt.subplots(len(tracks), 1, figsize=(6, 2.2 * len(tracks)), squeeze=False)
     rows = []
-    for ax, ma in zip(axes[:, 0], masons):
-        tr = read_tracks(os.path.join(ROOT, "out", f"chain-ma{ma}"))[0]
+    for ax, (ma, (commit, tr)) in zip(axes[:, 0], tracks.items()):
         ax.plot([p[0] for p in tr], [p[1] for p in tr], label="X")
         ax.plot([p[0] for p in tr], [p[2] for p in tr], label="Y")
         ax.set_ylabel(f"Ma = {ma}")
-        rows += [(ma, *p) for p in tr]
+        rows += [(ma, *p, commit) for p in tr]
     axes[-1, 0].set_xlabel("t*")
     axes[0, 0].legend(fontsize=8)
-    write_csv(os.path.join(FIG, "fig13_first_particle.csv"), ["mason", "t", "x", "y"], rows)
+    write_csv(os.path.join(FIG, "fig13_first_particle.csv"), ["mason", "t", "x", "y", "build_head"], rows)
     plt.tight_layout()
     plt.savefig(os.path.join(FIG, "fig13_first_particle.png"), dpi=120)
 

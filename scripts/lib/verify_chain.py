@@ -1,10 +1,11 @@
 """Run the chain cases (§5.2) and check each against the paper's regime; exit non-zero if any
-regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--ranks N] [MA ...]
+regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--ranks N] [--classify-only] [MA ...]
 
 --min-gap sets the held gap g* = contact.min_gap of every case run (the contact-range study);
 its runs go to verify/chain/g<G>/ and its tables to verify/chain/results-g<G>.md and
 regimes-g<G>.csv, so that they do not replace the shipped cases'."""
 import argparse
+import json
 import os
 import re
 import sys
@@ -19,6 +20,8 @@ ap.add_argument("--coarse", action="store_true", help="n = 80 (4 elements per di
 ap.add_argument("--t-end", type=float, default=40.0)
 ap.add_argument("--min-gap", type=float, help="held gap g* for every case (default: the case's own)")
 ap.add_argument("--ranks", type=int, default=2)
+ap.add_argument("--classify-only", action="store_true",
+                help="check the finished runs in verify/chain[/g<G>]/ma<MA>/ again instead of running them")
 ap.add_argument("mason", nargs="*", default=list(REGIMES))
 args = ap.parse_args()
 
@@ -39,19 +42,26 @@ for ma in args.mason:
         text, found = re.subn(r"(?m)^min_gap = .*$", f"min_gap = {args.min_gap}", text)
         if not found:
             sys.exit(f"cases/chain-ma{ma}.toml has no `min_gap = ` line for --min-gap to replace")
-    start = time.time()
-    info, out = run_case(text, ranks=args.ranks, workdir=out_root, name=f"ma{ma}")
-    wall = time.time() - start
+    if args.classify_only:
+        out = os.path.join(out_root, f"ma{ma}")
+        with open(os.path.join(out, "run.json")) as f:
+            wall = json.load(f)["wall_s"]
+    else:
+        start = time.time()
+        info, out = run_case(text, ranks=args.ranks, workdir=out_root, name=f"ma{ma}")
+        wall = time.time() - start
     s = classify(out)
     want, check = REGIMES.get(ma, ("(no regime check)", lambda s: True))
     ok = check(s)
     failed += [] if ok else [ma]
     rows.append((ma, want, s["max_chains"], s["final_chains"], s["reformed"], f"{s['rotation_deg']:.0f}",
                  f"{s['displacement_over_a']:.2f}", f"{s['min_gap']:.2e}", s["loose"]["max_chains"],
-                 f"{100 * s['loose']['one_chain_fraction']:.0f}", f"{wall:.0f}", "ok" if ok else "WRONG"))
+                 f"{100 * s['loose']['one_chain_fraction']:.0f}", s["multi"]["max"], s["multi"]["late_mode"],
+                 " ".join(map(str, s["multi"]["final_sizes"])), f"{wall:.0f}", "ok" if ok else "WRONG"))
     print(rows[-1], flush=True)
 header = ["Ma", "paper", "max chains", "final chains", "re-formed", "rotation of P1 [deg]",
           "P1 displacement [a]", "min gap", "max chains (gaps < a)", "one chain [% of time] (gaps < a)",
+          "max chains of >= 2", "chains of >= 2, most often in the 2nd half", "final piece sizes",
           "wall [s]", "regime"]
 table = markdown_table(header, rows)
 print(table)
