@@ -292,13 +292,11 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
     );
 }
 
-/// Issue 4's rank criterion on a chain that does not break up: the coarse Ma = 0.1 chain
-/// (it hardly rotates; its pairs open and close) on 1 and 2 ranks agrees to 1e-8 after 100
-/// steps (measured 2.6e-15; on the paper's mesh n = 136, 4.1e-15).
-#[test]
-fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
+/// The largest position difference of the coarse chain at Mason number `mason` between 1 and
+/// 2 ranks over the first 100 steps.
+fn rank_difference_after_100_steps(mason: &str) -> f64 {
     let dir = tempfile::tempdir().unwrap();
-    let case = common::write_case(dir.path(), "chain.toml", &coarse_chain_at("0.1"));
+    let case = common::write_case(dir.path(), "chain.toml", &coarse_chain_at(mason));
     let runs: Vec<_> = [1usize, 2]
         .into_iter()
         .map(|ranks| {
@@ -308,8 +306,30 @@ fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
         })
         .collect();
     let worst = running_difference(&runs[0], &runs[1], 100);
-    println!("Ma = 0.1: max |x_1 - x_2| by step 100: {:.1e}", worst[100]);
-    assert!(worst[100] < 1e-8, "positions differ by {}", worst[100]);
+    println!(
+        "Ma = {mason}: max |x_1 - x_2| by step 100: {:.1e}",
+        worst[100]
+    );
+    worst[100]
+}
+
+/// Issue 4's rank criterion on a chain that does not break up: the coarse Ma = 0.1 chain
+/// (it hardly rotates; its pairs open and close) on 1 and 2 ranks agrees to 1e-8 after 100
+/// steps (measured 1.8e-15; on the paper's mesh n = 136, 4.7e-15).
+#[test]
+fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
+    let worst = rank_difference_after_100_steps("0.1");
+    assert!(worst < 1e-8, "positions differ by {worst}");
+}
+
+/// The same on the chain that bends and breaks (Ma = 0.002), where round-off grows about
+/// 3.5x every 10 steps: with the near-contact forces it agrees to 1e-8 after 100 steps
+/// (measured 1.3e-9; on the paper's mesh n = 136, 4.6e-9; 3.9e-8 and 6.4e-7 with the mesh's
+/// forces at g* = 0.15a).
+#[test]
+fn breaking_chain_agrees_on_1_and_2_ranks_after_100_steps() {
+    let worst = rank_difference_after_100_steps("0.002");
+    assert!(worst < 1e-8, "positions differ by {worst}");
 }
 
 /// The reserved pattern (`stokes::reserved`) only saves work: 30 steps of the coarse chain
