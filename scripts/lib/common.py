@@ -17,6 +17,7 @@ MPIRUN = ["mpirun", "--oversubscribe", "--bind-to", "none", "--mca", "mpi_yield_
 def run_case(text, ranks=2, petsc=(), workdir=None, name="case"):
     """Run a case given as TOML text; return (run.json dict, output directory)."""
     workdir = workdir or tempfile.mkdtemp(prefix="magsim-")
+    os.makedirs(workdir, exist_ok=True)  # out/ does not exist in a fresh clone
     case = os.path.join(workdir, name + ".toml")
     out = os.path.join(workdir, name)
     with open(case, "w") as f:
