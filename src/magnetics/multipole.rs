@@ -277,6 +277,34 @@ mod tests {
     }
 
     #[test]
+    fn near_contact_force_is_conservative_and_turns_the_pair_into_the_field() {
+        // In a fixed applied field the force is the gradient of the magnetic co-energy, so the
+        // force on cylinder 2 as a function of its centre is curl-free: ∂F_x/∂y = ∂F_y/∂x. A
+        // wrong tangential part near contact (where the line-dipole test cannot see it) would
+        // break that. Gap 0.05a, line of centres 0.3 rad off the field.
+        let at = |x: f64, y: f64| {
+            let mut c = pair(0.0, 0.0, 2.0);
+            c[1].center = [x, y];
+            force(&c, [1.0, 0.0])[1]
+        };
+        let (d, phi, e) = (2.05f64, 0.3f64, 1e-5);
+        let (x, y) = (d * phi.cos(), d * phi.sin());
+        let dfx_dy = (at(x, y + e)[0] - at(x, y - e)[0]) / (2.0 * e);
+        let dfy_dx = (at(x + e, y)[1] - at(x - e, y)[1]) / (2.0 * e);
+        let scale = dfx_dy.abs().max(dfy_dx.abs());
+        assert!(
+            scale > 0.0 && (dfx_dy - dfy_dx).abs() < 1e-5 * scale,
+            "{dfx_dy} {dfy_dx}"
+        );
+        // Close to the field's direction the tangential force turns the pair towards it.
+        for phi in [0.02f64, 0.3] {
+            let f = at(d * phi.cos(), d * phi.sin());
+            let tangential = -f[0] * phi.sin() + f[1] * phi.cos();
+            assert!(tangential < 0.0, "phi = {phi}: tangential {tangential}");
+        }
+    }
+
+    #[test]
     fn symmetric_chain_middle_is_force_free_and_wire_matches_its_uniform_limit() {
         let c: Vec<Cylinder> = (0..3)
             .map(|i| Cylinder {
