@@ -83,20 +83,28 @@ def counts_at_gap(tracks, radius, gap):
 
 
 def chain_gap(out, radius):
-    """The run's default chain gap 2ρ, ρ = min(h/2, a/4) (`contact.chain_gap` unset)."""
+    """The run's chain gap, run.json `contact.chain_gap`. Runs written before that key existed
+    get the default it then had, 2ρ with ρ = min(h/2, a/4) (those cases set neither
+    `contact.chain_gap` nor `contact.range`)."""
     with open(f"{out}/run.json") as f:
-        h = json.load(f)["mesh"]["h"]
-    return 2 * min(h / 2, radius / 4)
+        info = json.load(f)
+    gap = info["contact"].get("chain_gap")
+    return gap if gap is not None else 2 * min(info["mesh"]["h"] / 2, radius / 4)
+
+
+def coarse_chain_text(text):
+    """The coarse twin (n = 80, 4 elements per diameter) of a shipped chain case, as
+    tests/common::coarse_chain_text makes it: g* doubles with h (at h = 0.5a a held gap of 0.05a
+    let the zig-zag grow)."""
+    return text.replace("n = 136", "n = 80").replace("min_gap = 0.00125", "min_gap = 0.0025")
 
 
 def multi_summary(pieces):
     """Chains of two or more particles (a particle shed on its own is not a chain): the largest
-    count, the final one, the most frequent one over the second half of the run, and the final
-    sizes."""
+    count, the most frequent one over the second half of the run, and the final piece sizes."""
     multi = [sum(1 for n in p if n >= 2) for p in pieces]
     late = multi[len(multi) // 2:]
-    return {"max": max(multi), "final": multi[-1], "late_mode": max(set(late), key=late.count),
-            "final_sizes": pieces[-1]}
+    return {"max": max(multi), "late_mode": max(set(late), key=late.count), "final_sizes": pieces[-1]}
 
 
 def classify(out, radius=0.025):

@@ -14,15 +14,16 @@ ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIR
 MPIRUN = ["mpirun", "--oversubscribe", "--bind-to", "none", "--mca", "mpi_yield_when_idle", "1"]
 
 
-def run_case(text, ranks=2, petsc=(), workdir=None, name="case"):
-    """Run a case given as TOML text; return (run.json dict, output directory)."""
+def run_case(text, ranks=2, petsc=(), workdir=None, name="case", flags=()):
+    """Run a case given as TOML text with magsim-mpi's command-line `flags` (e.g. `--steps N`)
+    and the PETSc options `petsc`; return (run.json dict, output directory)."""
     workdir = workdir or tempfile.mkdtemp(prefix="magsim-")
     os.makedirs(workdir, exist_ok=True)  # out/ does not exist in a fresh clone
     case = os.path.join(workdir, name + ".toml")
     out = os.path.join(workdir, name)
     with open(case, "w") as f:
         f.write(text)
-    cmd = MPIRUN + ["-n", str(ranks), BINARY, case, "--output", out, "--force"]
+    cmd = MPIRUN + ["-n", str(ranks), BINARY, case, "--output", out, "--force", *flags]
     if petsc:
         cmd += ["--"] + list(petsc)
     r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)

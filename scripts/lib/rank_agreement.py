@@ -9,6 +9,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
+from chains import coarse_chain_text  # noqa: E402
 from common import ROOT, load_average, markdown_table, run_case, write_csv  # noqa: E402
 
 ap = argparse.ArgumentParser()
@@ -36,13 +37,12 @@ rows = []
 for ma in args.mason:
     text = open(os.path.join(ROOT, "cases", f"chain-ma{ma}.toml")).read()
     if args.coarse:
-        # the coarse twin of tests/common::coarse_chain_text: g* doubles with h
-        text = text.replace("n = 136", "n = 80").replace("min_gap = 0.00125", "min_gap = 0.0025")
-    text = text.replace("t_end = 40.0", f"t_end = {args.steps * 0.02:.6f}")
+        text = coarse_chain_text(text)
     runs = {}
     for ranks in (1, 2):
         _, out = run_case(text, ranks=ranks, petsc=("-magnetic_ksp_rtol", "1e-15"), workdir=out_root,
-                          name=f"ma{ma}-{'coarse' if args.coarse else 'n136'}-np{ranks}")
+                          name=f"ma{ma}-{'coarse' if args.coarse else 'n136'}-np{ranks}",
+                          flags=("--steps", str(args.steps)))
         runs[ranks] = positions(out)
     diff = [max(abs(a - b) for i, p in runs[1][k].items() for a, b in zip(p, runs[2][k][i])) for k in marks]
     rows.append((f"Ma = {ma}", mesh, *[f"{d:.1e}" for d in diff]))

@@ -12,7 +12,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(__file__))
-from chains import REGIMES, classify  # noqa: E402
+from chains import REGIMES, classify, coarse_chain_text  # noqa: E402
 from common import ROOT, load_average, markdown_table, run_case, write_csv  # noqa: E402
 
 ap = argparse.ArgumentParser()
@@ -35,8 +35,7 @@ print(f"load average {load_average()}")
 for ma in args.mason:
     text = open(os.path.join(ROOT, "cases", f"chain-ma{ma}.toml")).read()
     if args.coarse:
-        # g* doubles with h: at h = 0.5 a a held gap of 0.05 a let the zig-zag grow.
-        text = text.replace("n = 136", "n = 80").replace("min_gap = 0.00125", "min_gap = 0.0025")
+        text = coarse_chain_text(text)
     text = text.replace("t_end = 40.0", f"t_end = {args.t_end}")
     if args.min_gap is not None:
         text, found = re.subn(r"(?m)^min_gap = .*$", f"min_gap = {args.min_gap}", text)

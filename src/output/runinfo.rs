@@ -131,8 +131,9 @@ pub struct ContactSummary {
     pub min_gap: f64,
     /// Corrections made by the overlap projection.
     pub projections: usize,
-    /// Chains at the end.
+    /// Chains at the end, and the gap below which two particles belong to one [length].
     pub chains: usize,
+    pub chain_gap: f64,
     /// Near-contact magnetic forces: the cluster gap (None: off) and the most particles in
     /// clusters at one solve.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -441,6 +441,7 @@ fn summary(
             min_gap: p.min_gap,
             projections: p.projections,
             chains: sim.chains(),
+            chain_gap: sim.chain_gap(),
             magnetic_range: sim.magnetic_range(),
             most_clustered: sim.most_clustered,
         });

@@ -452,14 +452,18 @@ impl<'p> Simulation<'p> {
         self.near_contact.as_ref().map(|nc| nc.range)
     }
 
+    /// The gap below which two particles belong to one chain: `contact.chain_gap`, by default
+    /// twice the contact range ρ [length].
+    pub fn chain_gap(&self) -> f64 {
+        let spec = &self.contact_spec;
+        spec.chain_gap
+            .unwrap_or_else(|| 2.0 * contact_range(spec, self.mesh.h, &self.particles.disks))
+    }
+
     /// Number of chains: groups of particles closer than the chain gap.
     pub fn chains(&self) -> usize {
-        let p = &self.particles;
-        let spec = &self.contact_spec;
-        let gap = spec
-            .chain_gap
-            .unwrap_or_else(|| 2.0 * contact_range(spec, self.mesh.h, &p.disks));
-        count_chains(&p.disks, &DiskBins::new(&p.disks), gap)
+        let disks = &self.particles.disks;
+        count_chains(disks, &DiskBins::new(disks), self.chain_gap())
     }
 }
 
