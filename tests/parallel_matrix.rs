@@ -24,6 +24,15 @@
 //! -magnetic_ksp_rtol 1e-15 (used)   2.7e-12 2.7e-11 8.6e-12 1.1e-11  4.6e-12 3.4e-11 1.1e-11 1.8e-11
 //! ```
 //!
+//! With the projected initial guess (`magnetics::guess`, the default)
+//! at 1e-15 the pair's scaled torque on 4 ranks differs by 1.1e-10 (3.9e-11 with
+//! `-magnetic_guess_history 0`; every other cell within 2.0e-11 of the plain warm start's): the
+//! guess is a combination whose coefficients are dot products rounded differently on each
+//! rank count, so CG takes another path to the same tolerance. Like the tolerance, the guess
+//! is a solver setting, not a partition effect, so the test takes it out of the comparison too
+//! (`-magnetic_guess_history 0`); the default path's rank agreement is checked by
+//! `tests/applications.rs` (1 against 2 ranks over 100 steps of the breaking chain).
+//!
 //! Nodal A differs by at most 1.3e-12 with the defaults and 2e-14 from 1e-14 on. 1e-14 is
 //! enough, 1e-15 leaves a margin of 3 (CG + BoomerAMG still converges, in 10–14 iterations);
 //! what remains in u (3e-11 on the pair) does not shrink with the Stokes tolerance either. It is
@@ -53,7 +62,7 @@ const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 const TOL: f64 = 1e-10;
 const RANKS: [usize; 4] = [1, 2, 3, 4];
 /// The setting that reaches `TOL` (see the module comment for what the defaults give).
-const PETSC: &str = "-magnetic_ksp_rtol 1e-15";
+const PETSC: &str = "-magnetic_ksp_rtol 1e-15 -magnetic_guess_history 0";
 /// Environment variable replacing [`PETSC`] (whitespace-separated; empty = the defaults), to
 /// measure other settings: `PARALLEL_MATRIX_PETSC= cargo test --release --test parallel_matrix
 /// -- --nocapture` prints the table for the defaults (and fails).

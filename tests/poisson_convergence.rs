@@ -244,6 +244,61 @@ fn two_level_iterations_stay_bounded(petsc: &Petsc) {
     }
 }
 
+/// The initial guess projected on the last two solutions (`magnetics::guess`): under a
+/// uniform field turning by 0.1 rad per solve (eq. 15, the inclusion fixed) the third
+/// potential is a combination of the first two, so its solve starts at the answer and CG
+/// stops within one iteration, where the plain warm start (`-…_guess_history 0`) needs at
+/// least five; both find the potential of a fresh solve to 1e-9 of max |A|.
+fn projected_guess_follows_a_rotating_field(petsc: &Petsc) {
+    let m = mesh::rectangle([0.0, 1.0], [0.0, 1.0], 48, 48);
+    let dist = distribute(petsc, &m);
+    let defaults = magsim::magnetics::problem::defaults();
+    petsc.default_option("-warm_guess_history", "0").unwrap();
+    let field = |phi: f64| move |x: [f64; 2]| x[0] * phi.sin() - x[1] * phi.cos();
+    let mut results = Vec::new();
+    for prefix in ["projected_", "warm_"] {
+        let mut sys =
+            ScalarSystem::new(petsc, &m, &dist, m.on_wall.clone(), prefix, &defaults).unwrap();
+        let mut its = Vec::new();
+        for k in 0..3 {
+            sys.assemble(&m, &dist, &Inclusion, field(0.1 * k as f64))
+                .unwrap();
+            its.push(sys.solve().unwrap().iterations);
+        }
+        let mut fresh =
+            ScalarSystem::new(petsc, &m, &dist, m.on_wall.clone(), "fresh_", &defaults).unwrap();
+        fresh.assemble(&m, &dist, &Inclusion, field(0.2)).unwrap();
+        fresh.solve().unwrap();
+        let mut d = [0.0f64, 0.0];
+        sys.local_values(|a| {
+            fresh.local_values(|b| {
+                for (u, v) in a.iter().zip(b) {
+                    d = [d[0].max((u - v).abs()), d[1].max(v.abs())];
+                }
+            })
+        })
+        .unwrap()
+        .unwrap();
+        if petsc.rank() == 0 {
+            println!(
+                "rotating field, {prefix}: CG iterations {its:?}, against a fresh solve {:.1e}",
+                d[0] / d[1]
+            );
+        }
+        assert!(
+            d[0] <= 1e-9 * d[1],
+            "{prefix}: differs from a fresh solve by {d:?}"
+        );
+        results.push(its[2]);
+    }
+    assert!(
+        results[0] <= 1 && results[1] >= 5,
+        "third solve: {} iterations projected, {} warm-started",
+        results[0],
+        results[1]
+    );
+}
+
 fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
     let mut ok = true;
     for w in errors.windows(2) {
@@ -294,6 +349,7 @@ fn main() {
     reassembly_keeps_the_pattern(&petsc, &magsim::magnetics::problem::defaults());
     reassembly_refreshes_the_coarse_level(&petsc);
     two_level_iterations_stay_bounded(&petsc);
+    projected_guess_follows_a_rotating_field(&petsc);
     if rank == 0 {
         println!("poisson_convergence: all rates >= 2.8");
     }

@@ -3,6 +3,7 @@
 //! (eq. 15 or 38); B = curl A, H = B/μ and the Maxwell stress (eq. 16).
 pub mod field;
 pub mod force;
+pub mod guess;
 pub mod multipole;
 pub mod near_contact;
 pub mod nodal;

@@ -112,6 +112,25 @@ impl<'p> Magnetostatics<'p> {
         self.system.solution()
     }
 
+    /// The earlier potentials the next solve's initial guess is projected on, newest first
+    /// (`guess`); a checkpoint keeps them so that a restart repeats the solves.
+    pub fn earlier_potentials(&self) -> Vec<&Vector<'p>> {
+        self.system.history().earlier().collect()
+    }
+
+    /// Restore the earlier potentials (after [`Magnetostatics::potential_mut`], which forgets
+    /// them): this rank's owned entries of each, newest first.
+    pub fn restore_earlier_potentials(&mut self, owned: Vec<Vec<f64>>) -> Result<()> {
+        let mut vectors = Vec::with_capacity(owned.len());
+        for values in owned {
+            let mut v = self.system.solution().duplicate()?;
+            v.write(|x| x.copy_from_slice(&values))?;
+            vectors.push(v);
+        }
+        self.system.history_mut().restore(vectors);
+        Ok(())
+    }
+
     /// Mean B over each particle, ∫_P B dA / ∫_P dA, summed over ranks (collective).
     pub fn mean_flux_density(
         &self,

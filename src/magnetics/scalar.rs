@@ -2,6 +2,7 @@
 //! magnetostatic equation (eq. 9/31) in its general form, also used by the convergence tests.
 //! Each rank assembles only its own cells, into an MPIAIJ matrix whose coordinate (COO) pattern
 //! is fixed at set-up, and the solver's default preconditioner is two-level (`mesh::coarse`).
+use super::guess::SolutionHistory;
 use crate::fem::geometry::for_each_point;
 use crate::fem::poisson::ElementSystem;
 use crate::fem::{Point, NN};
@@ -33,7 +34,16 @@ pub struct ScalarSystem<'p> {
     values: Vec<f64>,
     /// The coarse level of the two-level preconditioner, if it is the one in use.
     coarse: Option<CoarseLevel<'p>>,
+    /// The earlier solutions the initial guess is projected on (`guess`).
+    history: SolutionHistory<'p>,
 }
+
+/// Solutions the initial guess is projected on (`-{prefix}guess_history`, 0: the plain warm
+/// start from the last solution). Two hold a rotating field's new direction and the linear
+/// extrapolation of the particles' motion. On the Ma = 0.002 chain (2 ranks, first 20 steps)
+/// CG took 13 iterations per step with 0 or 1, 9–10 with 2, 3 or 4; the positions agree with
+/// the plain warm start's to 4e-12 after 20 steps.
+pub const GUESS_HISTORY: usize = 2;
 
 /// The coarse (Q1) level of the two-level preconditioner: the interpolation P and the Galerkin
 /// operator Pᵀ A P, assembled cell by cell beside A (`coarse::galerkin_block`) into a fixed
@@ -192,7 +202,10 @@ impl<'p> ScalarSystem<'p> {
         };
         ksp.set_operator(&matrix)?;
         ksp.set_initial_guess_nonzero(true)?;
+        let depth = petsc.option_real(&format!("-{prefix}guess_history"))?;
+        let depth = depth.map_or(GUESS_HISTORY, |d| d.max(0.0) as usize);
         Ok(ScalarSystem {
+            history: SolutionHistory::new(depth),
             values: touched_zeros(rows.len()),
             matrix,
             rhs,
@@ -244,9 +257,12 @@ impl<'p> ScalarSystem<'p> {
         self.rhs.assemble()
     }
 
-    /// Solve (warm-started from the previous solution) and refresh the ghost values.
+    /// Solve (from the earlier solutions' best combination, `guess`) and refresh the ghost
+    /// values.
     pub fn solve(&mut self) -> Result<SolveStats> {
+        let basis = (self.history).guess(&self.matrix, &self.rhs, &mut self.solution)?;
         let stats = self.ksp.solve(&self.rhs, &mut self.solution)?;
+        tracing::debug!(basis, iterations = stats.iterations, "scalar solve");
         self.ghosts.update(&self.solution)?;
         Ok(stats)
     }
@@ -256,14 +272,26 @@ impl<'p> ScalarSystem<'p> {
         self.ghosts.local.read(f)
     }
 
-    /// The distributed solution vector (PETSc order), writable.
+    /// The distributed solution vector (PETSc order), writable: the next solve starts from
+    /// what the caller writes, so the earlier solutions are forgotten.
     pub fn solution_mut(&mut self) -> &mut Vector<'p> {
+        self.history.clear();
         &mut self.solution
     }
 
     /// The distributed solution vector (PETSc order).
     pub fn solution(&self) -> &Vector<'p> {
         &self.solution
+    }
+
+    /// The earlier solutions the next initial guess uses (`guess`), newest first.
+    pub fn history(&self) -> &SolutionHistory<'p> {
+        &self.history
+    }
+
+    /// The kept earlier solutions, writable (to restore them from a checkpoint).
+    pub fn history_mut(&mut self) -> &mut SolutionHistory<'p> {
+        &mut self.history
     }
 }
 

@@ -1,7 +1,7 @@
 //! Checkpoints: the full state a run needs to continue after step k exactly as if it had not
 //! stopped — positions and angles after the step-k motion, the velocities AB2 needs, the
-//! contact model and statistics, and the magnetic potential (the warm start of the next
-//! magnetic solve). Written by rank 0 as `checkpoints/step-<k>.json` atomically (temporary
+//! contact model and statistics, and the magnetic potential with the earlier ones its next
+//! solve's initial guess uses. Written by rank 0 as `checkpoints/step-<k>.json` atomically (temporary
 //! file, fsync, rename); the newest two are kept. Floating-point values round-trip exactly
 //! (serde_json prints the shortest representation that parses back to the same f64).
 use super::{write_atomic, OutputError};
@@ -33,6 +33,10 @@ pub struct Checkpoint {
     pub projections: usize,
     /// Nodal magnetic potential A of step `step`, natural node order.
     pub potential: Vec<f64>,
+    /// The earlier potentials the next magnetic solve's initial guess is projected on
+    /// (`magnetics::guess`), newest first, natural node order; none in older checkpoints.
+    #[serde(default)]
+    pub earlier_potentials: Vec<Vec<f64>>,
     /// Rank count of the run that wrote it (a restart may use another).
     pub ranks: i32,
 }
@@ -116,6 +120,7 @@ mod tests {
             min_gap: Some(0.1 + 0.2),
             projections: 3,
             potential: vec![1.0 / 7.0, -0.0, 123456.789e-10],
+            earlier_potentials: vec![vec![2.0 / 3.0, 1e-300, -5.5]],
             ranks: 2,
         }
     }

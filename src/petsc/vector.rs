@@ -116,6 +116,28 @@ impl<'p> Vector<'p> {
         Ok(r)
     }
 
+    /// The inner product xᵀ y with `y` (collective).
+    pub fn dot(&self, y: &Vector<'p>) -> Result<f64> {
+        let mut d = 0.0;
+        petsc_call!(VecDot(self.raw, y.raw, &mut d))?;
+        Ok(d)
+    }
+
+    /// self += a x.
+    pub fn axpy(&mut self, a: f64, x: &Vector<'p>) -> Result<()> {
+        petsc_call!(VecAXPY(self.raw, a, x.raw))
+    }
+
+    /// self = a self.
+    pub fn scale(&mut self, a: f64) -> Result<()> {
+        petsc_call!(VecScale(self.raw, a))
+    }
+
+    /// self = x (the same layout).
+    pub fn copy_from(&mut self, x: &Vector<'p>) -> Result<()> {
+        petsc_call!(VecCopy(x.raw, self.raw))
+    }
+
     /// Euclidean norm.
     pub fn norm2(&self) -> Result<f64> {
         let mut n = 0.0;

@@ -23,6 +23,7 @@ pub fn write_checkpoint<'p>(
         u.restart_point();
     }
     let potential = writer.gather_potential(sim)?;
+    let earlier_potentials = writer.gather_earlier_potentials(sim)?;
     if petsc.rank() != 0 {
         return Ok(());
     }
@@ -40,6 +41,7 @@ pub fn write_checkpoint<'p>(
         min_gap: finite(p.min_gap),
         projections: p.projections,
         potential,
+        earlier_potentials,
         ranks: petsc.size(),
     };
     Ok(cp.write(&out_dir.path)?)
@@ -77,5 +79,11 @@ pub fn restore(sim: &mut Simulation, cp: &Checkpoint) -> Result<(), RunError> {
             *x = cp.potential[n];
         }
     })?;
+    let mine = |all: &Vec<f64>| owned.iter().map(|&n| all[n]).collect();
+    let earlier = cp
+        .earlier_potentials
+        .iter()
+        .filter(|a| a.len() == cp.potential.len());
+    (sim.magnetics).restore_earlier_potentials(earlier.map(mine).collect())?;
     Ok(())
 }

@@ -164,6 +164,16 @@ impl<'p> Writer<'p> {
         Ok(self.a.gather(sim.magnetics.potential())?)
     }
 
+    /// The earlier potentials of the magnetic initial guess, likewise (newest first).
+    pub fn gather_earlier_potentials(
+        &mut self,
+        sim: &Simulation<'p>,
+    ) -> Result<Vec<Vec<f64>>, RunError> {
+        let earlier = sim.magnetics.earlier_potentials();
+        let gathered: Result<Vec<_>, _> = earlier.into_iter().map(|v| self.a.gather(v)).collect();
+        Ok(gathered?)
+    }
+
     /// Write the fields of step `step` at time `t` (collective; rank 0 writes).
     pub fn write_step(
         &mut self,
