@@ -247,10 +247,19 @@ impl<'p> Matrix<'p> {
     }
 
     /// Visit this rank's rows: `f(global row, global columns, values)`.
-    pub fn for_each_row(&self, mut f: impl FnMut(usize, &[i32], &[f64])) -> Result<()> {
+    pub fn for_each_row(&self, f: impl FnMut(usize, &[i32], &[f64])) -> Result<()> {
+        self.for_each_row_from(0, f)
+    }
+
+    /// Visit this rank's rows from global row `first` on, as [`Matrix::for_each_row`].
+    pub fn for_each_row_from(
+        &self,
+        first: usize,
+        mut f: impl FnMut(usize, &[i32], &[f64]),
+    ) -> Result<()> {
         let (mut lo, mut hi) = (0, 0);
         petsc_call!(MatGetOwnershipRange(self.raw, &mut lo, &mut hi))?;
-        for row in lo..hi {
+        for row in lo.max(first as sys::PetscInt)..hi {
             let mut n = 0;
             let mut cols: *const sys::PetscInt = std::ptr::null();
             let mut vals: *const f64 = std::ptr::null();

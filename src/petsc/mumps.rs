@@ -95,12 +95,13 @@ impl<'p> Ldlt<'p> {
     /// `-{prefix}mat_mumps_icntl_<i>` and `-{prefix}mat_mumps_cntl_<i>` from the options
     /// database; the input and output layout (ICNTL(18), (20), (21)) is ours to keep.
     fn apply_options(&mut self, petsc: &Petsc, prefix: &str) -> Result<()> {
-        for i in (1..=40).filter(|i| ![18, 20, 21].contains(i)) {
+        let (icntls, cntls) = (self.id.icntl.len(), self.id.cntl.len());
+        for i in (1..=icntls).filter(|i| ![18, 20, 21].contains(i)) {
             if let Some(v) = petsc.option_real(&format!("-{prefix}mat_mumps_icntl_{i}"))? {
                 icntl!(self.id, i) = v as i32;
             }
         }
-        for i in 1..=7 {
+        for i in 1..=cntls {
             if let Some(v) = petsc.option_real(&format!("-{prefix}mat_mumps_cntl_{i}"))? {
                 self.id.cntl[i - 1] = v;
             }
@@ -152,6 +153,20 @@ impl<'p> Ldlt<'p> {
         self.call("analysis")?;
         self.analysed = true;
         Ok(())
+    }
+
+    /// Take back the triples of the last analysis (to extend them for the next one); the
+    /// instance needs a new `analyse` before it factorises again.
+    pub fn take_triples(&mut self) -> (Vec<i32>, Vec<i32>, Vec<f64>) {
+        self.analysed = false;
+        self.id.irn_loc = std::ptr::null_mut();
+        self.id.jcn_loc = std::ptr::null_mut();
+        self.id.a_loc = std::ptr::null_mut();
+        (
+            std::mem::take(&mut self.rows),
+            std::mem::take(&mut self.cols),
+            std::mem::take(&mut self.values),
+        )
     }
 
     /// The values of the analysed triples, in their order, to be filled before `factorise`.

@@ -28,6 +28,12 @@ pub struct FixedOrderLdlt<'p> {
     fluid_position: Option<Vec<usize>>,
     /// The pattern (`StokesSystem::patterns`) the analysis is for.
     pattern: Option<usize>,
+    /// How many of this rank's triples (the leading ones) come from fluid rows, once known.
+    /// A fluid row's lower triangle holds fluid columns only (its ring and contact couplings
+    /// lie right of the diagonal), and the fluid operator never changes: those triples are
+    /// read once per run, and each new pattern or value set rereads only the particle rows
+    /// (on `suspension-200`, 0.9 s of our own work per new pattern besides MUMPS's analysis).
+    fluid_triples: Option<usize>,
     /// Rank 0: the whole right-hand side, then the solution.
     host: Vec<f64>,
     /// Flops of the last numeric factorisation (RINFOG(3)).
@@ -86,6 +92,7 @@ impl<'p> FixedOrderLdlt<'p> {
             counts,
             fluid_position: None,
             pattern: None,
+            fluid_triples: None,
             host: Vec::new(),
             flops: 0.0,
         })
@@ -116,12 +123,61 @@ impl<'p> FixedOrderLdlt<'p> {
     /// inserted (`ordering::with_extras`).
     fn analyse(&mut self, m: &Matrix, pattern: usize) -> Result<()> {
         self.pattern = None;
-        let (mut rows, mut cols, mut values) = (Vec::new(), Vec::new(), Vec::new());
+        let want_fluid = self.fluid_position.is_none();
+        let rows = self.read_triples(m, want_fluid)?;
+        if let Some((deg, adj)) = rows.fluid_graph {
+            let start = std::time::Instant::now();
+            self.fluid_position = Some(self.order_fluid(&deg, &adj)?);
+            let unknowns = self.fluid;
+            let ordering_s = start.elapsed().as_secs_f64();
+            tracing::debug!(unknowns, ordering_s, "nested dissection of the fluid");
+        }
+        let deg = gather_to_root(self.world, &rows.extra_deg);
+        let adj = gather_to_root(self.world, &rows.extra_adj);
+        let position = match (self.world.rank(), &self.fluid_position) {
+            (0, Some(fluid)) => {
+                let mut neighbours = Vec::with_capacity(deg.len());
+                let mut at = 0;
+                for &d in &deg {
+                    neighbours.push(adj[at..at + d as usize].to_vec());
+                    at += d as usize;
+                }
+                Some(with_extras(fluid, &neighbours))
+            }
+            _ => None,
+        };
+        let start = std::time::Instant::now();
+        self.ldlt
+            .analyse(self.n, rows.triples, position.as_deref())?;
+        let mumps_analysis_s = start.elapsed().as_secs_f64();
+        tracing::debug!(mumps_analysis_s, "pattern analysed");
+        self.pattern = Some(pattern);
+        Ok(())
+    }
+
+    /// This rank's lower-triangle triples of `m` (1-based), the particle rows' neighbours and,
+    /// if `want_fluid`, the fluid graph. The fluid rows' triples are kept from the last
+    /// analysis when there was one (`fluid_triples`).
+    fn read_triples(&mut self, m: &Matrix, want_fluid: bool) -> Result<RowsRead> {
+        let nf = self.fluid;
+        let (mut rows, mut cols, mut values) = match self.fluid_triples {
+            Some(k) if !want_fluid => {
+                let (mut r, mut c, mut v) = self.ldlt.take_triples();
+                r.truncate(k);
+                c.truncate(k);
+                v.truncate(k);
+                (r, c, v)
+            }
+            _ => (Vec::new(), Vec::new(), Vec::new()),
+        };
+        let first = if rows.is_empty() { 0 } else { nf };
         let (mut fluid_deg, mut fluid_adj) = (Vec::new(), Vec::new());
         let (mut extra_deg, mut extra_adj) = (Vec::new(), Vec::new());
-        let want_fluid = self.fluid_position.is_none();
-        let nf = self.fluid;
-        m.for_each_row(|row, cs, vs| {
+        let mut fluid_triples = None;
+        m.for_each_row_from(first, |row, cs, vs| {
+            if row >= nf && fluid_triples.is_none() {
+                fluid_triples = Some(rows.len());
+            }
             for (&c, &v) in cs.iter().zip(vs).filter(|(&c, _)| c as usize <= row) {
                 rows.push(row as i32 + 1);
                 cols.push(c + 1);
@@ -139,34 +195,14 @@ impl<'p> FixedOrderLdlt<'p> {
                 fluid_deg.push((fluid_adj.len() - before) as i32);
             }
         })?;
-        if want_fluid {
-            let start = std::time::Instant::now();
-            self.fluid_position = Some(self.order_fluid(&fluid_deg, &fluid_adj)?);
-            let unknowns = self.fluid;
-            let ordering_s = start.elapsed().as_secs_f64();
-            tracing::debug!(unknowns, ordering_s, "nested dissection of the fluid");
-        }
-        let deg = gather_to_root(self.world, &extra_deg);
-        let adj = gather_to_root(self.world, &extra_adj);
-        let position = match (self.world.rank(), &self.fluid_position) {
-            (0, Some(fluid)) => {
-                let mut neighbours = Vec::with_capacity(deg.len());
-                let mut at = 0;
-                for &d in &deg {
-                    neighbours.push(adj[at..at + d as usize].to_vec());
-                    at += d as usize;
-                }
-                Some(with_extras(fluid, &neighbours))
-            }
-            _ => None,
-        };
-        let start = std::time::Instant::now();
-        self.ldlt
-            .analyse(self.n, (rows, cols, values), position.as_deref())?;
-        let mumps_analysis_s = start.elapsed().as_secs_f64();
-        tracing::debug!(mumps_analysis_s, "pattern analysed");
-        self.pattern = Some(pattern);
-        Ok(())
+        // A rank without particle rows holds fluid triples only.
+        self.fluid_triples = Some(fluid_triples.unwrap_or(rows.len()));
+        Ok(RowsRead {
+            triples: (rows, cols, values),
+            extra_deg,
+            extra_adj,
+            fluid_graph: want_fluid.then_some((fluid_deg, fluid_adj)),
+        })
     }
 
     /// The nested-dissection order of the fluid graph (this rank's rows: `deg` neighbours
@@ -198,11 +234,13 @@ impl<'p> FixedOrderLdlt<'p> {
     }
 
     /// Copy `m`'s values into the analysed triples (the same lower-triangle entries in the
-    /// same order: the pattern is unchanged).
+    /// same order: the pattern is unchanged). Only the particle rows' values change; the
+    /// fluid rows' stay as the analysis read them.
     fn read_values(&mut self, m: &Matrix) -> Result<()> {
+        let first = self.fluid_triples.expect("read_values after an analysis");
         let values = self.ldlt.values_mut();
-        let mut k = 0;
-        m.for_each_row(|row, cs, vs| {
+        let mut k = first;
+        m.for_each_row_from(self.fluid, |row, cs, vs| {
             for (_, &v) in cs.iter().zip(vs).filter(|(&c, _)| c as usize <= row) {
                 values[k] = v;
                 k += 1;
@@ -215,6 +253,17 @@ impl<'p> FixedOrderLdlt<'p> {
         );
         Ok(())
     }
+}
+
+/// What `FixedOrderLdlt::read_triples` read from a matrix.
+struct RowsRead {
+    /// This rank's lower-triangle triples (1-based rows, columns; values).
+    triples: (Vec<i32>, Vec<i32>, Vec<f64>),
+    /// Per particle row of this rank: its entry count, and all their columns.
+    extra_deg: Vec<i32>,
+    extra_adj: Vec<i32>,
+    /// The fluid graph (degrees, neighbours) of this rank's fluid rows, if asked for.
+    fluid_graph: Option<(Vec<i32>, Vec<i32>)>,
 }
 
 impl LinearMap for FixedOrderLdlt<'_> {
