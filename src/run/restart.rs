@@ -74,12 +74,10 @@ pub fn restore(sim: &mut Simulation, cp: &Checkpoint) -> Result<(), RunError> {
     let dist = &sim.dist;
     let r = dist.rank as usize;
     let owned = &dist.natural_of[dist.offsets[r]..dist.offsets[r + 1]];
-    sim.magnetics.potential_mut().write(|v| {
-        for (x, &n) in v.iter_mut().zip(owned) {
-            *x = cp.potential[n];
-        }
-    })?;
-    let mine = |all: &Vec<f64>| owned.iter().map(|&n| all[n]).collect();
+    // This rank's owned entries of a nodal field in natural order.
+    let mine = |all: &Vec<f64>| -> Vec<f64> { owned.iter().map(|&n| all[n]).collect() };
+    let potential = mine(&cp.potential);
+    (sim.magnetics.potential_mut()).write(|v| v.copy_from_slice(&potential))?;
     let earlier = cp
         .earlier_potentials
         .iter()
