@@ -299,6 +299,62 @@ fn projected_guess_follows_a_rotating_field(petsc: &Petsc) {
     );
 }
 
+/// The magnetic assembly recomputes only the cells the particles cover or left and the wall
+/// cells (`Coefficients::background`): after assemblies with the particles elsewhere and the
+/// field turned, the system must be the one a fresh assembly makes. Solved from zero, both
+/// take the same iterations to the same potential (to rounding: the same operations).
+fn moved_particles_reassemble_only_their_cells(petsc: &Petsc) {
+    use magsim::magnetics::Magnetostatics;
+    use magsim::particles::{Disk, DiskBins};
+    let m = mesh::circle([0.5, 0.5], 0.5, 40);
+    let dist = distribute(petsc, &m);
+    let wall = WallPotential::Uniform {
+        b0: [1.0, 0.0],
+        omega: 1.0,
+    };
+    let disks = |shift: f64| -> Vec<Disk> {
+        (0..3)
+            .map(|i| Disk {
+                center: [0.3 + 0.2 * i as f64 + shift, 0.5 + shift],
+                radius: 0.06,
+                mu_r: 3.0,
+            })
+            .collect()
+    };
+    let solve = |mag: &mut Magnetostatics, d: &[Disk], t: f64| {
+        mag.assemble(&m, &dist, d, &DiskBins::new(d), t).unwrap();
+        mag.potential_mut().set_all(0.0).unwrap();
+        mag.solve().unwrap().iterations
+    };
+    let mut moved = Magnetostatics::new(petsc, &m, &dist, wall.clone(), 1.0).unwrap();
+    for (k, shift) in [0.0, 0.005, -0.1].into_iter().enumerate() {
+        solve(&mut moved, &disks(shift), 0.1 * k as f64);
+    }
+    let its = solve(&mut moved, &disks(0.03), 0.3);
+    let mut fresh = Magnetostatics::new(petsc, &m, &dist, wall, 1.0).unwrap();
+    let fresh_its = solve(&mut fresh, &disks(0.03), 0.3);
+    let (a, b) = (moved.potential(), fresh.potential());
+    let (a, b) = (
+        a.read(|x| x.to_vec()).unwrap(),
+        b.read(|x| x.to_vec()).unwrap(),
+    );
+    let mut d = [0.0f64, 0.0];
+    for (u, v) in a.iter().zip(&b) {
+        d = [d[0].max((u - v).abs()), d[1].max(v.abs())];
+    }
+    if petsc.rank() == 0 {
+        println!(
+            "moved particles: {its} iterations (fresh assembly {fresh_its}), potentials differ by {:.1e}",
+            d[0] / d[1]
+        );
+    }
+    assert_eq!(its, fresh_its, "re-assembled {its}, fresh {fresh_its}");
+    assert!(
+        d[0] <= 1e-14 * d[1],
+        "re-assembled and fresh potentials differ by {d:?}"
+    );
+}
+
 fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
     let mut ok = true;
     for w in errors.windows(2) {
@@ -350,6 +406,7 @@ fn main() {
     reassembly_refreshes_the_coarse_level(&petsc);
     two_level_iterations_stay_bounded(&petsc);
     projected_guess_follows_a_rotating_field(&petsc);
+    moved_particles_reassemble_only_their_cells(&petsc);
     if rank == 0 {
         println!("poisson_convergence: all rates >= 2.8");
     }

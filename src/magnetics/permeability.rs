@@ -38,18 +38,32 @@ impl Permeability<'_> {
     /// Quadrature sub-division for a cell with nodes `coords`: `sub` if a particle boundary
     /// may cross it, 1 otherwise.
     pub fn subdivisions(&self, coords: &[[f64; 2]; 9], sub: usize) -> usize {
-        let c = coords[8];
-        let reach = coords[..4]
-            .iter()
-            .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
-            .fold(0.0, f64::max)
-            * 1.05;
+        let (c, reach) = circumcircle(coords);
         if self.boundary_near(c, reach) {
             sub
         } else {
             1
         }
     }
+
+    /// True if the cell with nodes `coords` lies wholly in the fluid (μ_r = 1 at all its
+    /// points): no particle boundary crosses it and its centre is in no particle.
+    pub fn fluid_only(&self, coords: &[[f64; 2]; 9]) -> bool {
+        let (c, reach) = circumcircle(coords);
+        !self.boundary_near(c, reach) && self.inside(c).is_none()
+    }
+}
+
+/// A circle about a Q2 cell's centre node holding the whole cell (5 % beyond its farthest
+/// corner, for curved edges of mapped cells).
+fn circumcircle(coords: &[[f64; 2]; 9]) -> ([f64; 2], f64) {
+    let c = coords[8];
+    let reach = coords[..4]
+        .iter()
+        .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
+        .fold(0.0, f64::max)
+        * 1.05;
+    (c, reach)
 }
 
 #[cfg(test)]
@@ -80,5 +94,22 @@ mod tests {
         assert_eq!(m.mu_r([2.9, 0.0]), 5.0);
         assert_eq!(m.mu_r([0.0, 5.0]), 1.0);
         assert!(m.boundary_near([1.05, 0.0], 0.1) && !m.boundary_near([0.0, 0.0], 0.5));
+        // Cells of side 0.2 centred at x: wholly outside, cut, and wholly inside the first disk.
+        let cell = |x: f64| {
+            let s = [
+                [-1., -1.],
+                [1., -1.],
+                [1., 1.],
+                [-1., 1.],
+                [0., -1.],
+                [1., 0.],
+                [0., 1.],
+                [-1., 0.],
+                [0., 0.],
+            ];
+            s.map(|p| [x + 0.1 * p[0], 0.1 * p[1]])
+        };
+        assert!(m.fluid_only(&cell(1.5)));
+        assert!(!m.fluid_only(&cell(1.0)) && !m.fluid_only(&cell(0.0)));
     }
 }

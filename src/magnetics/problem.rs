@@ -49,6 +49,11 @@ impl Coefficients for MagneticCoefficients<'_> {
     fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
         self.perm.subdivisions(coords, self.sub)
     }
+    /// μ_r = 1 in a cell wholly in the fluid; only the cells a particle covers or leaves
+    /// are assembled again.
+    fn background(&self, coords: &[[f64; 2]; NN]) -> bool {
+        self.perm.fluid_only(coords)
+    }
 }
 
 /// Magnetostatics on a fixed distributed mesh.

@@ -18,6 +18,13 @@ pub trait Coefficients {
     fn subdivisions(&self, _coords: &[[f64; 2]; NN]) -> usize {
         1
     }
+    /// True if in the cell with nodes `coords` κ takes the problem's background value, the
+    /// same in every assembly, and f = 0: such a cell's element matrix, once computed, is
+    /// kept while the cell stays in the background (the fluid cells away from the particles
+    /// in the magnetic problem). False (the default) recomputes the cell every time.
+    fn background(&self, _coords: &[[f64; 2]; NN]) -> bool {
+        false
+    }
 }
 
 /// Matrix, vectors and solver of one scalar problem on one distributed mesh.
@@ -36,6 +43,9 @@ pub struct ScalarSystem<'p> {
     coarse: Option<CoarseLevel<'p>>,
     /// The earlier solutions the initial guess is projected on (`guess`).
     history: SolutionHistory<'p>,
+    /// Per local cell: its slots hold a background element matrix (`Coefficients::background`)
+    /// from an earlier assembly, valid while it stays in the background.
+    kept: Vec<bool>,
 }
 
 /// Solutions the initial guess is projected on (`-{prefix}guess_history`, 0: the plain warm
@@ -145,17 +155,20 @@ impl<'p> CoarseLevel<'p> {
     }
 
     /// Assemble Pᵀ A P from the fine element matrices `fine` ([`CELL_SLOTS`] per local cell,
-    /// the 9×9 block first, as `ScalarSystem::assemble` wrote them).
+    /// the 9×9 block first, as `ScalarSystem::assemble` wrote them); the blocks of cells
+    /// not `changed` since the last assembly are kept.
     fn assemble(
         &mut self,
         mesh: &Mesh,
         dist: &Distribution,
         fixed: &[bool],
         fine: &[f64],
+        changed: &[bool],
     ) -> Result<()> {
         let cells = dist.my_cells.iter().zip(fine.chunks_exact(CELL_SLOTS));
         let slots = self.values.chunks_exact_mut(CORNERS * CORNERS);
-        for ((&c, k), slot) in cells.zip(slots) {
+        let cells = cells.zip(slots).zip(changed).filter(|(_, &ch)| ch);
+        for (((&c, k), slot), _) in cells {
             let k: [[f64; NN]; NN] =
                 std::array::from_fn(|a| std::array::from_fn(|b| k[a * NN + b]));
             let p = cell_interpolation(&mesh.cells[c].map(|n| fixed[n]));
@@ -215,11 +228,15 @@ impl<'p> ScalarSystem<'p> {
             fixed,
             cell_rows,
             coarse,
+            kept: vec![false; dist.my_cells.len()],
         })
     }
 
     /// Assemble K and F over this rank's cells with coefficients `coef` and Dirichlet data
-    /// `g(x)` on the fixed nodes.
+    /// `g(x)` on the fixed nodes. A background cell (`Coefficients::background`) without
+    /// fixed nodes keeps the element matrix it had, so after the first assembly only the
+    /// cells the coefficients moved through and the wall cells (g may change) are
+    /// recomputed: O(particle perimeters / h + wall cells) instead of O(cells).
     pub fn assemble(
         &mut self,
         mesh: &Mesh,
@@ -228,31 +245,38 @@ impl<'p> ScalarSystem<'p> {
         g: impl Fn([f64; 2]) -> f64,
     ) -> Result<()> {
         self.rhs.set_all(0.0)?;
+        let mut changed = vec![false; dist.my_cells.len()];
         let slots = self.values.chunks_exact_mut(CELL_SLOTS);
         for ((lc, &c), slot) in dist.my_cells.iter().enumerate().zip(slots) {
             let nodes = mesh.cells[c];
             let coords = nodes.map(|n| mesh.nodes[n]);
+            let fixed = nodes.map(|n| self.fixed[n]);
+            let walled = fixed.iter().any(|&f| f);
+            let background = coef.background(&coords);
+            let kept = std::mem::replace(&mut self.kept[lc], background && !walled);
+            if kept && self.kept[lc] {
+                continue; // f = 0 here: nothing to add to F either
+            }
+            changed[lc] = true;
             let mut e = ElementSystem::zero();
             for_each_point(&coords, coef.subdivisions(&coords), |p| {
                 let (kappa, f) = coef.at(p);
                 e.add_diffusion(p, kappa, f);
             });
-            let fixed = nodes.map(|n| self.fixed[n]);
-            if fixed.iter().any(|&f| f) {
+            if walled {
                 let gv = std::array::from_fn(|a| if fixed[a] { g(coords[a]) } else { 0.0 });
                 e.apply_dirichlet(&fixed, &gv);
             }
-            let rows = &self.cell_rows[lc];
             // The slots of eliminated rows and columns are ignored (`coordinate_pattern`).
             slot[..NN * NN].copy_from_slice(e.k.as_flattened());
             for a in 0..NN {
                 slot[NN * NN + a] = if fixed[a] { e.k[a][a] } else { 0.0 };
             }
-            self.rhs.add_values(rows, &e.f)?;
+            self.rhs.add_values(&self.cell_rows[lc], &e.f)?;
         }
         self.matrix.set_values_coo(&self.values)?;
         if let Some(coarse) = &mut self.coarse {
-            coarse.assemble(mesh, dist, &self.fixed, &self.values)?;
+            coarse.assemble(mesh, dist, &self.fixed, &self.values, &changed)?;
         }
         self.rhs.assemble()
     }
