@@ -69,9 +69,13 @@ pub struct StokesSystem<'p> {
     /// while the reservation holds.
     matrix: Option<Matrix<'p>>,
     /// The matrix whose factorisation preconditions the lagged solves (an earlier step's
-    /// values in the same pattern, or an older pattern's), and the pattern it has.
+    /// values in the same pattern, or an older pattern's), and the pattern it has. The
+    /// fixed-order LDLᵀ (`direct`) keeps its factors itself and reads the particle rows
+    /// from `matrix`, so it needs no such copy: `factored` stays None and `direct_ready`
+    /// says whether its factors exist.
     factored: Option<Matrix<'p>>,
     factored_pattern: usize,
+    direct_ready: bool,
     /// The collocation points x_k of the factorised matrix (see [`ring_drift`]).
     factored_points: Vec<[f64; 2]>,
     /// Where the ring and contact couplings may lie, the cell blocks it is built from, and the
@@ -204,6 +208,7 @@ impl<'p> StokesSystem<'p> {
             matrix: None,
             factored: None,
             factored_pattern: 0,
+            direct_ready: false,
             factored_points: Vec::new(),
             reservation: None,
             blocks: CellBlocks::new(mesh),
@@ -548,8 +553,13 @@ impl<'p> StokesSystem<'p> {
         let points = ring_positions(step);
         let drift = ring_drift(&self.factored_points, &points) / step.mesh.h;
         let try_lag = self.lag.begin_solve(resolve, drift);
-        let (stats, outcome) = match (&self.factored, &self.matrix) {
-            (Some(old), Some(current)) if try_lag => {
+        let earlier = match (&self.factored, &self.matrix) {
+            (Some(old), Some(current)) => Some((current, old)),
+            (None, Some(current)) if self.direct_ready => Some((current, current)),
+            _ => None,
+        };
+        let (stats, outcome) = match earlier {
+            Some((current, old)) if try_lag => {
                 self.ksp.set_operators(current, old)?;
                 self.ksp.set_reuse_preconditioner(true)?;
                 match self.ksp_solve() {
@@ -602,10 +612,23 @@ impl<'p> StokesSystem<'p> {
 
     /// Make this step's values the factorised ones: copied into the factorised matrix while
     /// the pattern is the same (a numeric factorisation only; returns true), else into a new
-    /// matrix (a new analysis), as also when `new_analysis`.
+    /// matrix (a new analysis), as also when `new_analysis`. The fixed-order LDLᵀ reads them
+    /// from this step's matrix itself.
     fn refactorise(&mut self, new_analysis: bool) -> Result<bool> {
         let m = self.matrix.as_ref().expect("assembled before solve");
         let reuse = !new_analysis && self.factored_pattern == self.patterns;
+        if let Some(d) = self.direct.as_mut() {
+            // No copy: a lagged solve's PC is the factors, whatever matrix the KSP holds
+            // (on `suspension-200` the copy was a full duplicate of the coupled matrix per
+            // pattern and a MatCopy per step, and a third of the matrix memory).
+            self.ksp.set_reuse_preconditioner(false)?;
+            self.ksp.set_operators(m, m)?;
+            d.factorise(m, self.patterns, new_analysis)?;
+            self.factored_pattern = self.patterns;
+            self.direct_ready = true;
+            self.factorisations += 1;
+            return Ok(reuse);
+        }
         match &self.factored {
             Some(f) if reuse => f.copy_values_from(m)?,
             _ => {
@@ -617,9 +640,6 @@ impl<'p> StokesSystem<'p> {
         let f = self.factored.as_ref().expect("set above");
         self.ksp.set_reuse_preconditioner(false)?;
         self.ksp.set_operators(f, f)?;
-        if let Some(d) = self.direct.as_mut() {
-            d.factorise(f, self.factored_pattern, new_analysis)?;
-        }
         self.factorisations += 1;
         Ok(reuse)
     }
