@@ -71,11 +71,10 @@ pub struct StokesSystem<'p> {
     /// The matrix whose factorisation preconditions the lagged solves (an earlier step's
     /// values in the same pattern, or an older pattern's), and the pattern it has. The
     /// fixed-order LDLᵀ (`direct`) keeps its factors itself and reads the particle rows
-    /// from `matrix`, so it needs no such copy: `factored` stays None and `direct_ready`
-    /// says whether its factors exist.
+    /// from `matrix`, so it needs no such copy: `factored` stays None, and its factors exist
+    /// once it has counted the flops of one (`factor_flops`).
     factored: Option<Matrix<'p>>,
     factored_pattern: usize,
-    direct_ready: bool,
     /// The collocation points x_k of the factorised matrix (see [`ring_drift`]).
     factored_points: Vec<[f64; 2]>,
     /// Where the ring and contact couplings may lie, the cell blocks it is built from, and the
@@ -208,7 +207,6 @@ impl<'p> StokesSystem<'p> {
             matrix: None,
             factored: None,
             factored_pattern: 0,
-            direct_ready: false,
             factored_points: Vec::new(),
             reservation: None,
             blocks: CellBlocks::new(mesh),
@@ -555,7 +553,7 @@ impl<'p> StokesSystem<'p> {
         let try_lag = self.lag.begin_solve(resolve, drift);
         let earlier = match (&self.factored, &self.matrix) {
             (Some(old), Some(current)) => Some((current, old)),
-            (None, Some(current)) if self.direct_ready => Some((current, current)),
+            (None, Some(current)) if self.factor_flops().is_some() => Some((current, current)),
             _ => None,
         };
         let (stats, outcome) = match earlier {
@@ -620,12 +618,12 @@ impl<'p> StokesSystem<'p> {
         if let Some(d) = self.direct.as_mut() {
             // No copy: a lagged solve's PC is the factors, whatever matrix the KSP holds
             // (on `suspension-200` the copy was a full duplicate of the coupled matrix per
-            // pattern and a MatCopy per step, and a third of the matrix memory).
+            // pattern and a MatCopy per step; one matrix fewer is alive, though the peak
+            // RSS is not simply lower: README, "The coupled system").
             self.ksp.set_reuse_preconditioner(false)?;
             self.ksp.set_operators(m, m)?;
             d.factorise(m, self.patterns, new_analysis)?;
             self.factored_pattern = self.patterns;
-            self.direct_ready = true;
             self.factorisations += 1;
             return Ok(reuse);
         }
