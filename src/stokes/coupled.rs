@@ -22,7 +22,7 @@ use super::contact_rows::{add_contact_sparsity, set_contact_rows};
 use super::direct::FixedOrderLdlt;
 use super::dofs::StokesDofs;
 use super::fluid::FluidBlocks;
-use super::lag::{LagPolicy, Outcome, MAX_LAGGED_ITERATIONS, MAX_LAG_DRIFT};
+use super::lag::{ContactRow, LagPolicy, Outcome, RingState, MAX_LAGGED_ITERATIONS, MAX_LAG_DRIFT};
 use super::reserved::{CellBlocks, Reservation};
 use super::ring_schur::{RingSchur, RingStep};
 use super::schur::{pressure_mass, schur_preconditioner, SchurLayout};
@@ -75,8 +75,10 @@ pub struct StokesSystem<'p> {
     /// once it has counted the flops of one (`factor_flops`).
     factored: Option<Matrix<'p>>,
     factored_pattern: usize,
-    /// The collocation points x_k of the factorised matrix (see [`ring_drift`]).
-    factored_points: Vec<[f64; 2]>,
+    /// The collocation points and contact rows of the factorised matrix, and this step's
+    /// contact rows (the lag compares them, `lag::RingState`).
+    factored_from: RingState,
+    contact_rows: Vec<ContactRow>,
     /// Where the ring and contact couplings may lie, the cell blocks it is built from, and the
     /// number of patterns built so far (the current pattern's id).
     reservation: Option<Reservation>,
@@ -207,7 +209,8 @@ impl<'p> StokesSystem<'p> {
             matrix: None,
             factored: None,
             factored_pattern: 0,
-            factored_points: Vec::new(),
+            factored_from: RingState::default(),
+            contact_rows: Vec::new(),
             reservation: None,
             blocks: CellBlocks::new(mesh),
             reserve: petsc
@@ -327,6 +330,8 @@ impl<'p> StokesSystem<'p> {
                 true
             }
         };
+        let slots = self.contact_slots.iter();
+        self.contact_rows = slots.zip(contacts).map(|(&s, c)| (s, c.i, c.j)).collect();
         let (m, reserved) = match (&self.matrix, &self.reservation) {
             (Some(m), Some(r)) => (m, r),
             _ => unreachable!("a pattern was built above"),
@@ -548,9 +553,9 @@ impl<'p> StokesSystem<'p> {
     /// [`MAX_LAGGED_ITERATIONS`], a factorisation of this step's matrix.
     fn solve_lagged(&mut self, step: &RingStep, resolve: bool) -> Result<SolveStats> {
         self.ksp.set_initial_guess_nonzero(true)?;
-        let points = ring_positions(step);
-        let drift = ring_drift(&self.factored_points, &points) / step.mesh.h;
-        let try_lag = self.lag.begin_solve(resolve, drift);
+        let now = RingState::new(ring_positions(step), self.contact_rows.iter().copied());
+        let difference = self.factored_from.difference(&now, step.mesh.h);
+        let try_lag = self.lag.begin_solve(resolve, difference);
         let earlier = match (&self.factored, &self.matrix) {
             (Some(old), Some(current)) => Some((current, old)),
             (None, Some(current)) if self.factor_flops().is_some() => Some((current, current)),
@@ -570,14 +575,15 @@ impl<'p> StokesSystem<'p> {
             _ => (self.solve_refactorised()?, Outcome::Fresh),
         };
         if outcome != Outcome::Lagged {
-            self.factored_points = points;
+            self.factored_from = now;
         }
         self.lag.record(resolve, outcome, stats.iterations);
         tracing::debug!(
             resolve,
             ?outcome,
             iterations = stats.iterations,
-            drift,
+            drift = difference.drift,
+            contact_changes = difference.contact_changes,
             "coupled solve"
         );
         Ok(stats)
@@ -744,32 +750,4 @@ fn ring_positions(step: &RingStep) -> Vec<[f64; 2]> {
     (0..step.points.len())
         .map(|j| step.point_position(j))
         .collect()
-}
-
-/// How far the collocation points moved since `then` [length]: the largest |x_k - x_k'|,
-/// infinite when the rings differ (another particle count or ring size), so that the rows
-/// of a lagged factorisation cannot be compared.
-fn ring_drift(then: &[[f64; 2]], now: &[[f64; 2]]) -> f64 {
-    if then.len() != now.len() || now.is_empty() {
-        return f64::INFINITY;
-    }
-    then.iter()
-        .zip(now)
-        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
-        .fold(0.0, f64::max)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::ring_drift;
-
-    #[test]
-    fn ring_drift_is_the_largest_move_or_infinite_for_other_rings() {
-        let then = [[0.0, 0.0], [1.0, 1.0], [2.0, 0.5]];
-        let now = [[0.0, 0.1], [1.3, 1.4], [2.0, 0.5]];
-        assert!((ring_drift(&then, &now) - 0.5).abs() < 1e-15);
-        assert_eq!(ring_drift(&then, &then), 0.0);
-        assert_eq!(ring_drift(&then, &now[..2]), f64::INFINITY);
-        assert_eq!(ring_drift(&[], &[]), f64::INFINITY);
-    }
 }

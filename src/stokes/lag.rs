@@ -32,6 +32,78 @@ pub const MAX_LAG_BACKOFF: usize = 64;
 /// `suspension-200` 0.48–0.50 h, where FGMRES had not gained a factor 3 in 60 iterations).
 pub const MAX_LAG_DRIFT: f64 = 0.03;
 
+/// Most hard-contact rows that differ from the factorised matrix's (a pair added or dropped,
+/// or moved to another slot by a new pattern) at which a lagged solve is tried. Each is a new
+/// row and column of the contact constraints, and FGMRES needs about two more iterations for
+/// each: over the Ma = 0.002 chain's first 200 steps (2 ranks), re-solves with 1, 2, 3 and 5
+/// changed pairs converged in 2, 4, 6 and 10 iterations (44, 8, 5 and 1 of them), one with 3
+/// and one with 5 failed. Beyond 4 a try needs about as many triangular solves as
+/// [`MAX_LAGGED_ITERATIONS`] allows. The 1000-particle suspension's re-solves change 9 to 34
+/// rows: every try failed, and skipping them took its step from 41.3 s to 33.6 s.
+pub const MAX_LAG_CONTACT_CHANGES: usize = 4;
+
+/// A hard-contact row as the lag sees it: its slot in the matrix, and particle i against
+/// particle j or against the wall.
+pub type ContactRow = (usize, usize, Option<usize>);
+
+/// What a factorisation was made from: the collocation points x_k [length] and the
+/// contact rows of its matrix.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RingState {
+    points: Vec<[f64; 2]>,
+    contacts: Vec<ContactRow>,
+}
+
+/// How far a step's matrix is from the factorised one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Difference {
+    /// Largest move of a collocation point [element lengths]; infinite when the rings differ
+    /// (another particle count or ring size) or there is no factorisation.
+    pub drift: f64,
+    /// Contact rows in one matrix and not the other (a pair in another slot counts twice).
+    pub contact_changes: usize,
+}
+
+impl RingState {
+    pub fn new(points: Vec<[f64; 2]>, contacts: impl IntoIterator<Item = ContactRow>) -> Self {
+        let mut contacts: Vec<ContactRow> = contacts.into_iter().collect();
+        contacts.sort_unstable();
+        contacts.dedup();
+        RingState { points, contacts }
+    }
+
+    /// `now` against this state, the drift in units of `h` [length].
+    pub fn difference(&self, now: &RingState, h: f64) -> Difference {
+        let drift = if self.points.len() != now.points.len() || now.points.is_empty() {
+            f64::INFINITY
+        } else {
+            let moves = self.points.iter().zip(&now.points);
+            moves
+                .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+                .fold(0.0, f64::max)
+                / h
+        };
+        let common = sorted_common(&self.contacts, &now.contacts);
+        Difference {
+            drift,
+            contact_changes: self.contacts.len() + now.contacts.len() - 2 * common,
+        }
+    }
+}
+
+/// Number of elements two sorted, deduplicated slices share.
+fn sorted_common(a: &[ContactRow], b: &[ContactRow]) -> usize {
+    let (mut i, mut j, mut n) = (0, 0, 0);
+    while i < a.len() && j < b.len() {
+        match a[i].cmp(&b[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => (i, j, n) = (i + 1, j + 1, n + 1),
+        }
+    }
+    n
+}
+
 /// How one solve was done.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -72,10 +144,11 @@ impl LagPolicy {
     /// Start a solve; returns whether it should try the lagged factorisation (given that one
     /// exists). `resolve`: a re-solve within the step. A step's first solve counts one step of
     /// waiting.
-    /// `drift`: how far the collocation points moved since the lagged factorisation, in
-    /// element lengths; beyond `max_drift` the try is predicted to fail and not made.
-    pub fn begin_solve(&mut self, resolve: bool, drift: f64) -> bool {
-        let near = drift <= self.max_drift;
+    /// `d`: how far this step's matrix is from the lagged factorisation's; beyond `max_drift`
+    /// element lengths of drift, or [`MAX_LAG_CONTACT_CHANGES`] changed contact rows, the try
+    /// is predicted to fail and not made.
+    pub fn begin_solve(&mut self, resolve: bool, d: Difference) -> bool {
+        let near = d.drift <= self.max_drift && d.contact_changes <= MAX_LAG_CONTACT_CHANGES;
         if resolve {
             return !self.refresh && near;
         }
@@ -118,12 +191,20 @@ impl LagPolicy {
 mod tests {
     use super::*;
 
+    /// A step whose points drifted `drift` element lengths, with the same contacts.
+    fn at(drift: f64) -> Difference {
+        Difference {
+            drift,
+            contact_changes: 0,
+        }
+    }
+
     /// The steps (first solves) at which a policy that always fails tries the lag.
     fn tries_when_lagging_always_fails(steps: usize) -> Vec<usize> {
         let mut p = LagPolicy::default();
         let mut tries = Vec::new();
         for step in 0..steps {
-            let outcome = if p.begin_solve(false, 0.0) {
+            let outcome = if p.begin_solve(false, at(0.0)) {
                 tries.push(step);
                 Outcome::LagFailed
             } else {
@@ -150,7 +231,7 @@ mod tests {
     /// A step's first solve with the given outcome when it tried (else a fresh one); returns
     /// whether it tried.
     fn step(p: &mut LagPolicy, (lagged, iterations): (Outcome, i32)) -> bool {
-        let tried = p.begin_solve(false, 0.0);
+        let tried = p.begin_solve(false, at(0.0));
         let (outcome, iterations) = if tried { (lagged, iterations) } else { FRESH };
         p.record(false, outcome, iterations);
         tried
@@ -165,23 +246,23 @@ mod tests {
         assert!(!step(&mut p, FAIL)); // first step: a fresh factorisation
         assert!(step(&mut p, FAIL));
         // Re-solves of that step try the lag, win in 4 or fail, and change nothing.
-        assert!(p.begin_solve(true, 0.0));
+        assert!(p.begin_solve(true, at(0.0)));
         p.record(true, Outcome::Lagged, 4);
-        assert!(p.begin_solve(true, 0.0));
+        assert!(p.begin_solve(true, at(0.0)));
         p.record(true, FAIL.0, FAIL.1);
         // The next step still waits (backoff 1: one step skipped), then tries again.
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
         // The backoff doubled: two steps skipped now, re-solves or not.
         assert!(!step(&mut p, FAIL));
-        p.begin_solve(true, 0.0);
+        p.begin_solve(true, at(0.0));
         p.record(true, Outcome::Lagged, 2);
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
         // A slow re-solve asks for a refresh: the next re-solve does not lag.
-        p.begin_solve(true, 0.0);
+        p.begin_solve(true, at(0.0));
         p.record(true, Outcome::Lagged, 9);
-        assert!(!p.begin_solve(true, 0.0));
+        assert!(!p.begin_solve(true, at(0.0)));
     }
 
     #[test]
@@ -203,7 +284,7 @@ mod tests {
         assert!(step(&mut p, FAIL));
         // Two skipped now; a fresh solve in 2 iterations during them is no win, so after the
         // next failure four are skipped, not one.
-        assert!(!p.begin_solve(false, 0.0));
+        assert!(!p.begin_solve(false, at(0.0)));
         p.record(false, Outcome::Fresh, 2);
         assert!(!step(&mut p, FAIL));
         assert!(step(&mut p, FAIL));
@@ -216,23 +297,23 @@ mod tests {
     #[test]
     fn no_try_beyond_the_drift_limit_and_no_change_to_the_wait() {
         let mut p = LagPolicy::with_max_drift(0.03);
-        assert!(!p.begin_solve(false, 0.0), "nothing to lag yet");
+        assert!(!p.begin_solve(false, at(0.0)), "nothing to lag yet");
         p.record(false, Outcome::Fresh, 1);
         // Drifted too far: a fresh factorisation, re-solves included; the wait stays 0.
-        assert!(!p.begin_solve(false, 0.2));
-        assert!(!p.begin_solve(true, 0.2));
+        assert!(!p.begin_solve(false, at(0.2)));
+        assert!(!p.begin_solve(true, at(0.2)));
         p.record(false, Outcome::Fresh, 1);
-        assert!(p.begin_solve(false, 0.03), "at the limit it tries");
+        assert!(p.begin_solve(false, at(0.03)), "at the limit it tries");
         p.record(false, Outcome::Lagged, 5);
-        assert!(p.begin_solve(true, 0.01));
+        assert!(p.begin_solve(true, at(0.01)));
         // A reset keeps the limit.
         p.reset();
         assert_eq!(p, LagPolicy::with_max_drift(0.03));
         // The default limit is MAX_LAG_DRIFT.
         let mut d = LagPolicy::default();
         d.record(false, Outcome::Fresh, 1);
-        assert!(!d.begin_solve(false, 2.0 * MAX_LAG_DRIFT));
-        assert!(d.begin_solve(false, MAX_LAG_DRIFT));
+        assert!(!d.begin_solve(false, at(2.0 * MAX_LAG_DRIFT)));
+        assert!(d.begin_solve(false, at(MAX_LAG_DRIFT)));
     }
 
     #[test]
@@ -244,8 +325,56 @@ mod tests {
         p.reset();
         assert_eq!(p, LagPolicy::default());
         assert!(
-            !p.begin_solve(false, 0.0),
+            !p.begin_solve(false, at(0.0)),
             "the first solve after a reset refactorises"
         );
+    }
+
+    #[test]
+    fn difference_is_the_largest_move_and_the_changed_contact_rows() {
+        let then = RingState::new(
+            vec![[0.0, 0.0], [1.0, 1.0], [2.0, 0.5]],
+            [(0, 0, Some(1)), (1, 2, None), (0, 0, Some(1))],
+        );
+        let now = RingState::new(
+            vec![[0.0, 0.1], [1.3, 1.4], [2.0, 0.5]],
+            [(1, 1, Some(2)), (0, 0, Some(1))],
+        );
+        let d = then.difference(&now, 0.25);
+        assert!((d.drift - 2.0).abs() < 1e-14, "{d:?}"); // 0.5 / 0.25
+        assert_eq!(
+            d.contact_changes, 2,
+            "(2, wall) dropped from slot 1, (1, 2) added"
+        );
+        let moved = RingState::new(vec![[0.0, 0.0]; 3], [(2, 0, Some(1)), (1, 2, None)]);
+        assert_eq!(
+            then.difference(&moved, 1.0).contact_changes,
+            2,
+            "(0, 1) in another slot"
+        );
+        assert_eq!(
+            then.difference(&then, 1.0),
+            Difference {
+                drift: 0.0,
+                contact_changes: 0
+            }
+        );
+        let fewer = RingState::new(vec![[0.0, 0.0]], []);
+        assert_eq!(then.difference(&fewer, 1.0).drift, f64::INFINITY);
+        assert_eq!(then.difference(&fewer, 1.0).contact_changes, 2);
+        let none = RingState::default();
+        assert_eq!(none.difference(&none, 1.0).drift, f64::INFINITY);
+    }
+
+    #[test]
+    fn changed_contacts_beyond_the_limit_are_not_lagged() {
+        let mut p = LagPolicy::default();
+        p.record(false, Outcome::Fresh, 1);
+        let changes = |contact_changes| Difference {
+            drift: 0.0,
+            contact_changes,
+        };
+        assert!(p.begin_solve(true, changes(MAX_LAG_CONTACT_CHANGES)));
+        assert!(!p.begin_solve(true, changes(MAX_LAG_CONTACT_CHANGES + 1)));
     }
 }
