@@ -10,17 +10,22 @@ STEP_PHASES = ["magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes
 
 
 def times(r):
-    """(assembly, solve, dofs) of one row; a magsim chain row gives the mean coupled step."""
+    """(assembly, solve, dofs) of one row; a magsim chain row gives the totals over its solves
+    (the run's steps plus the initial solve), divided by `per_solve()`."""
     d = r["r"]
     if r["tool"] == "dolfinx":
         return d["assembly_s"], d["solve_s"], d["dofs"]
     ph = d["phases"]
     if r["problem"] == "poisson":
         return ph["magnetic_assembly"], ph["magnetic_solve"], d["dofs"]["magnetic"]
-    solves = d["steps"] + 1
-    asm = (ph["magnetic_assembly"] + ph["stokes_assembly"]) / solves
-    rest = sum(ph.get(k, 0.0) for k in STEP_PHASES) / solves - asm
+    asm = ph["magnetic_assembly"] + ph["stokes_assembly"]
+    rest = sum(ph.get(k, 0.0) for k in STEP_PHASES) - asm
     return asm, rest, d["dofs"]["magnetic"] + d["dofs"]["stokes"] + d["dofs"]["multipliers"]
+
+
+def solves(problem):
+    """Coupled solves of a magsim chain run of `chainN`: N steps plus the initial one."""
+    return int(problem[len("chain"):]) + 1
 
 
 groups = {}
@@ -38,10 +43,16 @@ for ranks in (1, 2):
     ratio = (m[0] + m[1]) / (p[0] + p[1])
     print(f"| Q2 Poisson N = 256, CG rtol 1e-10 (magsim two-level, DOLFINx BoomerAMG) | {ranks} | {m[2]:,} | {m[0]:.3f} + {m[1]:.3f} | {p[2]:,} | {p[0]:.3f} + {p[1]:.3f} | {ratio:.2f} |")
     out.writerow(["poisson-256", ranks, m[2], m[0], m[1], p[2], p[0], p[1], ratio])
-    c = med[("magsim", "chain", 136, ranks)]
     pp = med[("dolfinx", "poisson", 128, ranks)]
     ps = med[("dolfinx", "stokes", 128, ranks)]
     peer = pp[0] + pp[1] + ps[0] + ps[1]
-    ratio = (c[0] + c[1]) / peer
-    print(f"| one coupled chain step vs Poisson + Stokes (MUMPS) N = 128 | {ranks} | {c[2]:,} | {c[0]:.3f} + {c[1]:.3f} | {pp[2] + ps[2]:,} | {pp[0] + ps[0]:.3f} + {pp[1] + ps[1]:.3f} | {ratio:.2f} |")
-    out.writerow(["chain-step-vs-poisson+stokes-128", ranks, c[2], c[0], c[1], pp[2] + ps[2], pp[0] + ps[0], pp[1] + ps[1], ratio])
+    short, long = med[("magsim", "chain4", 136, ranks)], med[("magsim", "chain12", 136, ranks)]
+    n4, n12 = solves("chain4"), solves("chain12")
+    steps = {
+        "one coupled chain step (mean of a 4-step run) vs Poisson + Stokes (MUMPS) N = 128": (short[0] / n4, short[1] / n4),
+        "one coupled chain step (of a long run: 12 steps minus 4) vs Poisson + Stokes (MUMPS) N = 128": ((long[0] - short[0]) / (n12 - n4), (long[1] - short[1]) / (n12 - n4)),
+    }
+    for (label, c), key in zip(steps.items(), ("chain-step-4-vs-poisson+stokes-128", "chain-step-long-vs-poisson+stokes-128")):
+        ratio = (c[0] + c[1]) / peer
+        print(f"| {label} | {ranks} | {short[2]:,} | {c[0]:.3f} + {c[1]:.3f} | {pp[2] + ps[2]:,} | {pp[0] + ps[0]:.3f} + {pp[1] + ps[1]:.3f} | {ratio:.2f} |")
+        out.writerow([key, ranks, short[2], c[0], c[1], pp[2] + ps[2], pp[0] + ps[0], pp[1] + ps[1], ratio])

@@ -5,6 +5,7 @@ regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--
 its runs go to verify/chain/g<G>/ and its tables to verify/chain/results-g<G>.md and
 regimes-g<G>.csv, so that they do not replace the shipped cases'."""
 import argparse
+import csv
 import json
 import os
 import re
@@ -62,11 +63,17 @@ header = ["Ma", "paper", "max chains", "final chains", "re-formed", "rotation of
           "P1 displacement [a]", "min gap", "max chains (gaps < a)", "one chain [% of time] (gaps < a)",
           "max chains of >= 2", "chains of >= 2, most often in the 2nd half", "final piece sizes",
           "wall [s]", "regime"]
+gap = f", g* = {args.min_gap}" if args.min_gap is not None else ""
+title = f"# Chain regimes (mesh {'n = 80' if args.coarse else 'n = 136'}, t* = {args.t_end}{gap}, {args.ranks} ranks)"
+csv_path, md_path = (os.path.join(table_root, f"{stem}{tag}.{ext}") for stem, ext in (("regimes", "csv"), ("results", "md")))
+# A run of some Mason numbers keeps the other rows of a table made with the same settings.
+if os.path.exists(md_path) and os.path.exists(csv_path) and open(md_path).readline().strip() == title:
+    with open(csv_path, newline="") as f:
+        kept = [tuple(r) for r in list(csv.reader(f))[1:] if r and r[0] not in args.mason]
+    rows = sorted(rows + kept, key=lambda r: float(r[0]))
 table = markdown_table(header, rows)
 print(table)
-write_csv(os.path.join(table_root, f"regimes{tag}.csv"), header, rows)
-with open(os.path.join(table_root, f"results{tag}.md"), "w") as f:
-    gap = f", g* = {args.min_gap}" if args.min_gap is not None else ""
-    f.write(f"# Chain regimes (mesh {'n = 80' if args.coarse else 'n = 136'}, t* = {args.t_end}{gap}, "
-            f"{args.ranks} ranks)\n\n{table}\n")
+write_csv(csv_path, header, rows)
+with open(md_path, "w") as f:
+    f.write(f"{title}\n\n{table}\n")
 sys.exit(f"wrong regime for Ma = {failed}" if failed else 0)
