@@ -28,6 +28,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 WORK = tempfile.mkdtemp(prefix="magsim-scaling-")
 STEPS = 2
+# The chain's steps differ by which of them build a new pattern or lag (0.35-0.65 s on
+# 2 ranks): its two-step samples scattered by 2x, so it is timed over 10 (0.6 s each).
+CHAIN_STEPS = 10
 
 
 def suspension(n, phi, cells):
@@ -56,15 +59,15 @@ def run(text, ranks, steps, name):
     sys.exit(f"{name}: no peak RSS in the output of /usr/bin/time:\n{r.stderr[-3000:]}")
 
 
-def per_step(text, ranks, name):
+def per_step(text, ranks, name, steps=STEPS):
     """(seconds per step, DOFs, peak RSS per rank [MB], velocities after step 1)."""
     # A run of 0 steps is a single solve (PETSc's own MUMPS ordering); a time-stepping run pays
     # the fixed pivot order's nested dissection once, at its first solve. So both runs step:
-    # 1 + STEPS steps minus 1 step leaves STEPS steps without any one-time cost.
+    # 1 + steps steps minus 1 step leaves `steps` steps without any one-time cost.
     one, _ = run(text, ranks, 1, name)
-    some, rss = run(text, ranks, 1 + STEPS, name)
+    some, rss = run(text, ranks, 1 + steps, name)
     dofs = sum(one["dofs"].get(k, 0) for k in ("magnetic", "stokes", "multipliers"))
-    return (some["wall_s"] - one["wall_s"]) / STEPS, dofs, rss, [p["velocity"] for p in one["particles"]]
+    return (some["wall_s"] - one["wall_s"]) / steps, dofs, rss, [p["velocity"] for p in one["particles"]]
 
 
 def slope(xs, ys):
@@ -77,10 +80,10 @@ def strong(rows):
     chain = open(os.path.join(ROOT, "cases", "chain-ma0.002.toml")).read()
     susp = open(os.path.join(ROOT, "cases", "suspension-200.toml")).read()
     table = []
-    for name, text in (("chain", chain), ("suspension-200", susp)):
+    for name, text, steps in (("chain", chain, CHAIN_STEPS), ("suspension-200", susp, STEPS)):
         base = None
         for ranks in (1, 2, 4):
-            t, dofs, rss, vel = per_step(text, ranks, name)
+            t, dofs, rss, vel = per_step(text, ranks, name, steps)
             base = base or (t, vel)
             # Relative to the largest particle speed: components that vanish by symmetry
             # (1e-11 of round-off) would make a component-wise ratio meaningless.
