@@ -11,7 +11,7 @@ STEP_PHASES = ["magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes
 
 def times(r):
     """(assembly, solve, dofs) of one row; a magsim chain row gives the totals over its solves
-    (the run's steps plus the initial solve), divided by `per_solve()`."""
+    (the run's steps plus the initial solve: see `solves()`)."""
     d = r["r"]
     if r["tool"] == "dolfinx":
         return d["assembly_s"], d["solve_s"], d["dofs"]
@@ -48,11 +48,14 @@ for ranks in (1, 2):
     peer = pp[0] + pp[1] + ps[0] + ps[1]
     short, long = med[("magsim", "chain4", 136, ranks)], med[("magsim", "chain12", 136, ranks)]
     n4, n12 = solves("chain4"), solves("chain12")
-    steps = {
-        "one coupled chain step (mean of a 4-step run) vs Poisson + Stokes (MUMPS) N = 128": (short[0] / n4, short[1] / n4),
-        "one coupled chain step (of a long run: 12 steps minus 4) vs Poisson + Stokes (MUMPS) N = 128": ((long[0] - short[0]) / (n12 - n4), (long[1] - short[1]) / (n12 - n4)),
-    }
-    for (label, c), key in zip(steps.items(), ("chain-step-4-vs-poisson+stokes-128", "chain-step-long-vs-poisson+stokes-128")):
+    steps = [
+        ("one coupled chain step (mean of a 4-step run) vs Poisson + Stokes (MUMPS) N = 128",
+         "chain-step-4-vs-poisson+stokes-128", (short[0] / n4, short[1] / n4)),
+        ("one coupled chain step (of a long run: 12 steps minus 4) vs Poisson + Stokes (MUMPS) N = 128",
+         "chain-step-long-vs-poisson+stokes-128",
+         ((long[0] - short[0]) / (n12 - n4), (long[1] - short[1]) / (n12 - n4))),
+    ]
+    for label, key, c in steps:
         ratio = (c[0] + c[1]) / peer
         print(f"| {label} | {ranks} | {short[2]:,} | {c[0]:.3f} + {c[1]:.3f} | {pp[2] + ps[2]:,} | {pp[0] + ps[0]:.3f} + {pp[1] + ps[1]:.3f} | {ratio:.2f} |")
         out.writerow([key, ranks, short[2], c[0], c[1], pp[2] + ps[2], pp[0] + ps[0], pp[1] + ps[1], ratio])

@@ -91,17 +91,9 @@ impl RingState {
     }
 }
 
-/// Number of elements two sorted, deduplicated slices share.
+/// Number of elements two deduplicated slices share (`b` sorted).
 fn sorted_common(a: &[ContactRow], b: &[ContactRow]) -> usize {
-    let (mut i, mut j, mut n) = (0, 0, 0);
-    while i < a.len() && j < b.len() {
-        match a[i].cmp(&b[j]) {
-            std::cmp::Ordering::Less => i += 1,
-            std::cmp::Ordering::Greater => j += 1,
-            std::cmp::Ordering::Equal => (i, j, n) = (i + 1, j + 1, n + 1),
-        }
-    }
-    n
+    a.iter().filter(|r| b.binary_search(r).is_ok()).count()
 }
 
 /// How one solve was done.
