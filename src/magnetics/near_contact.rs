@@ -4,13 +4,11 @@
 //! keeping the mesh's total force and torque on the cluster.
 //!
 //! Why: the field in a gap narrower than about two element lengths is not resolved, and the
-//! force the mesh gives a close pair depends on where the pair sits on the grid. Measured on
-//! the chain mesh (h = 0.29 a, μ_r = 2, pair along the field, four sub-element offsets): at a
-//! gap of 0.15 a the pair attracts with 0.11–1.20 × the exact force, at 0.3 a 0.98–1.29 ×, at
-//! 0.5 a 0.98–1.25 ×, at 1 a 0.986 ×. A chain held together by such forces breaks where the
-//! grid happens to weaken a contact. Only the split inside a cluster is wrong: the cluster's
-//! total force and torque are tested by cut-offs whose gradients lie in resolved fluid cells
-//! around the whole cluster (the sum of the members' ψ_i, eq. 16), so they are kept. The
+//! force the mesh gives a close pair depends on where the pair sits on the grid (measured:
+//! docs/verification.md, "Near-contact forces"). A chain held together by such forces breaks
+//! where the grid happens to weaken a contact. Only the split inside a cluster is wrong: the
+//! cluster's total force and torque are tested by cut-offs whose gradients lie in resolved
+//! fluid cells around the whole cluster (the sum of the members' ψ_i, eq. 16), so they are kept. The
 //! mesh's residual, total minus the multipole total (walls, field gradients, particles beyond
 //! the multipole's reach), is spread as a rigid load: ΔF/n on every member plus the forces
 //! (ΔT/J) e_z × (X_i - X_C), J = Σ|X_i - X_C|², that carry the residual torque ΔT.

@@ -21,11 +21,10 @@ pub const PREFIX: &str = "magnetic_";
 
 /// Solver defaults before `-magnetic_*` options apply: CG + the two-level preconditioner of
 /// `scalar` (`-magnetic_pc_type hypre` for BoomerAMG on the whole Q2 matrix), rtol 1e-13.
-/// The magnetic force is a small difference of O(B²) Maxwell stresses (about 100× smaller
-/// than B² times the particle area in the wire benchmark), so the potential is solved well
-/// below the 1e-10 the particle velocities are expected to hold. The two-level residual is a
-/// looser bound on that error than BoomerAMG's: on `wire-single-fitted` U is off by 4.4e-10 at
-/// rtol 1e-12 (BoomerAMG 2.6e-11) and by 4e-12 at 1e-13, one iteration more (13 against 12).
+/// The magnetic force is a small difference of O(B²) Maxwell stresses (eq. 16), so the
+/// potential is solved well below the 1e-10 the particle velocities are expected to hold; the
+/// two-level residual bounds that error more loosely than BoomerAMG's, hence a digit tighter
+/// (the measured errors of U: docs/verification.md, "Magnetic solver tolerance").
 pub fn defaults() -> KspDefaults {
     KspDefaults {
         ksp_type: "cg",

@@ -50,9 +50,7 @@ pub struct ScalarSystem<'p> {
 
 /// Solutions the initial guess is projected on (`-{prefix}guess_history`, 0: the plain warm
 /// start from the last solution). Two hold a rotating field's new direction and the linear
-/// extrapolation of the particles' motion. On the Ma = 0.002 chain (2 ranks, first 20 steps)
-/// CG took 13 iterations per step with 0 or 1, 9–10 with 2, 3 or 4; the positions agree with
-/// the plain warm start's to 4e-12 after 20 steps.
+/// extrapolation of the particles' motion (iterations saved: docs/performance.md).
 pub const GUESS_HISTORY: usize = 2;
 
 /// The coarse (Q1) level of the two-level preconditioner: the interpolation P and the Galerkin
@@ -92,7 +90,7 @@ fn coordinate_pattern(cells: &[[i32; NN]], fixed: impl Fn(i32) -> bool) -> (Vec<
 }
 
 /// `len` zeros written now, at set-up: `vec![0.0; len]` maps zero pages lazily, and the
-/// first assembly would then pay the page faults (≈ 30 ms for the 75 MB of values at 256²).
+/// first assembly would then pay the page faults.
 fn touched_zeros(len: usize) -> Vec<f64> {
     let mut v = Vec::with_capacity(len);
     v.resize(len, 0.0);

@@ -117,11 +117,10 @@ impl UnilateralContacts {
     ///
     /// Why the last step's set and not every pair at g*: a pair released as tensile stays at
     /// g* for many steps while it separates slowly, and re-activating it at each step's start
-    /// only to release it again cost a re-solve per step. In the Ma = 0.1 chain, whose pairs
-    /// turn tensile for half of each field period, that was 15,698 releases and 1,070
-    /// re-solves in 2000 steps, and the changing contact rows defeated the lagged
-    /// factorisation. The active-set iteration still adds any pair the step would carry below
-    /// g*, so the step's final set satisfies the same conditions. Before the first step and
+    /// only to release it again cost a re-solve per step, and the changing contact rows
+    /// defeated the lagged factorisation (counts: docs/performance.md). The active-set
+    /// iteration still adds any pair the step would carry below g*, so the step's final set
+    /// satisfies the same conditions. Before the first step and
     /// after a checkpoint ([`Self::restart_point`]) every pair at g* starts active.
     pub fn start_step(
         &mut self,
