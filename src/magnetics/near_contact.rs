@@ -8,12 +8,12 @@
 //! docs/verification.md, "Near-contact forces"). A chain held together by such forces breaks
 //! where the grid happens to weaken a contact. Only the split inside a cluster is wrong: the
 //! cluster's total force and torque are tested by cut-offs whose gradients lie in resolved
-//! fluid cells around the whole cluster (the sum of the members' ψ_i, eq. 16), so they are kept. The
-//! mesh's residual, total minus the multipole total (walls, field gradients, particles beyond
-//! the multipole's reach), is spread as a rigid load: ΔF/n on every member plus the forces
-//! (ΔT/J) e_z × (X_i - X_C), J = Σ|X_i - X_C|², that carry the residual torque ΔT.
-//! Isolated particles keep the mesh's force, so cases without close pairs are unchanged, and
-//! the correction's reach shrinks with h: under refinement the method is the paper's.
+//! fluid cells around the whole cluster (the sum of the members' ψ_i, eq. 16), so they are
+//! kept. The mesh's residual, total minus the multipole total (walls, field gradients,
+//! particles beyond the multipole's reach), is spread as a rigid load: ΔF/n on every member
+//! plus the forces (ΔT/J) e_z × (X_i - X_C), J = Σ|X_i - X_C|², that carry the residual torque
+//! ΔT. Isolated particles keep the mesh's force, so cases without close pairs are unchanged,
+//! and the correction's reach shrinks with h: under refinement the method is the paper's.
 use super::multipole::{cylinder_forces, AppliedField, Cylinder, MultipoleOptions};
 use super::WallPotential;
 use crate::particles::contact::{cluster_labels, for_each_close_pair};
