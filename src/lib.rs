@@ -12,11 +12,13 @@
 
 pub mod case;
 pub mod fem;
+pub mod ffi;
 pub mod magnetics;
 pub mod mesh;
 pub mod output;
 pub mod particles;
 pub mod petsc;
+pub mod phases;
 pub mod plot;
 pub mod run;
 pub mod stokes;

@@ -223,3 +223,33 @@ fn distinct_colours(png: &Path) -> usize {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stdout).trim().parse().unwrap()
 }
+
+/// `check --explain` lists every solver option magsim reads and every PETSc prefix with its
+/// defaults in code.
+#[test]
+fn check_explain_lists_the_solver_options_and_prefixes() {
+    let case = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/wire-single.toml");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_magsim-mpi"))
+        .args(["check", case, "--explain"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&o.stdout);
+    for o in magsim::stokes::solver::SolverOptions::help() {
+        assert!(text.contains(o.name), "{} missing:\n{text}", o.name);
+    }
+    for prefix in [
+        "-magnetic_",
+        "-stokes_",
+        "-stokes_fluid_",
+        "-stokes_ring_",
+        "-stokes_patch_",
+    ] {
+        let line = format!("  {prefix} ");
+        assert!(text.contains(&line), "{prefix} missing:\n{text}");
+    }
+    assert!(
+        text.contains("-stokes_ksp_type fgmres -stokes_pc_type cholesky"),
+        "{text}"
+    );
+}

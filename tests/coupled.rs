@@ -348,10 +348,9 @@ fn ring_schur_method_matches_the_monolithic_solve() {
     }
 }
 
-/// The ring-Schur CG with the patch preconditioner (`ring_patch`) needs the same number of
-/// iterations on every mesh: the patches carry the mesh-scale part of S exactly. Measured 5 at
-/// 8, 16 and 32 elements per diameter (cold start, step 0); the per-particle averaged blocks
-/// (`-stokes_ring_patch_margin 0`) needed 26, 29, 35, and grow.
+/// The ring-Schur CG with the patch preconditioner (`solver::ring_schur::patch`) needs the
+/// same number of iterations on every mesh: the patches carry the mesh-scale part of S exactly
+/// (cold start, step 0, 8, 16 and 32 elements per diameter).
 #[test]
 fn ring_schur_iterations_stay_bounded_under_refinement() {
     let dir = tempfile::tempdir().unwrap();
@@ -426,4 +425,27 @@ fn iterative_fluid_solve_matches_the_direct_one_and_stays_bounded() {
         inner[1] <= 70 && inner[1] * 100 <= inner[0] * 115,
         "{inner:?}"
     );
+}
+
+/// magsim's own solver options are checked where they are read (`stokes::solver::options`):
+/// a patch width that is not positive stops the run before any solve with exit code 2, the
+/// option's name and the fix, and leaves no output directory.
+#[test]
+fn an_out_of_range_solver_option_exits_2_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}[solver]\nstokes_method = \"ring-schur\"\n",
+        exact_benchmark(32)
+    );
+    let case = common::write_case(dir.path(), "w.toml", &text);
+    let out = dir.path().join("out");
+    let o = common::run_case(2, &case, &out, &["-stokes_ring_patch_margin", "0"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("invalid solver option -stokes_ring_patch_margin: 0 is not a positive width")
+            && err.contains("check --explain"),
+        "{err}"
+    );
+    assert!(!out.exists(), "no half-written output");
 }

@@ -436,9 +436,9 @@ fn diverged_solves_exit_3_with_the_reason_and_the_step() {
         assert_eq!(diverges(&case, &out, 2, petsc, solver), 0);
         assert!(!out.join("particles.csv").exists(), "nothing to keep");
     }
-    // After step 0: with the per-particle block preconditioner (patch margin 0; the patch
-    // default needs the same count every step) the ring-Schur CG needs more iterations as
-    // the pair closes. Measure steps 0 and 1, then cap the iterations at step 0's count.
+    // After step 0: the ring-Schur CG's iterations vary a little as the pair closes. Measure
+    // them over 30 steps, then cap them at step 0's count: the run stops at the first step
+    // that needs more, and keeps the steps before it.
     let text = approaching_pair(0.02, "") + "[solver]\nstokes_method = \"ring-schur\"\n";
     let case = common::write_case(dir.path(), "ring.toml", &text);
     let out = dir.path().join("ring-measure");
@@ -446,8 +446,7 @@ fn diverged_solves_exit_3_with_the_reason_and_the_step() {
         .arg(&case)
         .arg("--output")
         .arg(&out)
-        .args(["--steps", "1", "--", "-stokes_ring_ksp_converged_reason"])
-        .args(["-stokes_ring_patch_margin", "0"])
+        .args(["--steps", "30", "--", "-stokes_ring_ksp_converged_reason"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
@@ -456,33 +455,32 @@ fn diverged_solves_exit_3_with_the_reason_and_the_step() {
         .filter(|l| l.contains("stokes_ring_ solve converged"))
         .map(|l| number_after(l, "iterations ").unwrap() as usize)
         .collect();
-    println!("ring-Schur CG iterations at steps 0, 1: {its:?}");
-    assert_eq!(its.len(), 2);
-    assert!(its[1] > its[0], "step 1 must need more iterations: {its:?}");
+    println!("ring-Schur CG iterations at steps 0-30: {its:?}");
+    assert_eq!(its.len(), 31);
+    let first = its.iter().position(|&k| k > its[0]);
+    let first = first.expect("some step must need more iterations than step 0");
     let out = dir.path().join("ring-fail");
     let cap = its[0].to_string();
     let step = diverges(
         &case,
         &out,
-        3,
-        &[
-            "-stokes_ring_ksp_max_it",
-            &cap,
-            "-stokes_ring_patch_margin",
-            "0",
-        ],
+        30,
+        &["-stokes_ring_ksp_max_it", &cap],
         "stokes_ring",
     );
-    assert_eq!(step, 1, "fails at the first step needing more than {cap}");
+    assert_eq!(
+        step, first,
+        "fails at the first step needing more than {cap}"
+    );
     let (rows, _, _) = assert_sane(&out, CAVITY, &[A, A]);
     let u = common::read_dataset(&out, "steps/0/u");
     println!(
-        "ring-Schur failure at step 1: kept {} rows of step 0, fields.h5 /steps/0/u finite ({} values)",
+        "ring-Schur failure at step {first}: kept {} rows, fields.h5 /steps/0/u finite ({} values)",
         rows.len(),
         u.len()
     );
-    assert_eq!(rows.len(), 2, "step 0 kept");
-    assert!(rows.iter().all(|r| r[0] == 0.0));
+    assert_eq!(rows.len(), 2 * first, "steps 0..{first} kept");
+    assert!(rows.iter().all(|r| (r[0] as usize) < first));
     assert!(u.iter().all(|v| v.is_finite()));
 }
 

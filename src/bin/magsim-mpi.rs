@@ -43,6 +43,9 @@ enum Command {
         /// Ranks to estimate the memory for.
         #[arg(long, default_value_t = 1)]
         ranks: usize,
+        /// Also list every solver option (magsim's and each PETSc prefix's) with its default.
+        #[arg(long)]
+        explain: bool,
     },
     /// Draw a finished run's trajectories, particles and fields as PNG files.
     Plot {
@@ -98,7 +101,11 @@ fn main() {
         }
     };
     let code = match cli.command {
-        Some(Command::Check { case, ranks }) => check(&case, ranks),
+        Some(Command::Check {
+            case,
+            ranks,
+            explain,
+        }) => check(&case, ranks, explain),
         Some(Command::Plot {
             outdir,
             output,
@@ -110,11 +117,14 @@ fn main() {
 }
 
 /// `magsim-mpi check`: no MPI, no PETSc; exit code 2 on a bad case.
-fn check(case: &std::path::Path, ranks: usize) -> i32 {
+fn check(case: &std::path::Path, ranks: usize, explain: bool) -> i32 {
     match magsim::case::Case::from_file(case) {
         Ok(c) => {
             println!("{}: valid", case.display());
             println!("{}", magsim::run::plan::Plan::of(&c, ranks.max(1), None));
+            if explain {
+                println!("\n{}", magsim::stokes::solver::options::explain());
+            }
             0
         }
         Err(e) => {
@@ -151,10 +161,7 @@ fn run_mpi(cli: RunArgs) -> i32 {
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         default_hook(info);
-        // SAFETY: MPI is initialised; MPI_Abort does not return.
-        unsafe {
-            mpi::ffi::MPI_Abort(mpi::ffi::RSMPI_COMM_WORLD, 101);
-        }
+        magsim::ffi::mpi_abort::abort_job(101);
     }));
     let petsc = match Petsc::initialize(&universe, &cli.petsc) {
         Ok(p) => p,

@@ -86,7 +86,7 @@ pub struct RunInfo {
     pub contact: Option<ContactSummary>,
     /// Consistency checks of the last coupled solve.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub diagnostics: Option<crate::stokes::diagnostics::FlowDiagnostics>,
+    pub diagnostics: Option<crate::stokes::discrete::diagnostics::FlowDiagnostics>,
 }
 
 /// Mesh size figures.

@@ -27,6 +27,9 @@ pub enum PetscError {
         code: i32,
         message: String,
     },
+    /// One of magsim's own solver options (`stokes::solver::options`) is out of range.
+    #[error("invalid solver option {name}: {message}; fix: change it after `--` or in the case's [solver] table (`magsim-mpi check --explain` lists the options)")]
+    InvalidOption { name: &'static str, message: String },
     /// MUMPS, called directly (`petsc::mumps`), reported an error (INFOG(1) < 0).
     #[error("MUMPS {phase} failed: INFOG(1) = {infog1}, INFOG(2) = {infog2} (see \"Error diagnostics\" in the MUMPS manual; -9: raise -stokes_mat_mumps_icntl_14, -10: the matrix is singular)")]
     Mumps {

@@ -212,15 +212,9 @@ impl<'p> Ksp<'p> {
         ))
     }
 
-    /// Define the fields of a PCFIELDSPLIT by index sets of global rows (no effect unless
-    /// the preconditioner is a fieldsplit). Call after `configure`, before the first solve.
-    pub fn set_fields(&self, fields: &[(&str, &[i32])]) -> Result<()> {
-        let blocked: Vec<(&str, &[i32], i32)> = fields.iter().map(|(n, r)| (*n, *r, 1)).collect();
-        self.set_blocked_fields(&blocked)
-    }
-
-    /// As [`Ksp::set_fields`], each field with a block size (e.g. 2 for interleaved velocity
-    /// components, which BoomerAMG then coarsens as a system of two unknowns).
+    /// Define the fields of a PCFIELDSPLIT by index sets of global rows (no effect unless the
+    /// preconditioner is a fieldsplit), each with a block size: e.g. 2 for interleaved
+    /// velocity components, which BoomerAMG then coarsens as a system of two unknowns.
     pub fn set_blocked_fields(&self, fields: &[(&str, &[i32], i32)]) -> Result<()> {
         let pc = self.pc()?;
         for (name, rows, bs) in fields {

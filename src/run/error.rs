@@ -57,7 +57,7 @@ impl RunError {
         match self {
             RunError::Case(_) | RunError::Input(_) => 2,
             RunError::Output(OutputError::NotEmpty(_) | OutputError::Corrupt { .. }) => 2,
-            RunError::Petsc(PetscError::Options { .. }) => 2,
+            RunError::Petsc(PetscError::Options { .. } | PetscError::InvalidOption { .. }) => 2,
             RunError::Numerical { .. }
             | RunError::ParticleLeft { .. }
             | RunError::Unstable { .. } => 3,
@@ -77,7 +77,7 @@ impl RunError {
                 | RunError::Unstable { .. }
                 | RunError::Stopped { .. }
                 | RunError::Partition(_)
-                | RunError::Petsc(PetscError::Options { .. })
+                | RunError::Petsc(PetscError::Options { .. } | PetscError::InvalidOption { .. })
                 | RunError::Output(OutputError::NotEmpty(_) | OutputError::Corrupt { .. })
         )
     }

@@ -1,7 +1,7 @@
 //! One run of a case: make the mesh, partition it, set up the problems, step in time, write.
 //! The phases mirror the paper's time step (§3); each is timed and is a PETSc log stage.
 pub mod error;
-pub mod phases;
+mod particles;
 pub mod plan;
 mod progress;
 mod restart;
@@ -14,9 +14,9 @@ use crate::mesh::{self, numbering::Distribution, partition::partition_cells, Mes
 use crate::output::{Checkpoint, OutputDir, RunInfo};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{prefix_options, Petsc};
+use crate::phases::Phases;
 pub use error::RunError;
 use mpi::traits::*;
-use phases::Phases;
 use simulation::Simulation;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -118,7 +118,7 @@ fn insert_options(petsc: &Petsc, case: &Case, cli: &[String]) -> Result<(), RunE
         (
             "solver.stokes",
             &case.solver.stokes,
-            crate::stokes::coupled::PREFIX,
+            crate::stokes::solver::monolithic::PREFIX,
         ),
     ];
     for (key, opts, prefix) in per_problem {
@@ -207,11 +207,8 @@ fn simulate(
     let built = phases.time("mesh", || build_mesh(case));
     let part = phases.time("partition", || partition(petsc, &built.mesh))?;
     let dist = Distribution::new(&built.mesh, part, petsc.rank(), petsc.size());
-    let mut sim = Simulation::new(petsc, case, built, dist, &mut phases)?;
     let steps = opts.steps.unwrap_or_else(|| step_count(case));
-    if let Some(flow) = sim.flow.as_mut() {
-        flow.system.set_single_solve(steps == 0);
-    }
+    let mut sim = Simulation::new(petsc, case, built, dist, &mut phases, steps == 0)?;
     let mut writer = Writer::new(petsc, &sim)?;
     let mut first = 0;
     if let Some(cp) = resume {
@@ -244,9 +241,14 @@ fn simulate(
     looped?;
     let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
     info.output = out_dir.path.display().to_string();
-    info.factorisations = sim.flow.as_ref().map_or(0, |f| f.system.factorisations);
-    info.patterns = sim.flow.as_ref().map_or(0, |f| f.system.patterns);
-    info.factor_flops = sim.flow.as_ref().and_then(|f| f.system.factor_flops());
+    let solver = sim
+        .flow
+        .as_ref()
+        .map(|f| f.system.stats())
+        .unwrap_or_default();
+    info.factorisations = solver.factorisations;
+    info.patterns = solver.patterns;
+    info.factor_flops = solver.factor_flops;
     info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;
@@ -289,10 +291,7 @@ fn dry_run(
 fn abort_if_local(petsc: &Petsc, e: &RunError) {
     if petsc.size() > 1 && !e.is_collective() {
         eprintln!("magsim-mpi: error on rank {}: {e}", petsc.rank());
-        // SAFETY: MPI is initialised; MPI_Abort ends every rank and does not return.
-        unsafe {
-            mpi::ffi::MPI_Abort(mpi::ffi::RSMPI_COMM_WORLD, e.exit_code());
-        }
+        crate::ffi::mpi_abort::abort_job(e.exit_code());
     }
 }
 
@@ -417,9 +416,10 @@ fn summary(
     info.dofs.insert("magnetic".into(), sim.mesh.num_nodes());
     if let Some(f) = &sim.flow {
         info.dofs.insert("stokes".into(), f.dofs.fluid_len());
-        let lambdas: usize = f.counts.iter().map(|c| 2 * c).sum();
+        let counts = f.counts();
+        let lambdas: usize = counts.iter().map(|c| 2 * c).sum();
         info.dofs.insert("multipliers".into(), lambdas);
-        info.dofs.insert("rigid".into(), 3 * f.counts.len());
+        info.dofs.insert("rigid".into(), 3 * counts.len());
     }
     if let Some(s) = sim.last_magnetic {
         info.ksp.insert("magnetic".into(), s);

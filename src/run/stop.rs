@@ -17,6 +17,7 @@
 //! of a small integer per step. A second SIGINT or SIGTERM ends the process at once; a signal
 //! during set-up stops the run after its first step.
 use super::RunError;
+use crate::ffi::signal::record_signal;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -93,17 +94,8 @@ impl StopWatch {
             if terminal {
                 default_if(signal, &terminating)?;
             }
-            let (flag, terminating) = (Arc::clone(&received), Arc::clone(&terminating));
-            // SAFETY: the handler only stores to atomics, which is async-signal-safe.
-            unsafe {
-                signal_hook::low_level::register(signal, move || {
-                    flag.store(signal as usize, Ordering::SeqCst);
-                    if terminal {
-                        terminating.store(true, Ordering::SeqCst);
-                    }
-                })
-            }
-            .map_err(RunError::Signals)?;
+            let also = terminal.then(|| Arc::clone(&terminating));
+            record_signal(signal, Arc::clone(&received), also).map_err(RunError::Signals)?;
         }
         Ok(StopWatch {
             received,

@@ -8,7 +8,7 @@ use crate::magnetics::RootGather;
 use crate::output::{write_atomic, NodalField, OutputDir, RunInfo, TimeSeries};
 use crate::particles::DiskBins;
 use crate::petsc::Petsc;
-use crate::stokes::post::{nodal_pressure, nodal_shear_rate};
+use crate::stokes::discrete::post::{nodal_pressure, nodal_shear_rate};
 use std::io::Write;
 use std::path::Path;
 

@@ -3,6 +3,7 @@
 //! ring term vanishes because u = U + ω×r at the points and Σλ = 0), the multiplier sums
 //! -Σλ = F_ext, -Σ r×λ = T_ext, and rigid motion of the fluid inside each particle.
 use super::dofs::StokesDofs;
+use super::gradient::velocity_gradient;
 use crate::fem::geometry::for_each_point;
 use crate::fem::NN;
 use crate::magnetics::field::{all_sum, flux_density, maxwell_stress};
@@ -149,19 +150,6 @@ pub fn diagnose<'p>(
         multiplier_sum: multiplier_sums(petsc, s.dofs, solution, s.ring, n)?,
         interior_deviation: dev_max,
     })
-}
-
-/// ∇u (g[i][j] = ∂u_i/∂x_j) at a point from the cell's nodal velocities.
-pub fn velocity_gradient(p: &crate::fem::Point, uc: &[[f64; 2]; NN]) -> [[f64; 2]; 2] {
-    let mut g = [[0.0; 2]; 2];
-    for k in 0..NN {
-        for i in 0..2 {
-            for j in 0..2 {
-                g[i][j] += uc[k][i] * p.grad[k][j];
-            }
-        }
-    }
-    g
 }
 
 /// (Σλ_x, Σλ_y, Σ r×λ) per particle, read on the last rank and broadcast.

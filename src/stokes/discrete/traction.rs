@@ -3,8 +3,8 @@
 //! F_h = -∫ (2η D(u) - p I) : ∇(ψ_i w), w = e_x, e_y, e_z × (x - X_i).
 //! Testing eq. (33) with v = ψ_i w shows F_h + F_mag + F_ext = 0 to solver tolerance (the ring
 //! term gives -Σλ = F_ext): the discrete statement that the drag balances the magnetic force.
-use super::diagnostics::velocity_gradient;
 use super::dofs::StokesDofs;
+use super::gradient::velocity_gradient;
 use crate::fem::geometry::for_each_point;
 use crate::fem::q2::shape_q1;
 use crate::fem::NN;

@@ -11,9 +11,19 @@
 //! slot is reserved for one pair (`reserved`), so a contact keeps its slot while the matrix
 //! keeps its pattern (a new pattern may assign the slots anew).
 use super::dofs::StokesDofs;
-use super::reserved::Pair;
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::{Matrix, Petsc, Result, Vector};
+
+/// A contact pair: particle i and particle j (None: the wall).
+pub type Pair = (usize, Option<usize>);
+
+/// This step's active contacts and the slot of the coupled system that holds each.
+#[derive(Debug, Clone, Copy)]
+pub struct SlottedContacts<'a> {
+    pub contacts: &'a [ContactConstraint],
+    /// `slots[c]`: the slot of contact c.
+    pub slots: &'a [usize],
+}
 
 /// Extra diagonal-block non-zeros of the last rank's rows `lo..` for the contact slots
 /// reserved for `pairs` (see `reserved`).
@@ -30,20 +40,20 @@ pub fn add_contact_sparsity(d: &mut [i32], lo: usize, dofs: &StokesDofs, pairs: 
     }
 }
 
-/// Set the contact rows and columns (last rank; nothing elsewhere): contact `c` in the slot
-/// `slots[c]`, which is reserved for its pair. Every reserved entry is written, zero where no
+/// Set the contact rows and columns (last rank; nothing elsewhere): each active contact in
+/// its slot, which is reserved for its pair. Every reserved entry is written, zero where no
 /// contact is active, so the values replace the last step's in the same pattern.
 pub fn set_contact_rows(
     m: &Matrix,
     dofs: &StokesDofs,
     pairs: &[Option<Pair>],
-    (contacts, slots): (&[ContactConstraint], &[usize]),
+    active: SlottedContacts,
 ) -> Result<()> {
     if dofs.rank + 1 != dofs.size {
         return Ok(());
     }
     let mut held = vec![None; pairs.len()];
-    for (c, &s) in contacts.iter().zip(slots) {
+    for (c, &s) in active.contacts.iter().zip(active.slots) {
         held[s] = Some(*c);
     }
     for ((s, pair), active) in pairs.iter().enumerate().zip(held) {
@@ -60,23 +70,19 @@ pub fn set_contact_rows(
     Ok(())
 }
 
-/// Set each slot's row of the assembled `rhs` to -s_c of the contact it holds (`slots[c]`
-/// for contact c), 0 for an unused slot. Collective: only the last rank holds slots, but every
+/// Set each slot's row of the assembled `rhs` to -s_c of the contact it holds, 0 for an unused
+/// slot. Collective: only the last rank holds slots, but every
 /// rank opens and restores the array, so that every rank's copy of the vector's state changes
 /// and none reuses a cached norm (a stale cached ‖b‖ on the other ranks had GMRES take
 /// different branches on each, and hang).
-pub fn set_contact_rhs(
-    rhs: &mut Vector,
-    dofs: &StokesDofs,
-    (contacts, slots): (&[ContactConstraint], &[usize]),
-) -> Result<()> {
+pub fn set_contact_rhs(rhs: &mut Vector, dofs: &StokesDofs, active: SlottedContacts) -> Result<()> {
     let last = dofs.rank + 1 == dofs.size;
     let (lo, _) = dofs.my_range();
     rhs.write(|v| {
         for s in (0..dofs.contact_slots).filter(|_| last) {
             v[dofs.contact(s) as usize - lo] = 0.0;
         }
-        for (c, &s) in contacts.iter().zip(slots).filter(|_| last) {
+        for (c, &s) in active.contacts.iter().zip(active.slots).filter(|_| last) {
             v[dofs.contact(s) as usize - lo] = -c.rate;
         }
     })
@@ -90,5 +96,5 @@ pub fn contact_forces(
     slots: &[usize],
 ) -> Result<Vec<f64>> {
     let idx: Vec<i32> = slots.iter().map(|&s| dofs.contact(s)).collect();
-    super::coupled::particle_values(petsc, dofs, solution, &idx)
+    super::readout::particle_values(petsc, dofs, solution, &idx)
 }

@@ -1,11 +1,11 @@
 //! Nodal output fields from the gathered Stokes solution (rank 0, natural node order):
 //! pressure at all nodes (Q1 interpolated, shifted to zero mean over the fluid) and the
 //! generalised shear rate γ̇ = sqrt(2 D:D) of Fig. 9, recovered like nodal B.
+use super::gradient::velocity_gradient;
 use crate::fem::geometry::{for_each_point, map_point};
 use crate::fem::q2::{shape_q1, NODES};
 use crate::magnetics::permeability::Permeability;
 use crate::mesh::Mesh;
-use crate::stokes::diagnostics::velocity_gradient;
 
 /// Pressure at every node from the Q1 vertex values `pv` (indexed by node; non-vertex
 /// entries ignored), minus its mean over the fluid (points outside every particle).

@@ -19,12 +19,12 @@
 //! spectrum has a few outliers per cluster and no mesh-scale ones. Each patch is factorised
 //! (MUMPS LDLᵀ, options prefix `stokes_patch_`) once per step on the last rank, which holds
 //! the multipliers.
-use super::ring_schur::RingStep;
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{StokesElement, NP, NU};
 use crate::mesh::Mesh;
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, Vector};
+use crate::stokes::StepContext;
 use std::collections::HashMap;
 
 /// Options prefix of the patch solves.
@@ -36,7 +36,8 @@ pub const DEFAULT_MARGIN: f64 = 2.0;
 /// Particles whose gap is below this many mean radii share a patch (their near fields couple).
 const CLUSTER_GAP: f64 = 1.0;
 
-fn patch_defaults() -> KspDefaults {
+/// Default patch solver: one MUMPS LDLᵀ per patch.
+pub fn patch_defaults() -> KspDefaults {
     KspDefaults {
         ksp_type: "preonly",
         pc_type: "cholesky",
@@ -73,10 +74,7 @@ struct Patch<'p> {
 /// The patches of one step (empty on ranks other than the last).
 pub struct RingPatches<'p> {
     patches: Vec<Patch<'p>>,
-    /// Cells around each node (`Mesh::node_cells`), computed once.
-    node_cells: (Vec<usize>, Vec<usize>),
-    /// Viscosity η of the fluid operator.
-    eta: f64,
+    spec: PatchSpec,
     /// Local system sizes of the last step (largest), for the log.
     pub largest: usize,
     /// Patches factorised and patches kept from an earlier step, over the run.
@@ -160,7 +158,7 @@ impl LocalSystem {
 
 /// Cells of the patch of `cluster`: centres within max((1 + margin) a_i, a_i + 3h) of each
 /// particle's centre; sorted, without repeats.
-fn patch_cells(scene: &RingStep, cluster: &[usize], margin: f64) -> Vec<usize> {
+fn patch_cells(scene: &StepContext, cluster: &[usize], margin: f64) -> Vec<usize> {
     let h = scene.mesh.h;
     let mut cells = Vec::new();
     for &i in cluster {
@@ -176,13 +174,21 @@ fn patch_cells(scene: &RingStep, cluster: &[usize], margin: f64) -> Vec<usize> {
     cells
 }
 
+/// Local numbers of a patch's unknowns.
+struct Numbering {
+    /// Free velocity node → its x row (y is the next).
+    vel: HashMap<usize, usize>,
+    /// Global pressure → its row.
+    pres: HashMap<i32, usize>,
+}
+
 /// Local numbers of the free velocity nodes (not on the wall, all cells around them in the
 /// patch: nodes on the patch boundary carry no-slip) and of the pressures.
 fn number_unknowns(
-    scene: &RingStep,
+    scene: &StepContext,
     node_cells: &(Vec<usize>, Vec<usize>),
     cells: &[usize],
-) -> (HashMap<usize, usize>, HashMap<i32, usize>) {
+) -> Numbering {
     let (ptr, around) = node_cells;
     let mut vel = HashMap::new();
     for &c in cells {
@@ -206,7 +212,7 @@ fn number_unknowns(
             pres.entry(g).or_insert(next);
         }
     }
-    (vel, pres)
+    Numbering { vel, pres }
 }
 
 /// [K_p] of the patch: the element blocks of eqs. 33–34 on free unknowns, one pressure pinned
@@ -214,11 +220,12 @@ fn number_unknowns(
 /// constant, since every patch boundary velocity is zero).
 fn add_fluid(
     sys: &mut LocalSystem,
-    scene: &RingStep,
+    scene: &StepContext,
     cells: &[usize],
-    (vel, pres): (&HashMap<usize, usize>, &HashMap<i32, usize>),
+    numbering: &Numbering,
     eta: f64,
 ) {
+    let (vel, pres) = (&numbering.vel, &numbering.pres);
     let pin = pres
         .iter()
         .filter(|(g, _)| scene.dofs.is_pinned(**g))
@@ -257,11 +264,11 @@ fn add_fluid(
     sys.triplets.push((pin, pin, 1.0));
 }
 
-/// C_p and G of the cluster's active points (rows as in `StokesSystem::add_ring`), and the
+/// C_p and G of the cluster's active points (rows as in the monolithic `matrix::set_ring`), and the
 /// explicit zero diagonals of every non-velocity row that MUMPS's LDLᵀ pivots on.
 fn add_rings(
     sys: &mut LocalSystem,
-    scene: &RingStep,
+    scene: &StepContext,
     cluster: &[usize],
     vel: &HashMap<usize, usize>,
     first_pressure: usize,
@@ -296,41 +303,53 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// Current positions x_k = X_i + r_k of `points`.
-fn positions(scene: &RingStep, points: &[usize]) -> Vec<[f64; 2]> {
+fn positions(scene: &StepContext, points: &[usize]) -> Vec<[f64; 2]> {
     points.iter().map(|&j| scene.point_position(j)).collect()
+}
+
+/// What every patch of a run shares.
+struct PatchSpec {
+    /// Cells around each node (`Mesh::node_cells`), computed once.
+    node_cells: (Vec<usize>, Vec<usize>),
+    /// Viscosity η of the fluid operator.
+    eta: f64,
+    /// Patch width beyond each particle, in radii.
+    margin: f64,
 }
 
 /// The local system of one cluster's patch (cells, numbering, K_p, C_p, G).
 fn local_system(
-    scene: &RingStep,
-    node_cells: &(Vec<usize>, Vec<usize>),
+    spec: &PatchSpec,
+    scene: &StepContext,
     cluster: &[usize],
     points: Vec<usize>,
-    (margin, eta): (f64, f64),
 ) -> LocalSystem {
-    let cells = patch_cells(scene, cluster, margin);
-    let (vel, pres) = number_unknowns(scene, node_cells, &cells);
-    let first_pressure = 2 * vel.len();
-    let lam0 = first_pressure + pres.len();
+    let cells = patch_cells(scene, cluster, spec.margin);
+    let numbering = number_unknowns(scene, &spec.node_cells, &cells);
+    let first_pressure = 2 * numbering.vel.len();
+    let lam0 = first_pressure + numbering.pres.len();
     let mut sys = LocalSystem {
         size: lam0 + 2 * points.len() + 3 * cluster.len(),
         triplets: Vec::new(),
         points,
         lam0,
     };
-    add_fluid(&mut sys, scene, &cells, (&vel, &pres), eta);
-    add_rings(&mut sys, scene, cluster, &vel, first_pressure);
+    add_fluid(&mut sys, scene, &cells, &numbering, spec.eta);
+    add_rings(&mut sys, scene, cluster, &numbering.vel, first_pressure);
     sys
 }
 
 impl<'p> RingPatches<'p> {
     /// The mesh-fixed part (node–cell adjacency) for viscosity `eta`; patches come with
     /// `update`.
-    pub fn new(mesh: &Mesh, eta: f64) -> Self {
+    pub fn new(mesh: &Mesh, eta: f64, margin: f64) -> Self {
         RingPatches {
             patches: Vec::new(),
-            node_cells: mesh.node_cells(),
-            eta,
+            spec: PatchSpec {
+                node_cells: mesh.node_cells(),
+                eta,
+                margin,
+            },
             largest: 0,
             factorised: 0,
             reused: 0,
@@ -338,7 +357,7 @@ impl<'p> RingPatches<'p> {
     }
 
     /// Build and factorise this step's patches (call on the rank that holds λ only).
-    pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &RingStep, margin: f64) -> Result<()> {
+    pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &StepContext) -> Result<()> {
         let mut old = std::mem::take(&mut self.patches);
         self.largest = 0;
         let mut of_particle: Vec<Vec<usize>> = vec![Vec::new(); scene.disks.len()];
@@ -367,13 +386,7 @@ impl<'p> RingPatches<'p> {
                 self.reused += 1;
                 continue;
             }
-            let sys = local_system(
-                scene,
-                &self.node_cells,
-                &cluster,
-                points,
-                (margin, self.eta),
-            );
+            let sys = local_system(&self.spec, scene, &cluster, points);
             self.largest = self.largest.max(sys.size);
             self.patches
                 .push(Patch::factorise(petsc, sys, cluster, at)?);

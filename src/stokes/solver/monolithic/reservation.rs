@@ -20,8 +20,7 @@ use crate::particles::rigid_ring::RingPoint;
 use crate::particles::unilateral::ContactConstraint;
 use std::collections::HashMap;
 
-/// A contact pair: particle i and particle j (None: the wall).
-pub type Pair = (usize, Option<usize>);
+pub use crate::stokes::discrete::contact_rows::Pair;
 
 /// The reserved couplings of every ring point and contact slot.
 #[derive(Debug, Clone)]
@@ -96,7 +95,8 @@ impl Reservation {
         blocks: &CellBlocks,
         wall: &[bool],
         points: &[RingPoint],
-        (contacts, slots): (&[ContactConstraint], usize),
+        contacts: &[ContactConstraint],
+        slots: usize,
         previous: Option<&Reservation>,
     ) -> Self {
         let positions: Vec<[f64; 2]> = points.iter().map(|p| position(mesh, p)).collect();
@@ -206,7 +206,7 @@ mod tests {
         let blocks = CellBlocks::new(&mesh);
         let none = vec![false; mesh.num_nodes()];
         let reserve = |p: RingPoint, wall: &[bool]| {
-            Reservation::new(&mesh, &blocks, wall, &[p], (&[], 0), None)
+            Reservation::new(&mesh, &blocks, wall, &[p], &[], 0, None)
         };
         // Cell (1, 1) at its corners (0.25, 0.25) and (0.5, 0.5).
         let r = reserve(point(5, 0), &none);
@@ -226,9 +226,9 @@ mod tests {
         let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 4, 4);
         let blocks = CellBlocks::new(&mesh);
         let none = vec![false; mesh.num_nodes()];
-        let before = Reservation::new(&mesh, &blocks, &none, &[point(5, 8)], (&[], 0), None);
+        let before = Reservation::new(&mesh, &blocks, &none, &[point(5, 8)], &[], 0, None);
         let now = [point(6, 8)];
-        let r = Reservation::new(&mesh, &blocks, &none, &now, (&[], 0), Some(&before));
+        let r = Reservation::new(&mesh, &blocks, &none, &now, &[], 0, Some(&before));
         assert_eq!(r.cells[0], vec![2, 3, 6, 7, 10, 11]);
     }
 
@@ -239,16 +239,9 @@ mod tests {
         let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 2, 2);
         let blocks = CellBlocks::new(&mesh);
         let before = [contact(0, Some(1)), contact(2, None), contact(3, Some(4))];
-        let earlier = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], (&before, 3), None);
+        let earlier = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], &before, 3, None);
         let now = [contact(1, Some(2)), contact(0, Some(1))];
-        let r = Reservation::new(
-            &mesh,
-            &blocks,
-            &mesh.on_wall,
-            &[],
-            (&now, 3),
-            Some(&earlier),
-        );
+        let r = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], &now, 3, Some(&earlier));
         let expect = [Some((1, Some(2))), Some((0, Some(1))), Some((2, None))];
         assert_eq!(r.pairs, expect);
         assert_eq!(

@@ -1,0 +1,118 @@
+//! How the coupled system of one step (eqs. 33–35) is solved: one strategy per module behind
+//! [`CoupledSolver`], chosen by `solver.stokes_method`.
+//!
+//! - [`monolithic`] (the reference): MUMPS's LDLᵀ of the whole coupled matrix, lagged across
+//!   steps as FGMRES's preconditioner while the particles move little; it holds hard contacts.
+//! - [`ring_schur`]: the fixed fluid operator factorised once per run, then CG on the
+//!   multipliers (the rigid-ring Schur complement), preconditioned by patch solves.
+pub mod monolithic;
+pub mod options;
+pub mod ring_schur;
+
+use super::discrete::context::StepContext;
+use super::discrete::fluid::FluidBlocks;
+use super::StokesDofs;
+use crate::mesh::{numbering::Distribution, Mesh};
+use crate::particles::unilateral::ContactConstraint;
+use crate::petsc::{Petsc, Result, SolveStats, Vector};
+pub use options::SolverOptions;
+
+/// Work counts of a solver over the run (for run.json).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SolverStats {
+    /// Numeric factorisations of the coupled matrix.
+    pub factorisations: usize,
+    /// Sparsity patterns built (each one analysed once).
+    pub patterns: usize,
+    /// Flops of the last numeric factorisation, when known.
+    pub factor_flops: Option<f64>,
+}
+
+/// A strategy for the coupled solve. Per step the time loop calls `assemble`, then `solve`;
+/// with hard contacts it assembles and solves again while the active set changes.
+pub trait CoupledSolver<'p> {
+    /// Prepare this step's operator for `ctx.points` and the active hard `contacts`
+    /// (collective). Fails for contacts the strategy cannot hold.
+    fn assemble(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        ctx: &StepContext,
+        contacts: &[ContactConstraint],
+    ) -> Result<()>;
+
+    /// The slot of each active contact in this step's system (see `discrete::contact_rows`).
+    fn contact_slots(&self) -> &[usize];
+
+    /// Solve for `rhs` into `solution`, both in the coupled layout (fluid, then λ, W and
+    /// contact forces). `resolve`: this step again, after its contact set changed. A failed
+    /// factorisation or a diverged iteration is an error carrying the reason.
+    fn solve(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        ctx: &StepContext,
+        rhs: &Vector<'p>,
+        solution: &mut Vector<'p>,
+        resolve: bool,
+    ) -> Result<SolveStats>;
+
+    /// Forget what carries over between steps, so that a run continued from a checkpoint
+    /// repeats the uninterrupted one.
+    fn restart_point(&mut self);
+
+    fn stats(&self) -> SolverStats;
+}
+
+/// Which strategy, with what it needs to know at set-up.
+pub struct SolverSetup {
+    pub method: Method,
+    pub options: SolverOptions,
+    /// The run solves once (`t_end = 0`): set-up that pays off over many steps is skipped.
+    pub single_solve: bool,
+    pub eta: f64,
+}
+
+/// The coupled-solve strategies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    Monolithic,
+    RingSchur,
+}
+
+/// The solver of `setup.method` for the fixed fluid blocks `fluid` (collective).
+pub fn build<'p>(
+    petsc: &'p Petsc<'_>,
+    mesh: &Mesh,
+    dist: &Distribution,
+    dofs: &StokesDofs,
+    fluid: FluidBlocks<'p>,
+    setup: &SolverSetup,
+) -> Result<Box<dyn CoupledSolver<'p> + 'p>> {
+    mumps_defaults(petsc)?;
+    Ok(match setup.method {
+        Method::Monolithic => Box::new(monolithic::Monolithic::new(
+            petsc, mesh, dofs, fluid, setup,
+        )?),
+        Method::RingSchur => Box::new(ring_schur::RingSchur::new(
+            petsc, mesh, dist, dofs, fluid, setup,
+        )?),
+    })
+}
+
+/// Default MUMPS controls of every factorisation of the Stokes problem (coupled system,
+/// ring-Schur fluid factor, patches), under the user's options.
+fn mumps_defaults(petsc: &Petsc<'_>) -> Result<()> {
+    // The ring-Schur fluid factor is made once and solved with every CG iteration: METIS
+    // gives it fewer entries than AMF, so each triangular solve reads less.
+    let fluid_prefix = ring_schur::FLUID_PREFIX;
+    petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), "5")?;
+    // No matching-based scaling (ICNTL(6)) or compressed ordering (ICNTL(12)): on these
+    // saddle-point LDLᵀs they slow the analysis without helping the pivots. ICNTL(14): room
+    // for the 2×2 and delayed pivots of the LDLᵀ beyond the analysis's estimate.
+    let patch = ring_schur::patch::PATCH_PREFIX;
+    for prefix in [monolithic::PREFIX, ring_schur::FLUID_PREFIX, patch] {
+        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_6"), "0")?;
+        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_12"), "1")?;
+        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_14"), "100")?;
+    }
+    Ok(())
+}

@@ -1,0 +1,368 @@
+//! The coupled Stokes step by the rigid-ring Schur complement (capacitance) method.
+//!
+//! The mesh never moves, so the fluid operator K = [A Bᵀ; B 0] (eqs. 33–34) is fixed for the
+//! whole run: its solver (by default a MUMPS LDLᵀ) is set up once and reused every step. Only
+//! the rigid-ring part changes. Eliminating the fluid unknowns x = K⁻¹(f - Cᵀλ) from the
+//! coupled system (see `coupled`) leaves, for the multipliers λ and rigid motions W,
+//!
+//! ```text
+//! S λ + G W = C K⁻¹ f,    Gᵀ λ = -F_ext,    S = C K⁻¹ Cᵀ  (symmetric positive semi-definite)
+//! ```
+//!
+//! Writing λ = λ₀ + δ with Gᵀλ₀ = -F_ext (λ₀ from the previous step: a warm start) and
+//! δ = Pδ, this is P S P δ = P C K⁻¹(f - Cᵀλ₀), solved by PETSc CG (prefix `stokes_ring_`) on a
+//! matrix-free operator preconditioned by local Stokes problems on patches around clusters of
+//! particles (`patch`). Each CG iteration costs one fluid solve (prefix `stokes_fluid_`,
+//! `fluid`). Afterwards x = K⁻¹(f - Cᵀλ) and
+//! W is the rigid motion that the fluid velocity at the points matches.
+//!
+//! The residual tolerance is relative to the velocity scale ‖C K⁻¹(f - Cᵀλ₀)‖ of the step,
+//! not to the (warm-started, already small) initial residual.
+pub mod fluid;
+pub mod patch;
+
+use super::{CoupledSolver, SolverSetup, SolverStats};
+use crate::mesh::{numbering::Distribution, Mesh};
+use crate::particles::unilateral::ContactConstraint;
+use crate::petsc::shell::LinearMap;
+use crate::petsc::{Ksp, KspDefaults, Petsc, PetscError, Result, SolveStats, Vector};
+use crate::stokes::discrete::fluid::FluidBlocks;
+use crate::stokes::discrete::ring::RigidProjector;
+use crate::stokes::{StepContext, StokesDofs};
+use fluid::{broadcast_from_last, FluidSolve};
+use patch::RingPatches;
+
+/// Options prefix of the fixed fluid solve.
+pub const FLUID_PREFIX: &str = "stokes_fluid_";
+/// Options prefix of the multiplier (Schur complement) iteration.
+pub const RING_PREFIX: &str = "stokes_ring_";
+
+/// Default fluid solver: one MUMPS LDLᵀ of K for the whole run (K is symmetric, see
+/// [`super::monolithic::defaults`]).
+pub fn fluid_defaults() -> KspDefaults {
+    KspDefaults {
+        ksp_type: "preonly",
+        pc_type: "cholesky",
+        rtol: 1e-12,
+        atol: 1e-50,
+        max_it: 10_000,
+        factor_solver: Some("mumps"),
+    }
+}
+
+/// Default multiplier iteration: preconditioned CG to 1e-9 of the velocity scale.
+pub fn ring_defaults() -> KspDefaults {
+    KspDefaults {
+        ksp_type: "cg",
+        pc_type: "shell",
+        rtol: 1e-9,
+        atol: 0.0,
+        max_it: 2_000,
+        factor_solver: None,
+    }
+}
+
+/// Work counts of the last step (logged).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RingStats {
+    /// CG iterations on the multipliers.
+    pub ring_iterations: i32,
+    /// Fluid solves (one per CG iteration, plus two).
+    pub fluid_solves: usize,
+    /// Krylov iterations summed over the fluid solves (0 for a direct fluid solver).
+    pub fluid_iterations: i32,
+}
+
+/// Solver state kept between steps.
+pub struct RingSchur<'p> {
+    /// The fixed fluid operator K, owned for the run (its solver holds it).
+    _fluid: FluidBlocks<'p>,
+    fluid_ksp: Ksp<'p>,
+    ring_ksp: Ksp<'p>,
+    f: Vector<'p>,
+    t: Vector<'p>,
+    z: Vector<'p>,
+    rhs_ring: Vector<'p>,
+    delta: Vector<'p>,
+    /// Last step's multipliers (replicated), the warm start.
+    lambda: Vec<f64>,
+    /// The preconditioner: local Stokes problems on patches around clusters.
+    patches: RingPatches<'p>,
+    /// Work of the last step.
+    stats: RingStats,
+}
+
+impl<'p> RingSchur<'p> {
+    /// Solvers for the fixed fluid operator (factorised on the first solve).
+    pub fn new(
+        petsc: &'p Petsc<'_>,
+        mesh: &Mesh,
+        dist: &Distribution,
+        dofs: &StokesDofs,
+        fluid: FluidBlocks<'p>,
+        setup: &SolverSetup,
+    ) -> Result<Self> {
+        let patches = RingPatches::new(mesh, setup.eta, setup.options.patch_margin);
+        let fluid_ksp = Ksp::new(petsc, FLUID_PREFIX, &fluid_defaults())?;
+        fluid_ksp.set_operator(&fluid.operator)?;
+        if fluid_ksp.pc_type()? == "fieldsplit" {
+            fluid::iterative_fluid(petsc, &fluid_ksp, mesh, dist, dofs, setup.eta)?;
+        }
+        let ring_ksp = Ksp::new(petsc, RING_PREFIX, &ring_defaults())?;
+        // Tolerances are velocities [m/s]: measure the true residual, not M⁺r.
+        ring_ksp.set_unpreconditioned_norm()?;
+        ring_ksp.configure()?;
+        let (flo, fhi) = dofs.my_fluid_range();
+        let f = Vector::mpi(petsc, fhi - flo)?;
+        let npts = (dofs.ring_len() - 3 * (dofs.particle_offsets.len() - 1)) / 2;
+        let last = dofs.rank + 1 == dofs.size;
+        let rhs_ring = Vector::mpi(petsc, if last { 2 * npts } else { 0 })?;
+        Ok(RingSchur {
+            _fluid: fluid,
+            z: f.duplicate()?,
+            t: f.duplicate()?,
+            f,
+            delta: rhs_ring.duplicate()?,
+            rhs_ring,
+            fluid_ksp,
+            ring_ksp,
+            lambda: vec![0.0; 2 * npts],
+            patches,
+            stats: RingStats::default(),
+        })
+    }
+}
+
+/// The matrix-free P S P (identity on inactive points) for PETSc's CG.
+struct ProjectedSchur<'a, 'b, 'p> {
+    fluid: FluidSolve<'a, 'p>,
+    ctx: &'a StepContext<'b>,
+    proj: &'a RigidProjector,
+}
+
+impl LinearMap for ProjectedSchur<'_, '_, '_> {
+    fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        let ctx = self.ctx;
+        let mut lam = vec![0.0; 2 * ctx.points.len()];
+        if !x.is_empty() {
+            lam.copy_from_slice(x);
+        }
+        broadcast_from_last(self.fluid.world, ctx.dofs, &mut lam);
+        self.proj.project(&mut lam);
+        let mut s = self.fluid.schur(ctx, &lam)?;
+        if !y.is_empty() {
+            self.proj.project(&mut s);
+            y.copy_from_slice(&s);
+            pass_inactive(self.proj, x, y);
+        }
+        Ok(())
+    }
+}
+
+/// Inactive multipliers are an identity block (they stay zero).
+fn pass_inactive(proj: &RigidProjector, x: &[f64], y: &mut [f64]) {
+    for j in (0..x.len() / 2).filter(|&j| !proj.is_active(j)) {
+        y[2 * j] = x[2 * j];
+        y[2 * j + 1] = x[2 * j + 1];
+    }
+}
+
+/// P M P with M ≈ S⁻¹ from this step's factorised cluster patches (last rank only: no
+/// communication).
+struct RingPreconditioner<'a, 'p> {
+    proj: &'a RigidProjector,
+    patches: &'a mut RingPatches<'p>,
+}
+
+impl LinearMap for RingPreconditioner<'_, '_> {
+    fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
+        if x.is_empty() {
+            return Ok(());
+        }
+        let mut px = x.to_vec();
+        self.proj.project(&mut px);
+        self.patches.apply(&px, y)?;
+        self.proj.project(y);
+        pass_inactive(self.proj, x, y);
+        Ok(())
+    }
+}
+
+impl<'p> RingSchur<'p> {
+    /// Solve the coupled system for `rhs` (coupled layout: fluid load, then F_ext in the
+    /// rigid rows) into `solution` (coupled layout: fluid unknowns, λ, W). Collective.
+    fn solve_ring(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        ctx: &StepContext,
+        rhs: &Vector<'p>,
+        solution: &mut Vector<'p>,
+    ) -> Result<SolveStats> {
+        self.stats = RingStats::default();
+        let world = petsc.world();
+        let dofs = ctx.dofs;
+        let n = ctx.disks.len();
+        let target = self.load_rhs(world, dofs, n, rhs)?;
+        let proj = RigidProjector::new(n, ctx.points);
+        // Warm start λ₀ with the force and torque balance Gᵀλ₀ = -F_ext.
+        let mut lam0 = self.lambda.clone();
+        proj.impose(&mut lam0, &target);
+        let mut fluid = FluidSolve {
+            world,
+            ksp: &self.fluid_ksp,
+            t: &mut self.t,
+            z: &mut self.z,
+            stats: &mut self.stats,
+        };
+        fluid.solve(ctx, Some(&self.f), &lam0)?;
+        let mut b = fluid.sample_to_last(ctx)?;
+        let mut scale = [b.iter().map(|v| v * v).sum::<f64>().sqrt()];
+        broadcast_from_last(world, dofs, &mut scale);
+        if ctx.is_last_rank() {
+            proj.project(&mut b);
+            self.patches.update(petsc, ctx)?;
+        }
+        self.rhs_ring.write(|v| v.copy_from_slice(&b))?;
+        let (rtol, _) = self.ring_ksp.tolerances()?;
+        self.ring_ksp.set_atol(rtol * scale[0])?;
+        self.delta.set_all(0.0)?;
+        let mut pc = RingPreconditioner {
+            proj: &proj,
+            patches: &mut self.patches,
+        };
+        let mut op = ProjectedSchur {
+            fluid,
+            ctx,
+            proj: &proj,
+        };
+        let stats = self.ring_ksp.solve_matrix_free(
+            b.len(),
+            &mut op,
+            &mut pc,
+            &self.rhs_ring,
+            &mut self.delta,
+        )?;
+        let mut fluid = op.fluid;
+        let mut lam = vec![0.0; lam0.len()];
+        if ctx.is_last_rank() {
+            self.delta.read(|v| lam.copy_from_slice(v))?;
+        }
+        broadcast_from_last(world, dofs, &mut lam);
+        proj.project(&mut lam);
+        lam.iter_mut().zip(&lam0).for_each(|(d, l0)| *d += l0);
+        fluid.solve(ctx, Some(&self.f), &lam)?;
+        let s = fluid.sample_to_last(ctx)?;
+        self.stats.ring_iterations = stats.iterations;
+        self.store_solution(dofs, &proj, &lam, &s, solution)?;
+        self.lambda = lam;
+        tracing::debug!(stats = ?self.stats, "ring-Schur step");
+        Ok(stats)
+    }
+    /// Copy the fluid load into `f`; return the target Gᵀλ = -F_ext of every particle.
+    fn load_rhs(
+        &mut self,
+        world: &mpi::topology::SimpleCommunicator,
+        dofs: &StokesDofs,
+        n: usize,
+        rhs: &Vector<'p>,
+    ) -> Result<Vec<[f64; 3]>> {
+        let lo = dofs.my_range().0;
+        let nf = dofs.my_fluid_range().1 - lo;
+        let mut fext = vec![0.0; 3 * n];
+        let fluid = rhs.read(|v| {
+            if dofs.rank + 1 == dofs.size {
+                for i in 0..n {
+                    for (c, g) in dofs.rigid(i).iter().enumerate() {
+                        fext[3 * i + c] = v[*g as usize - lo];
+                    }
+                }
+            }
+            v[..nf].to_vec()
+        })?;
+        self.f.write(|v| v.copy_from_slice(&fluid))?;
+        broadcast_from_last(world, dofs, &mut fext);
+        Ok(fext.chunks(3).map(|c| [-c[0], -c[1], -c[2]]).collect())
+    }
+
+    /// Write z (fluid), λ and the fitted rigid motions W into the coupled solution vector.
+    fn store_solution(
+        &self,
+        dofs: &StokesDofs,
+        proj: &RigidProjector,
+        lam: &[f64],
+        s: &[f64],
+        solution: &mut Vector<'p>,
+    ) -> Result<()> {
+        let fluid = self.z.read(|v| v.to_vec())?;
+        let lo = dofs.my_range().0;
+        let last = dofs.rank + 1 == dofs.size;
+        let n = dofs.particle_offsets.len() - 1;
+        let mut offset = 0;
+        let mut starts = Vec::with_capacity(n);
+        for i in 0..n {
+            starts.push(offset);
+            offset += (dofs.particle_offsets[i + 1] - dofs.particle_offsets[i] - 3) / 2;
+        }
+        solution.write(|v| {
+            v[..fluid.len()].copy_from_slice(&fluid);
+            if !last {
+                return;
+            }
+            for i in 0..n {
+                let w = proj.fit_motion(i, s);
+                for (c, g) in dofs.rigid(i).iter().enumerate() {
+                    v[*g as usize - lo] = w[c];
+                }
+                let count = (dofs.particle_offsets[i + 1] - dofs.particle_offsets[i] - 3) / 2;
+                for k in 0..count {
+                    let j = starts[i] + k;
+                    for (c, g) in dofs.multiplier(i, k).iter().enumerate() {
+                        v[*g as usize - lo] = lam[2 * j + c];
+                    }
+                }
+            }
+        })
+    }
+}
+
+impl<'p> CoupledSolver<'p> for RingSchur<'p> {
+    /// Nothing to assemble: the ring is applied matrix-free.
+    fn assemble(
+        &mut self,
+        _petsc: &'p Petsc<'_>,
+        _ctx: &StepContext,
+        contacts: &[ContactConstraint],
+    ) -> Result<()> {
+        match contacts.is_empty() {
+            true => Ok(()),
+            false => Err(PetscError::InvalidOption {
+                name: "solver.stokes_method",
+                message: "ring-schur has no hard-contact rows; use \"monolithic\" with \
+                          contact.kind = \"hard\""
+                    .into(),
+            }),
+        }
+    }
+
+    fn contact_slots(&self) -> &[usize] {
+        &[]
+    }
+
+    fn solve(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        ctx: &StepContext,
+        rhs: &Vector<'p>,
+        solution: &mut Vector<'p>,
+        _resolve: bool,
+    ) -> Result<SolveStats> {
+        self.solve_ring(petsc, ctx, rhs, solution)
+    }
+
+    /// The multiplier warm start carries over, as in an uninterrupted run's next step.
+    fn restart_point(&mut self) {}
+
+    fn stats(&self) -> SolverStats {
+        SolverStats::default()
+    }
+}
