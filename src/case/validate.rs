@@ -115,15 +115,13 @@ fn require(ok: bool, key: &str, message: String, fix: &str) -> Check {
 
 /// `v` must be a finite number.
 fn finite(v: f64, key: &str) -> Check {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(issue(
-            key,
-            format!("{v} is not a finite number"),
-            format!("set `{key}` to a finite number (nan and inf are not allowed)"),
-        ))
-    }
+    let fix = format!("set `{key}` to a finite number (nan and inf are not allowed)");
+    require(
+        v.is_finite(),
+        key,
+        format!("{v} is not a finite number"),
+        &fix,
+    )
 }
 
 /// Both components of `p` must be finite.
@@ -135,27 +133,20 @@ fn finite_pair(p: [f64; 2], key: &str) -> Check {
 /// `v` must be finite and > 0; `what` describes it in the message.
 fn positive(v: f64, key: &str, what: &str) -> Check {
     finite(v, key)?;
-    if v > 0.0 {
-        return Ok(());
-    }
-    Err(issue(
-        key,
-        format!("{what} must be > 0, found {v}"),
-        format!("set `{key}` to a positive value"),
-    ))
+    let fix = format!("set `{key}` to a positive value");
+    require(v > 0.0, key, format!("{what} must be > 0, found {v}"), &fix)
 }
 
 /// `v` must be finite and >= 0.
 fn non_negative(v: f64, key: &str, what: &str) -> Check {
     finite(v, key)?;
-    if v >= 0.0 {
-        return Ok(());
-    }
-    Err(issue(
+    let fix = format!("set `{key}` to zero or a positive value");
+    require(
+        v >= 0.0,
         key,
         format!("{what} must be >= 0, found {v}"),
-        format!("set `{key}` to zero or a positive value"),
-    ))
+        &fix,
+    )
 }
 
 /// Finite coordinates, x0 < x1, y0 < y1, radius > 0.

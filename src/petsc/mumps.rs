@@ -21,6 +21,14 @@ const JOB_ANALYSE: i32 = 1;
 const JOB_FACTORISE: i32 = 2;
 const JOB_SOLVE: i32 = 3;
 
+/// This rank's share of a matrix as coordinate triples (1-based rows and columns, values).
+#[derive(Debug, Default)]
+pub struct Triples {
+    pub rows: Vec<i32>,
+    pub cols: Vec<i32>,
+    pub values: Vec<f64>,
+}
+
 /// A distributed MUMPS LDLᵀ; `JOB = -2` (free) on drop.
 pub struct Ldlt<'p> {
     /// Boxed: the instance keeps its place in memory between calls.
@@ -131,9 +139,10 @@ impl<'p> Ldlt<'p> {
     pub fn analyse(
         &mut self,
         n: usize,
-        (rows, cols, values): (Vec<i32>, Vec<i32>, Vec<f64>),
+        triples: Triples,
         position: Option<&[usize]>,
     ) -> Result<()> {
+        let Triples { rows, cols, values } = triples;
         assert!(rows.len() == cols.len() && rows.len() == values.len());
         self.rows = rows;
         self.cols = cols;
@@ -157,16 +166,16 @@ impl<'p> Ldlt<'p> {
 
     /// Take back the triples of the last analysis (to extend them for the next one); the
     /// instance needs a new `analyse` before it factorises again.
-    pub fn take_triples(&mut self) -> (Vec<i32>, Vec<i32>, Vec<f64>) {
+    pub fn take_triples(&mut self) -> Triples {
         self.analysed = false;
         self.id.irn_loc = std::ptr::null_mut();
         self.id.jcn_loc = std::ptr::null_mut();
         self.id.a_loc = std::ptr::null_mut();
-        (
-            std::mem::take(&mut self.rows),
-            std::mem::take(&mut self.cols),
-            std::mem::take(&mut self.values),
-        )
+        Triples {
+            rows: std::mem::take(&mut self.rows),
+            cols: std::mem::take(&mut self.cols),
+            values: std::mem::take(&mut self.values),
+        }
     }
 
     /// The values of the analysed triples, in their order, to be filled before `factorise`.

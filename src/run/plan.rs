@@ -5,11 +5,9 @@ use crate::case::{Case, StokesMethod};
 use crate::particles::rigid_ring::collocation_count;
 use std::fmt;
 
-/// Resident memory per coupled Stokes unknown (matrix, the lagged factorisation and the
-/// current matrix, MUMPS LU). Calibrated on peak RSS: wire-single on 1 rank 517 MB (95k
-/// Stokes + 42k magnetic unknowns; the estimate gives 662 MB), the 17-particle chain on 2
-/// ranks 1,139 MB (127k + 56k; estimate 918 MB): about ±30 %.
-const BYTES_PER_STOKES_DOF: f64 = 6.0e3;
+/// Resident memory per coupled Stokes unknown (this step's matrix and its MUMPS LDLᵀ factors).
+/// Calibrated on the peak RSS of one rank (`docs/performance.md`, "Memory"): about ±30 %.
+const BYTES_PER_STOKES_DOF: f64 = 4.5e3;
 /// The magnetic problem alone (CG + the two-level preconditioner), per unknown.
 const BYTES_PER_MAGNETIC_DOF: f64 = 1.0e3;
 /// Libraries and buffers per process (MPI, PETSc, HDF5).

@@ -8,14 +8,13 @@
 pub mod monolithic;
 pub mod options;
 pub mod ring_schur;
+pub mod select;
 
 use super::discrete::context::StepContext;
-use super::discrete::fluid::FluidBlocks;
-use super::StokesDofs;
-use crate::mesh::{numbering::Distribution, Mesh};
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::{Petsc, Result, SolveStats, Vector};
 pub use options::SolverOptions;
+pub use select::build;
 
 /// Work counts of a solver over the run (for run.json).
 #[derive(Debug, Clone, Copy, Default)]
@@ -76,43 +75,4 @@ pub struct SolverSetup {
 pub enum Method {
     Monolithic,
     RingSchur,
-}
-
-/// The solver of `setup.method` for the fixed fluid blocks `fluid` (collective).
-pub fn build<'p>(
-    petsc: &'p Petsc<'_>,
-    mesh: &Mesh,
-    dist: &Distribution,
-    dofs: &StokesDofs,
-    fluid: FluidBlocks<'p>,
-    setup: &SolverSetup,
-) -> Result<Box<dyn CoupledSolver<'p> + 'p>> {
-    mumps_defaults(petsc)?;
-    Ok(match setup.method {
-        Method::Monolithic => Box::new(monolithic::Monolithic::new(
-            petsc, mesh, dofs, fluid, setup,
-        )?),
-        Method::RingSchur => Box::new(ring_schur::RingSchur::new(
-            petsc, mesh, dist, dofs, fluid, setup,
-        )?),
-    })
-}
-
-/// Default MUMPS controls of every factorisation of the Stokes problem (coupled system,
-/// ring-Schur fluid factor, patches), under the user's options.
-fn mumps_defaults(petsc: &Petsc<'_>) -> Result<()> {
-    // The ring-Schur fluid factor is made once and solved with every CG iteration: METIS
-    // gives it fewer entries than AMF, so each triangular solve reads less.
-    let fluid_prefix = ring_schur::FLUID_PREFIX;
-    petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), "5")?;
-    // No matching-based scaling (ICNTL(6)) or compressed ordering (ICNTL(12)): on these
-    // saddle-point LDLᵀs they slow the analysis without helping the pivots. ICNTL(14): room
-    // for the 2×2 and delayed pivots of the LDLᵀ beyond the analysis's estimate.
-    let patch = ring_schur::patch::PATCH_PREFIX;
-    for prefix in [monolithic::PREFIX, ring_schur::FLUID_PREFIX, patch] {
-        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_6"), "0")?;
-        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_12"), "1")?;
-        petsc.default_option(&format!("-{prefix}mat_mumps_icntl_14"), "100")?;
-    }
-    Ok(())
 }

@@ -6,7 +6,7 @@
 //! numeric only (the pivots of new values can outgrow the workspace the analysis planned:
 //! `Ldlt::factorise` then grows it and tries again).
 use super::ordering::{nested_dissection, with_extras};
-use crate::petsc::mumps::Ldlt;
+use crate::petsc::mumps::{Ldlt, Triples};
 use crate::petsc::shell::LinearMap;
 use crate::petsc::{Matrix, Petsc, PetscError, Result};
 use mpi::datatype::{Partition, PartitionMut};
@@ -160,15 +160,19 @@ impl<'p> FixedOrderLdlt<'p> {
     /// analysis when there was one (`fluid_triples`).
     fn read_triples(&mut self, m: &Matrix, want_fluid: bool) -> Result<RowsRead> {
         let nf = self.fluid;
-        let (mut rows, mut cols, mut values) = match self.fluid_triples {
+        let Triples {
+            mut rows,
+            mut cols,
+            mut values,
+        } = match self.fluid_triples {
             Some(k) if !want_fluid => {
-                let (mut r, mut c, mut v) = self.ldlt.take_triples();
-                r.truncate(k);
-                c.truncate(k);
-                v.truncate(k);
-                (r, c, v)
+                let mut t = self.ldlt.take_triples();
+                t.rows.truncate(k);
+                t.cols.truncate(k);
+                t.values.truncate(k);
+                t
             }
-            _ => (Vec::new(), Vec::new(), Vec::new()),
+            _ => Triples::default(),
         };
         let first = if rows.is_empty() { 0 } else { nf };
         let (mut fluid_deg, mut fluid_adj) = (Vec::new(), Vec::new());
@@ -198,7 +202,7 @@ impl<'p> FixedOrderLdlt<'p> {
         // A rank without particle rows holds fluid triples only.
         self.fluid_triples = Some(fluid_triples.unwrap_or(rows.len()));
         Ok(RowsRead {
-            triples: (rows, cols, values),
+            triples: Triples { rows, cols, values },
             extra_deg,
             extra_adj,
             fluid_graph: want_fluid.then_some((fluid_deg, fluid_adj)),
@@ -258,7 +262,7 @@ impl<'p> FixedOrderLdlt<'p> {
 /// What `FixedOrderLdlt::read_triples` read from a matrix.
 struct RowsRead {
     /// This rank's lower-triangle triples (1-based rows, columns; values).
-    triples: (Vec<i32>, Vec<i32>, Vec<f64>),
+    triples: Triples,
     /// Per particle row of this rank: its entry count, and all their columns.
     extra_deg: Vec<i32>,
     extra_adj: Vec<i32>,
