@@ -1,13 +1,16 @@
 //! magsim: a distributed-memory finite-element solver for flows with suspended paramagnetic
 //! particles, after Kang, Hulsen, den Toonder, Anderson & Meijer, J. Comput. Phys. 227 (2008).
 //!
-//! The tree reads like one time step of the method:
-//! scene ([`case`]) → mesh and partition ([`mesh`]) → element kernels ([`fem`]) → PETSc
-//! ([`petsc`]) → magnetostatics ([`magnetics`]) → output ([`output`]).
+//! The tree reads like a run of the method:
+//! scene ([`case`]) → mesh and partition ([`mesh`]) → element kernels ([`fem`]) → per step,
+//! magnetostatics ([`magnetics`]) → Maxwell-stress forces and particle state ([`particles`]) →
+//! coupled Stokes solve ([`stokes`]: its discretisation and its solvers) → motion, orchestrated
+//! by [`run`] → output ([`output`], [`plot`]). The unsafe calls live in [`petsc`] (PETSc and
+//! MUMPS) and [`ffi`] (METIS, MPI_Abort, signals); [`phases`] times the steps.
 
 // Element kernels index fixed-size arrays by node number; that reads like the mathematics.
 #![allow(clippy::needless_range_loop)]
-// `petsc_call!` (used only inside `petsc`, the one unsafe layer) wraps the raw FFI call.
+// `petsc_call!` (used only inside `petsc`) wraps the raw FFI call.
 #![allow(clippy::macro_metavars_in_unsafe)]
 
 pub mod case;

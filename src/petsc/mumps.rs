@@ -65,7 +65,7 @@ impl<'p> Ldlt<'p> {
     /// A new instance on PETSc's world with the controls of `prefix` (e.g. "stokes_") applied
     /// over ours: no output (ICNTL(3) = 0, ICNTL(4) = 0), a given pivot order, no scaling
     /// (ICNTL(6) = 0) and no compressed ordering (ICNTL(12) = 1), 100 % extra workspace
-    /// (ICNTL(14)); see `stokes::coupled::defaults` for the measurements behind them.
+    /// (ICNTL(14)); see `stokes::solver::select` for why.
     pub fn new(petsc: &'p Petsc<'_>, prefix: &str) -> Result<Self> {
         // SAFETY: DMUMPS_STRUC_C is plain data (integers, reals, null pointers) for which all
         // zeros is the state JOB_INIT expects; MPI is initialised (we hold a Petsc).

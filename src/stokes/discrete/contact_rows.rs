@@ -8,7 +8,7 @@
 //! ```
 //!
 //! which keeps the matrix symmetric like the rigid-ring block. All on the last rank. Each
-//! slot is reserved for one pair (`reserved`), so a contact keeps its slot while the matrix
+//! slot is reserved for one pair (`solver::monolithic::reservation`), so a contact keeps its slot while the matrix
 //! keeps its pattern (a new pattern may assign the slots anew).
 use super::dofs::StokesDofs;
 use crate::particles::unilateral::ContactConstraint;
@@ -26,7 +26,7 @@ pub struct SlottedContacts<'a> {
 }
 
 /// Extra diagonal-block non-zeros of the last rank's rows `lo..` for the contact slots
-/// reserved for `pairs` (see `reserved`).
+/// reserved for `pairs` (`solver::monolithic::reservation`).
 pub fn add_contact_sparsity(d: &mut [i32], lo: usize, dofs: &StokesDofs, pairs: &[Option<Pair>]) {
     for s in 0..dofs.contact_slots {
         d[dofs.contact(s) as usize - lo] += 5; // four rigid couplings and the diagonal

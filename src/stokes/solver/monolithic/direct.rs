@@ -26,13 +26,12 @@ pub struct FixedOrderLdlt<'p> {
     /// Rank 0: the place of each fluid unknown in the nested-dissection order (computed at
     /// the first analysis).
     fluid_position: Option<Vec<usize>>,
-    /// The pattern (`StokesSystem::patterns`) the analysis is for.
+    /// The pattern (`StepMatrix::patterns`) the analysis is for.
     pattern: Option<usize>,
     /// How many of this rank's triples (the leading ones) come from fluid rows, once known.
     /// A fluid row's lower triangle holds fluid columns only (its ring and contact couplings
     /// lie right of the diagonal), and the fluid operator never changes: those triples are
-    /// read once per run, and each new pattern or value set rereads only the particle rows
-    /// (on `suspension-200`, 0.9 s of our own work per new pattern besides MUMPS's analysis).
+    /// read once per run, and each new pattern or value set rereads only the particle rows.
     fluid_triples: Option<usize>,
     /// Rank 0: the whole right-hand side, then the solution.
     host: Vec<f64>,

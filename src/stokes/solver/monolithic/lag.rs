@@ -1,5 +1,5 @@
 //! When the monolithic solve reuses an earlier step's factorisation (see
-//! `coupled::StokesSystem::solve`): the bookkeeping of a lagged preconditioner, apart from
+//! `Monolithic::solve_lagged`): the bookkeeping of a lagged preconditioner, apart from
 //! PETSc so that it can be tested alone.
 //!
 //! The mesh never moves, so a step's coupled matrix differs from an earlier one only in the
@@ -12,8 +12,7 @@
 //! within a step (its contact set changed) tries the factorisation the step's first solve used
 //! or made, whose matrix differs from this one mostly in the contact rows, unless a slow solve
 //! asked for a refresh; it says nothing about the next step, so it neither counts as a step of
-//! waiting nor changes the wait. (When re-solves did both, 14 of the chain's first 200 steps paid
-//! a failed try; now 9.)
+//! waiting nor changes the wait.
 
 /// A lagged factorisation is refreshed after a solve that needed more iterations than this.
 pub const REFRESH_ITERATIONS: i32 = 6;
@@ -25,21 +24,16 @@ pub const MAX_LAGGED_ITERATIONS: i32 = 10;
 pub const MAX_LAG_BACKOFF: usize = 64;
 
 /// Default largest drift of the collocation points since the lagged factorisation, in
-/// element lengths, at which a lagged solve is tried. The rows of C change by O(drift/h), and
-/// the tries measured (2 ranks, first 12–40 steps) won at drifts up to 0.013 h (`wire-single`
-/// 0.0014–0.0042 h in 6–7 iterations, the Ma = 0.1 chain up to 0.013 h in 10) and failed from
-/// 0.061 h on (the Ma = 0.002 chain 0.061–0.23 h, the coarse two-particle pair 0.08–0.09 h,
-/// `suspension-200` 0.48–0.50 h, where FGMRES had not gained a factor 3 in 60 iterations).
+/// element lengths, at which a lagged solve is tried. The rows of C change by O(drift/h): the
+/// tries on the shipped cases won below about 0.01 h and failed beyond about 0.06 h
+/// (`docs/performance.md`, "Solver choices").
 pub const MAX_LAG_DRIFT: f64 = 0.03;
 
 /// Most hard-contact rows that differ from the factorised matrix's (a pair added or dropped,
 /// or moved to another slot by a new pattern) at which a lagged solve is tried. Each is a new
 /// row and column of the contact constraints, and FGMRES needs about two more iterations for
-/// each: over the Ma = 0.002 chain's first 200 steps (2 ranks), re-solves with 1, 2, 3 and 5
-/// changed pairs converged in 2, 4, 6 and 10 iterations (44, 8, 5 and 1 of them), one with 3
-/// and one with 5 failed. Beyond 4 a try needs about as many triangular solves as
-/// [`MAX_LAGGED_ITERATIONS`] allows. The 1000-particle suspension's re-solves change 9 to 34
-/// rows: every try failed, and skipping them took its step from 41.3 s to 33.6 s.
+/// each, so beyond 4 a try needs about as many triangular solves as [`MAX_LAGGED_ITERATIONS`]
+/// allows.
 pub const MAX_LAG_CONTACT_CHANGES: usize = 4;
 
 /// A hard-contact row as the lag sees it: its slot in the matrix, and particle i against

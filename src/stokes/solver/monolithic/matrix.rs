@@ -153,7 +153,8 @@ impl<'p> StepMatrix<'p> {
         Ok(())
     }
 
-    /// Non-zeros per owned row of the coupled matrix in the pattern of `reserved`.
+    /// Non-zeros per owned row of the coupled matrix in the pattern of `reserved`
+    /// (`reservation`).
     fn sparsity(&self, dofs: &StokesDofs, points: &[RingPoint], reserved: &Reservation) -> Nnz {
         let (lo, hi) = dofs.my_range();
         let last = dofs.rank + 1 == dofs.size;

@@ -2,17 +2,14 @@
 //! computed once per run because the fluid blocks never change (the mesh is fixed), with the
 //! rigid-ring unknowns (λ, U, ω) and the contact forces slotted in at each new pattern.
 //!
-//! Why not MUMPS's own ordering: its AMF order of the 17-particle chain system costs 9.06
-//! GFlop per factorisation; this order 6.3–6.9 (METIS's seed decides where), with 16.3M
-//! instead of 18.8M factor entries, and the 200-particle suspension 111 instead of about 235
-//! GFlop. METIS on the whole system each time the pattern changes would cost 0.67 s per
-//! analysis on the chain (every 2.4 steps).
+//! Why not MUMPS's own ordering: on the shipped chains and suspensions this order's
+//! factorisations take fewer flops and factor entries than AMF's, and METIS on the whole system
+//! at every new pattern would cost more than it saves (`docs/performance.md`, "Solver choices").
 //!
 //! The insertion rule: each extra unknown goes right after the last fluid unknown it couples
 //! to (directly, or through the extra unknowns before it), so it is eliminated as soon as its
 //! fluid couplings allow, which keeps the ring couplings local to the separators they cross.
-//! Appending them all after the fluid instead makes one dense block of them and costs 15
-//! GFlop on the chain.
+//! Appending them all after the fluid instead makes one dense block of them.
 
 pub use crate::ffi::metis::{nested_dissection, OrderingError};
 

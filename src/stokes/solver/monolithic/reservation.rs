@@ -6,11 +6,8 @@
 //! it (eq. 35), and that cell changes as the ring moves. The reservation gives each point the
 //! nodes of a block of cells around one corner of its cell (2 × 2 cells), so the point may
 //! move between those cells without a new pattern. A point that left its block (it moved at
-//! least half a cell) gets 2 × 3 cells, placed towards where it is heading. On the
-//! 17-particle chain on 2 ranks the 2 × 2 blocks keep the numeric LDLᵀ at 0.45 s (3 × 3
-//! blocks: 0.55 s). A new pattern (0.2 s of analysis) is needed every 5–6 steps while the chain
-//! is whole (its end particles have then moved about 1.5 cells), and every 2–3 steps once its
-//! pieces spin (833 patterns in the 2000 steps of the full Ma = 0.002 run).
+//! least half a cell) gets 2 × 3 cells, placed towards where it is heading. Larger blocks hold
+//! a pattern longer but make every numeric factorisation dearer.
 //!
 //! A contact slot is reserved for one pair (or particle and wall); the pairs stay reserved
 //! after their contact opens, since a pair that touched tends to touch again. When a point

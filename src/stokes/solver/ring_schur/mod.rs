@@ -3,7 +3,7 @@
 //! The mesh never moves, so the fluid operator K = [A Bᵀ; B 0] (eqs. 33–34) is fixed for the
 //! whole run: its solver (by default a MUMPS LDLᵀ) is set up once and reused every step. Only
 //! the rigid-ring part changes. Eliminating the fluid unknowns x = K⁻¹(f - Cᵀλ) from the
-//! coupled system (see `coupled`) leaves, for the multipliers λ and rigid motions W,
+//! coupled system (see `monolithic`) leaves, for the multipliers λ and rigid motions W,
 //!
 //! ```text
 //! S λ + G W = C K⁻¹ f,    Gᵀ λ = -F_ext,    S = C K⁻¹ Cᵀ  (symmetric positive semi-definite)

@@ -1,10 +1,9 @@
-//! Patch preconditioner for the rigid-ring Schur complement S = C K⁻¹ Cᵀ (`ring_schur`).
+//! Patch preconditioner for the rigid-ring Schur complement S = C K⁻¹ Cᵀ (`solver::ring_schur`).
 //!
 //! Why: S is a first-kind (single-layer-like) operator. Its mesh-scale part depends on where
 //! each collocation point sits in its cell, and touching particles couple through it strongly.
-//! A rotation-averaged block per particle (`ring_precond`) misses both, so CG needs more
-//! iterations under refinement (29, 35, 46 at 16, 32, 64 elements per diameter) and many in a
-//! touching chain (80–136). Here the particles are grouped into clusters (gaps below one mean
+//! A rotation-averaged block per particle misses both, and its CG iterations grew under
+//! refinement and in touching chains (tried and dropped). Here the particles are grouped into clusters (gaps below one mean
 //! radius), and each cluster gets the coupled Stokes problem of eqs. 33–35 restricted to a patch
 //! of cells within `margin` radii of its particles, with no-slip on the patch boundary:
 //!
@@ -50,9 +49,8 @@ pub fn patch_defaults() -> KspDefaults {
 
 /// A patch is kept for later steps while its cluster and active points stay the same and no
 /// point has moved more than this fraction of h since it was factorised (CG needs only a fixed
-/// SPD preconditioner). Measured: in the touching chain, patches kept for moves below h/5
-/// raised the CG iterations from 14 to 34–121; a slow single particle (the wire case moves
-/// 0.002h per step) keeps its patch for about ten steps at 5–6 iterations.
+/// SPD preconditioner). Larger moves let the kept patch drift from S and the iterations grow; a
+/// slow particle keeps its patch for several steps.
 const REUSE_SHIFT: f64 = 0.02;
 
 /// One factorised patch problem.
