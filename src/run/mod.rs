@@ -302,7 +302,7 @@ struct Steps<'s> {
     stop: &'s mut stop::StopWatch,
 }
 
-/// The steps: magnetics, flow, output, motion, checkpoint; a requested stop (signal or wall
+/// The steps: magnetics, forces, coupled solve, output, motion, checkpoint; a requested stop (signal or wall
 /// time) ends the loop with a checkpoint after the motion (`RunError::Stopped`, exit code 4).
 fn time_loop<'p>(
     petsc: &'p Petsc<'_>,
@@ -324,7 +324,8 @@ fn time_loop<'p>(
         // Particles move only when there is flow; a static field is then solved once.
         let moved = step > 0 && sim.flow.is_some();
         sim.magnetic_step(phases, step, t, moved)?;
-        sim.flow_step(petsc, phases, step, t)?;
+        let loads = sim.forces(petsc, phases, t)?;
+        sim.coupled_solve(petsc, phases, &loads, step, t)?;
         sim.check_motion(step, t, dt)?;
         #[cfg(debug_assertions)]
         check_replicated(petsc, &sim.particles.disks);

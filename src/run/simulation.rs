@@ -143,20 +143,51 @@ impl<'p> Simulation<'p> {
 }
 
 impl<'p> Simulation<'p> {
-    /// The Maxwell-stress forces on the particles, then the coupled Stokes solve for their
-    /// rigid velocities (collective).
-    pub fn flow_step(
+    /// The magnetic force and torque on every particle (eq. 21 over the cut-off of each),
+    /// with the exact multipole forces within close clusters; returns the loads on the rigid
+    /// rows (external, repulsion, and the near-contact correction), none without flow.
+    /// Collective.
+    pub fn forces(
         &mut self,
         petsc: &'p Petsc<'_>,
         phases: &mut Phases,
+        t: f64,
+    ) -> Result<Vec<[f64; 3]>, RunError> {
+        if self.flow.is_none() {
+            return Ok(Vec::new());
+        }
+        let bins = &DiskBins::new(&self.particles.disks);
+        let p = &mut self.particles;
+        let (mesh, dist, mag) = (&self.mesh, &self.dist, &self.magnetics);
+        let (sub, mu0) = (mag.cut_subdivisions, mag.mu0());
+        let perm = Permeability {
+            disks: &p.disks,
+            bins,
+        };
+        p.magnetic = phases.time("particles", || {
+            mag.local_potential(|a| magnetic_forces(mesh, dist, a, &perm, mu0, sub, petsc.world()))
+        })?;
+        if let Some(nc) = &self.near_contact {
+            let resolved = p.magnetic.clone();
+            let stats = nc.replace(&p.disks, bins, &mut p.magnetic, t);
+            self.most_clustered = self.most_clustered.max(stats.clustered);
+            tracing::debug!(?stats, "near-contact magnetic forces");
+            p.resolved_magnetic = Some(resolved);
+        }
+        Ok(p.loads(&self.contact_spec, &self.contact_scales, bins, &self.domain))
+    }
+
+    /// The coupled Stokes solve for the particles' rigid velocities under `loads` (from
+    /// [`Simulation::forces`]); collective.
+    pub fn coupled_solve(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        phases: &mut Phases,
+        loads: &[[f64; 3]],
         step: usize,
         t: f64,
     ) -> Result<(), RunError> {
-        if self.flow.is_none() {
-            return Ok(());
-        }
         let bins = DiskBins::new(&self.particles.disks);
-        let loads = self.forces(petsc, phases, &bins, t)?;
         let Some(flow) = self.flow.as_mut() else {
             return Ok(());
         };
@@ -183,7 +214,7 @@ impl<'p> Simulation<'p> {
         };
         let system = &mut flow.system;
         phases.time("stokes_assembly", || {
-            system.load(&ctx, &self.magnetics, &loads)
+            system.load(&ctx, &self.magnetics, loads)
         })?;
         let solved = (system.solve(petsc, phases, &ctx, p.unilateral.as_mut()))
             .map_err(|e| RunError::at_step(e, step, t))?;
@@ -191,36 +222,6 @@ impl<'p> Simulation<'p> {
         self.last_stokes = Some(solved.stats);
         flow.ring = ring;
         Ok(())
-    }
-
-    /// The magnetic force and torque on every particle (eq. 21 over the cut-off of each),
-    /// with the exact multipole forces within close clusters; returns the loads on the rigid
-    /// rows (external, repulsion, and the near-contact correction). Collective.
-    fn forces(
-        &mut self,
-        petsc: &'p Petsc<'_>,
-        phases: &mut Phases,
-        bins: &DiskBins,
-        t: f64,
-    ) -> Result<Vec<[f64; 3]>, RunError> {
-        let p = &mut self.particles;
-        let (mesh, dist, mag) = (&self.mesh, &self.dist, &self.magnetics);
-        let (sub, mu0) = (mag.cut_subdivisions, mag.mu0());
-        let perm = Permeability {
-            disks: &p.disks,
-            bins,
-        };
-        p.magnetic = phases.time("particles", || {
-            mag.local_potential(|a| magnetic_forces(mesh, dist, a, &perm, mu0, sub, petsc.world()))
-        })?;
-        if let Some(nc) = &self.near_contact {
-            let resolved = p.magnetic.clone();
-            let stats = nc.replace(&p.disks, bins, &mut p.magnetic, t);
-            self.most_clustered = self.most_clustered.max(stats.clustered);
-            tracing::debug!(?stats, "near-contact magnetic forces");
-            p.resolved_magnetic = Some(resolved);
-        }
-        Ok(p.loads(&self.contact_spec, &self.contact_scales, bins, &self.domain))
     }
 
     /// Stop on a blown-up time integration before its output is written (the replicated
