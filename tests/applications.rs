@@ -6,6 +6,7 @@
 //! - From 0°, 20°, 45° and 80° the pair ends aligned with the field (line of centres below 10°),
 //!   from 90° the particles separate; the gap never goes negative.
 mod common;
+use common::reference::{reference, tol};
 use std::path::Path;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -89,7 +90,8 @@ fn critical_angle_is_about_45_degrees() {
     let angles: Vec<f64> = (0..=18).map(|k| 5.0 * k as f64).collect();
     let crit = critical_angle(&angles, &|t| t);
     println!("critical angle (linear interpolation): {crit:.2}°");
-    assert!((crit - 45.0).abs() <= 5.0, "critical angle {crit}");
+    let r = reference("applications.critical_angle");
+    assert!((crit - r.value).abs() <= r.tol, "critical angle {crit}");
 }
 
 /// Issue 4 asks that the critical angle not depend on the contact model. At the sweep's
@@ -111,9 +113,10 @@ fn critical_angle_does_not_depend_on_the_near_contact_forces() {
     let mesh = critical_angle(&angles, &with_range(0.0));
     let multipole = critical_angle(&angles, &with_range(0.1));
     println!("critical angle: mesh forces {mesh:.2}°, multipole forces {multipole:.2}°");
-    assert!((mesh - 45.0).abs() <= 5.0, "critical angle {mesh}");
+    let r = reference("applications.critical_angle");
+    assert!((mesh - r.value).abs() <= r.tol, "critical angle {mesh}");
     assert!(
-        (mesh - multipole).abs() <= 1.0,
+        (mesh - multipole).abs() <= tol("applications.critical_angle_near_contact"),
         "critical angle {mesh}° with the mesh's forces, {multipole}° with the near-contact ones"
     );
 }
@@ -141,11 +144,11 @@ fn final_state(theta: u32) -> (f64, f64, f64) {
 fn assert_aligned(theta: u32) {
     let (angle, dist, gap) = final_state(theta);
     assert!(
-        angle < 10.0,
+        angle < tol("applications.aligned_angle"),
         "theta0 = {theta}: the pair must end aligned with the field, angle {angle}"
     );
     assert!(
-        dist < 2.5 && gap >= 0.0,
+        dist < tol("applications.aligned_distance") && gap >= 0.0,
         "theta0 = {theta}: pair in contact without overlap ({dist} a, gap {gap})"
     );
 }
@@ -173,8 +176,11 @@ fn pair_from_80_degrees_aligns() {
 #[test]
 fn pair_from_90_degrees_separates() {
     let (angle, dist, gap) = final_state(90);
+    let r = reference("applications.separated_angle");
     assert!(
-        (angle - 90.0).abs() < 1.0 && dist > 5.0 && gap > 0.0,
+        (angle - r.value).abs() < r.tol
+            && dist > tol("applications.separated_distance")
+            && gap > 0.0,
         "90°: {angle} {dist} {gap}"
     );
 }
@@ -271,17 +277,17 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
     // 1e-3 to 1e-9 g*, a contact event shifted by round-off made the difference jump from
     // 3e-8 to 1.4e-6 between steps 98 and 99; the bound at step 100 catches such jumps.
     assert!(
-        worst[20] < 1e-11,
+        worst[20] < tol("applications.chain_ranks_step_20"),
         "positions differ by {} by step 20",
         worst[20]
     );
     assert!(
-        worst[50] < 1e-8,
+        worst[50] < tol("applications.chain_ranks_step_50"),
         "positions differ by {} by step 50",
         worst[50]
     );
     assert!(
-        worst[100] < 1e-6,
+        worst[100] < tol("applications.chain_ranks_step_100"),
         "positions differ by {} by step 100",
         worst[100]
     );
@@ -319,7 +325,10 @@ fn rank_difference_after_100_steps(mason: &str) -> f64 {
 #[test]
 fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
     let worst = rank_difference_after_100_steps("0.1");
-    assert!(worst < 1e-8, "positions differ by {worst}");
+    assert!(
+        worst < tol("applications.stiff_chain_ranks"),
+        "positions differ by {worst}"
+    );
 }
 
 /// The same on the chain that bends and breaks (Ma = 0.002), where round-off grows about
@@ -329,7 +338,10 @@ fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
 #[test]
 fn breaking_chain_agrees_on_1_and_2_ranks_after_100_steps() {
     let worst = rank_difference_after_100_steps("0.002");
-    assert!(worst < 1e-8, "positions differ by {worst}");
+    assert!(
+        worst < tol("applications.breaking_chain_ranks"),
+        "positions differ by {worst}"
+    );
 }
 
 /// The reserved pattern (`stokes::reserved`) only saves work: 30 steps of the coarse chain
@@ -362,7 +374,11 @@ fn reserved_pattern_follows_a_new_pattern_every_step() {
         patterns[1]
     );
     assert!(3 * patterns[0] < patterns[1], "patterns kept: {patterns:?}");
-    assert!(worst[30] < 1e-10, "positions differ by {}", worst[30]);
+    assert!(
+        worst[30] < tol("applications.reserved_pattern"),
+        "positions differ by {}",
+        worst[30]
+    );
     assert_eq!(
         chain_counts(&chains[0]),
         chain_counts(&chains[1]),

@@ -3,6 +3,7 @@
 //! XDMF/HDF5 output meshio (Debian's python3-meshio) reads back with the solver's own values,
 //! then `magsim-mpi plot` on it.
 mod common;
+use common::reference::reference;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -161,7 +162,8 @@ fn shipped_case_runs_end_to_end_opens_in_meshio_and_plots() {
     assert_eq!(m["cells"].as_u64(), Some(cells));
     let steps = m["steps"].as_array().unwrap();
     assert_eq!(steps.len(), 2, "output every 20 steps: steps 0 and 20");
-    assert!((steps[1]["t"].as_f64().unwrap() - 0.4).abs() < 1e-12);
+    let t = reference("cli.meshio_time");
+    assert!((steps[1]["t"].as_f64().unwrap() - t.value).abs() < t.tol);
     let shapes = &steps[1]["shapes"];
     for (name, cols) in [("A", 1), ("B", 2), ("u", 2), ("p", 1), ("shear_rate", 1)] {
         let s = shapes[name]

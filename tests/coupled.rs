@@ -7,6 +7,7 @@
 //! - the time integration (Euler then AB2) read back from `particles.csv`.
 mod common;
 use common::f64s;
+use common::reference::tol;
 use std::f64::consts::PI;
 
 fn disk_in_cavity(n: usize) -> String {
@@ -53,7 +54,7 @@ fn assert_converges(what: &str, errors: &[f64]) {
         "{what}: errors not decreasing {errors:?}"
     );
     assert!(
-        errors.last().unwrap().abs() < 0.01,
+        errors.last().unwrap().abs() < tol("coupled.finest_error"),
         "{what}: finest error {:?} ≥ 1%",
         errors.last()
     );
@@ -66,6 +67,11 @@ fn disk_mobility_and_rotation_rate_converge_to_the_exact_values() {
     let mobility = ((r / a).ln() - (r * r - a * a) / (r * r + a * a)) / (4.0 * PI * eta);
     let rotation = (r * r - a * a) / (4.0 * PI * eta * a * a * r * r);
     let (mut eu, mut ew) = (Vec::new(), Vec::new());
+    let (sums, drags, power_tol) = (
+        tol("coupled.disk_multiplier_sum"),
+        tol("coupled.disk_drag"),
+        tol("coupled.disk_power_balance"),
+    );
     for n in [40usize, 80, 160] {
         let info = run(dir.path(), &format!("mob{n}"), &disk_in_cavity(n), 2);
         let v = f64s(&info["particles"][0]["velocity"]);
@@ -74,18 +80,18 @@ fn disk_mobility_and_rotation_rate_converge_to_the_exact_values() {
         let d = &info["diagnostics"];
         let sum = f64s(&d["multiplier_sum"][0]);
         assert!(
-            (sum[0] + 1.0).abs() < 1e-8 && sum[1].abs() < 1e-8 && (sum[2] + 1.0).abs() < 1e-8,
+            (sum[0] + 1.0).abs() < sums && sum[1].abs() < sums && (sum[2] + 1.0).abs() < sums,
             "Σλ = -F_ext: {sum:?}"
         );
         let drag = f64s(&d["hydrodynamic_force"][0]);
         assert!(
-            (drag[0] + 1.0).abs() < 1e-8 && (drag[2] + 1.0).abs() < 1e-8,
+            (drag[0] + 1.0).abs() < drags && (drag[2] + 1.0).abs() < drags,
             "drag balances the load: {drag:?}"
         );
         let power = v[0] * 1.0 + v[2] * 1.0;
         let diss = d["dissipation"].as_f64().unwrap();
         assert!(
-            ((diss - power) / power).abs() < 1e-8,
+            ((diss - power) / power).abs() < power_tol,
             "dissipation {diss} vs F·U + T·ω {power}"
         );
         eu.push(e1);
@@ -114,7 +120,7 @@ fn fitted_mode_reproduces_mobility_and_rotation_rate_to_a_tenth_of_a_percent() {
         let (e1, e2) = ((v[0] - mobility) / mobility, (v[2] - rotation) / rotation);
         println!("fitted n = {n}: mobility error {e1:.3e}, rotation error {e2:.3e}");
         assert!(
-            e1.abs() < 1e-3 && e2.abs() < 1e-3,
+            e1.abs() < tol("coupled.fitted_error") && e2.abs() < tol("coupled.fitted_error"),
             "fitted errors {e1:e} {e2:e}"
         );
     }
@@ -144,19 +150,27 @@ fn exact_coupled_benchmark_force_and_velocity_converge() {
             "n = {n:3}: F = {:.6e} (error {:.3e}), U = {:.6e} (error {:.3e}), power balance {:.1e}, |Σλ|/F {:.1e}, interior deviation {dev:.3e}",
             f[0], (f[0] - force) / force, v[0], (v[0] - speed) / speed, (diss - pow) / pow, sum[0].hypot(sum[1]) / force
         );
-        assert!(((diss - pow) / pow).abs() < 1e-6, "power balance");
+        assert!(
+            ((diss - pow) / pow).abs() < tol("coupled.benchmark_power_balance"),
+            "power balance"
+        );
+        let (drags, sums, symmetry) = (
+            tol("coupled.benchmark_drag") * force,
+            tol("coupled.benchmark_multiplier_sum") * force,
+            tol("coupled.benchmark_symmetry"),
+        );
         // The drag on a contour around the particle balances the Maxwell-stress force.
         let drag = f64s(&diag["hydrodynamic_force"][0]);
         assert!(
-            (drag[0] + f[0]).abs() < 1e-8 * force && (drag[1] + f[1]).abs() < 1e-8 * force,
+            (drag[0] + f[0]).abs() < drags && (drag[1] + f[1]).abs() < drags,
             "drag {drag:?} vs magnetic force {f:?}"
         );
         assert!(
-            sum[0].hypot(sum[1]) < 1e-8 * force,
+            sum[0].hypot(sum[1]) < sums,
             "Σλ must vanish (no external force)"
         );
         assert!(
-            f[1].abs() < 1e-8 * force && v[1].abs() < 1e-8 * speed,
+            f[1].abs() < symmetry * force && v[1].abs() < symmetry * speed,
             "symmetry: no y motion"
         );
         devs.push(dev);
@@ -167,7 +181,8 @@ fn exact_coupled_benchmark_force_and_velocity_converge() {
     assert_converges("particle velocity", &eu);
     // Rigid motion inside the particle is only enforced on the ring: it must improve with h.
     assert!(
-        devs.windows(2).all(|w| w[1] < w[0]) && devs[2] < 0.025,
+        devs.windows(2).all(|w| w[1] < w[0])
+            && devs[2] < tol("coupled.benchmark_interior_deviation"),
         "interior deviation {devs:?}"
     );
 }
@@ -189,7 +204,10 @@ fn particle_velocity_is_the_same_on_1_2_and_3_ranks() {
         .collect();
     println!("U on 1, 2, 3 ranks: {u:?}");
     for x in &u[1..] {
-        assert!(((x - u[0]) / u[0]).abs() < 1e-10, "{u:?}");
+        assert!(
+            ((x - u[0]) / u[0]).abs() < tol("coupled.velocity_across_ranks"),
+            "{u:?}"
+        );
     }
 }
 
@@ -251,21 +269,25 @@ fn particles_move_by_euler_then_adams_bashforth_and_ranks_agree() {
     let rows = &tracks[0];
     assert_eq!(rows.len(), 4 * 2, "steps 0..=3, two particles each");
     let dt = 0.5;
+    let step_tol = tol("coupled.euler_ab2_step");
     for id in 0..2 {
         let r: Vec<&Vec<f64>> = rows.iter().filter(|r| r[2] == id as f64).collect();
         for c in [3usize, 4, 5] {
             let v = c + 3; // x→u, y→v, θ→ω
                            // Step 1: explicit Euler; steps 2, 3: AB2.
             let euler = r[0][c] + dt * r[0][v];
-            assert!((r[1][c] - euler).abs() < 1e-14, "Euler step");
+            assert!((r[1][c] - euler).abs() < step_tol, "Euler step");
             for k in 2..4 {
                 let ab2 = r[k - 1][c] + dt * (1.5 * r[k - 1][v] - 0.5 * r[k - 2][v]);
-                assert!((r[k][c] - ab2).abs() < 1e-14, "AB2 step {k}");
+                assert!((r[k][c] - ab2).abs() < step_tol, "AB2 step {k}");
             }
         }
         let moved = (r[3][3] - r[0][3]).hypot(r[3][4] - r[0][4]);
         println!("particle {id}: moved {moved:.3e}");
-        assert!(moved > 1e-6, "the particles must attract and move");
+        assert!(
+            moved > tol("coupled.euler_ab2_moved"),
+            "the particles must attract and move"
+        );
     }
     // Each quantity (x, y, θ, u, v, ω) relative to its largest magnitude in the run: a
     // component that passes near zero would otherwise turn round-off into a large ratio
@@ -275,7 +297,7 @@ fn particles_move_by_euler_then_adams_bashforth_and_ranks_agree() {
         for (a, b) in tracks[0].iter().zip(&tracks[1]) {
             let d = (a[c] - b[c]).abs() / scale;
             assert!(
-                d < 1e-9,
+                d < tol("coupled.euler_ab2_across_ranks"),
                 "1 vs 2 ranks, column {c}: {} {} ({d:.1e})",
                 a[c],
                 b[c]
@@ -309,7 +331,10 @@ fn fixed_order_factorisation_matches_petscs_with_fewer_flops() {
         for (a, b) in tracks[0].iter().zip(other) {
             for (x, y) in a.iter().zip(b).skip(3).take(6) {
                 let scale = x.abs().max(1e-9);
-                assert!(((x - y) / scale).abs() < 1e-9, "orderings differ: {x} {y}");
+                assert!(
+                    ((x - y) / scale).abs() < tol("coupled.fixed_order_vs_petsc"),
+                    "orderings differ: {x} {y}"
+                );
             }
         }
     }
@@ -328,6 +353,7 @@ fn fixed_order_factorisation_matches_petscs_with_fewer_flops() {
 fn ring_schur_method_matches_the_monolithic_solve() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [("disk", disk_in_cavity(32)), ("wire", exact_benchmark(32))];
+    let ring_tol = tol("coupled.ring_schur_vs_monolithic");
     for (name, text) in cases {
         let mut v = Vec::new();
         for method in ["monolithic", "ring-schur"] {
@@ -341,10 +367,10 @@ fn ring_schur_method_matches_the_monolithic_solve() {
             println!(
                 "{name}: U_{c} monolithic {mono:.12e}, ring-schur {ring:.12e}, difference {rel:.1e}"
             );
-            assert!(rel < 1e-8, "{name}: velocity differs by {rel:e}");
+            assert!(rel < ring_tol, "{name}: velocity differs by {rel:e}");
         }
         let rel = (v[1][2] - v[0][2]).abs() / v[0][2].abs().max(scale);
-        assert!(rel < 1e-8, "{name}: rotation rate differs by {rel:e}");
+        assert!(rel < ring_tol, "{name}: rotation rate differs by {rel:e}");
     }
 }
 
@@ -418,7 +444,10 @@ fn iterative_fluid_solve_matches_the_direct_one_and_stays_bounded() {
             "n = {n}: U direct {:.12e}, iterative {:.12e}, difference {rel:.1e}",
             u[0], u[1]
         );
-        assert!(rel < 1e-8, "iterative fluid solve differs by {rel:e}");
+        assert!(
+            rel < tol("coupled.iterative_vs_direct"),
+            "iterative fluid solve differs by {rel:e}"
+        );
     }
     println!("most inner iterations per fluid solve at n = 32, 64: {inner:?}");
     assert_eq!(inner.len(), 2);

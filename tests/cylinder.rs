@@ -3,6 +3,7 @@
 //! B_in = 2 mu_r B0 / ((mu_r + 1) + (mu_r - 1)(a/R)²). On the regular (unfitted) mesh the mean
 //! B inside the particle must converge to it: errors decrease and are < 1% on the finest mesh.
 mod common;
+use common::reference::tol;
 
 #[test]
 fn mean_field_inside_a_permeable_cylinder_converges() {
@@ -19,12 +20,19 @@ fn mean_field_inside_a_permeable_cylinder_converges() {
         let (bx, by) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
         let err = (bx - exact).abs() / exact;
         println!("n = {n:4} ({} elements per diameter): mean Bx = {bx:.6}, exact {exact:.6}, relative error {err:.3e}", n / 20);
-        assert!(by.abs() < 1e-6, "By should vanish by symmetry, got {by}");
+        assert!(
+            by.abs() < tol("cylinder.symmetry"),
+            "By should vanish by symmetry, got {by}"
+        );
         errors.push(err);
     }
     assert!(
         errors.windows(2).all(|w| w[1] < w[0]),
         "errors not decreasing: {errors:?}"
     );
-    assert!(errors[2] < 0.01, "finest-mesh error {} ≥ 1%", errors[2]);
+    assert!(
+        errors[2] < tol("cylinder.finest_error"),
+        "finest-mesh error {} ≥ 1%",
+        errors[2]
+    );
 }

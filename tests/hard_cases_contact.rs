@@ -15,6 +15,7 @@
 mod common;
 mod hard;
 use common::f64s;
+use common::reference::{reference, tol};
 use hard::{assert_sane, gaps, launch, num, run, sci, stderr, Domain};
 use std::path::Path;
 
@@ -102,13 +103,13 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
         contact["projections"]
     );
     assert!(
-        ((g[0] - gap0) / gap0).abs() < 1e-9,
+        ((g[0] - gap0) / gap0).abs() < tol("hard_cases_contact.initial_gap"),
         "initial gap {} vs {gap0}",
         g[0]
     );
     assert!(min_gap >= 0.0, "overlap: min gap {min_gap:e}");
     assert!(
-        min_gap <= min_csv * (1.0 + 1e-12),
+        min_gap <= min_csv * (1.0 + tol("hard_cases_contact.min_gap_vs_csv")),
         "run.json min_gap {min_gap:e} above contacts.csv {min_csv:e}"
     );
     // The rigid-body rows of the last solve: -Σλ_i = F_ext,i (the contact load), no torque.
@@ -124,6 +125,10 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
     let d = &info["diagnostics"];
     let mut ext_power = 0.0;
     let mut largest = 0.0f64;
+    let (rows_tol, torque_tol) = (
+        tol("hard_cases_contact.near_multiplier_sum"),
+        tol("hard_cases_contact.near_multiplier_torque"),
+    );
     for (i, p) in parts.iter().enumerate() {
         let sum = f64s(&d["multiplier_sum"][i]);
         let (u, fm) = (f64s(&p["velocity"]), f64s(&p["magnetic_force"]));
@@ -147,12 +152,12 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
         );
         assert!(u.iter().chain(&fm).chain(&fh).all(|v| v.is_finite()));
         assert!(
-            err < 1e-9,
+            err < rows_tol,
             "{name}: Σλ {sum:?} vs contact force {:?}",
             fc[i]
         );
         assert!(
-            (sum[2] + fx[2]).abs() < 1e-9 * strength * A,
+            (sum[2] + fx[2]).abs() < torque_tol * strength * A,
             "{name}: central contact force, no torque: {}",
             sum[2] + fx[2]
         );
@@ -160,7 +165,7 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
         largest = largest.max(fc[i][0].hypot(fc[i][1]));
     }
     assert!(
-        largest > 1e-3 * strength,
+        largest > tol("hard_cases_contact.near_contact_acts") * strength,
         "{name}: the contact force must act in the last solve (largest {largest:e})"
     );
     // ∫2ηD:D = -∫T:D(u) + Σ F_ext·U (eq. 33 tested with v = u).
@@ -169,7 +174,10 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
     println!(
         "{name}: dissipation {diss:.10e} = magnetic power {pow:.10e} + contact power {ext_power:.4e}, relative residual {balance:.1e}"
     );
-    assert!(balance.abs() < 1e-8, "{name}: power balance {balance:e}");
+    assert!(
+        balance.abs() < tol("hard_cases_contact.near_power_balance"),
+        "{name}: power balance {balance:e}"
+    );
 }
 
 /// The near-contact replacement's load on a particle (run.json): magnetic_force minus the
@@ -214,10 +222,14 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
         "hard contact: g* = {target:.4e}, gap per step {}",
         sci(&g, 12)
     );
-    assert!((target - 0.25 * A).abs() < 1e-15, "g* = ρ = a/4 on n = 80");
+    let r = reference("hard_cases_contact.hard_target_gap");
+    assert!(
+        (target - r.value * A).abs() < r.tol,
+        "g* = ρ = a/4 on n = 80"
+    );
     let first = g
         .iter()
-        .position(|&x| x < target * (1.0 + 1e-6))
+        .position(|&x| x < target * (1.0 + tol("hard_cases_contact.hard_closed")))
         .expect("the pair closes");
     assert!(
         first <= 10 && g[..first].windows(2).all(|w| w[1] < w[0]),
@@ -226,11 +238,11 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
     assert!(
         g[first..]
             .iter()
-            .all(|&x| (x - target).abs() < 1e-9 * target),
+            .all(|&x| (x - target).abs() < tol("hard_cases_contact.hard_held_gap") * target),
         "held: {g:?}"
     );
     assert!(
-        min_gap > target * (1.0 - 2e-9),
+        min_gap > target * (1.0 - tol("hard_cases_contact.hard_never_below")),
         "never below g*: {min_gap:e}"
     );
     let parts = info["particles"].as_array().unwrap();
@@ -246,7 +258,10 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
             sci(&fc, 6),
             sci(&sum, 6)
         );
-        assert!(err < 1e-9, "Σλ {sum:?} vs contact force {fc:?}");
+        assert!(
+            err < tol("hard_cases_contact.hard_multiplier_sum"),
+            "Σλ {sum:?} vs contact force {fc:?}"
+        );
         // Compressive: particle 0 (left) pushed to -x, particle 1 to +x.
         let sign = if i == 0 { -1.0 } else { 1.0 };
         assert!(sign * fc[0] > 0.0, "compressive contact force {fc:?}");
@@ -255,7 +270,10 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
     let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
     let balance = (diss - pow - contact_power) / diss;
     println!("dissipation {diss:.10e} = magnetic power {pow:.10e} + contact power {contact_power:.3e} ({balance:.1e})");
-    assert!(balance.abs() < 1e-8, "power balance {balance:e}");
+    assert!(
+        balance.abs() < tol("hard_cases_contact.hard_power_balance"),
+        "power balance {balance:e}"
+    );
     assert_eq!(info["contact"]["hard"]["releases"], 0);
 }
 
@@ -311,8 +329,9 @@ fn dt_beyond_the_stability_limit_stops_with_exit_3_and_keeps_the_earlier_steps()
     // Smooth: the gap closes and never reopens by more than 1 % of the contact range (an
     // overshooting step throws the pair apart: at dt = 0.05 the gap went 2.8e-3 → 7.4e-3).
     let range = 0.5 / 80.0; // ρ = min(h/2, a/4)
+    let reopen = tol("hard_cases_contact.stable_reopening");
     assert!(
-        g[g.len() - 1] < g[0] && g.windows(2).all(|w| w[1] < w[0] + 0.01 * range),
+        g[g.len() - 1] < g[0] && g.windows(2).all(|w| w[1] < w[0] + reopen * range),
         "smooth approach {g:?}"
     );
     // Unstable: dt = 0.1 overshoots into the repulsion within a few steps.

@@ -10,6 +10,7 @@
 mod common;
 mod hard;
 use common::f64s;
+use common::reference::tol;
 use hard::{assert_sane, launch, num, run, sci, stderr, Domain};
 use std::path::Path;
 
@@ -66,9 +67,18 @@ fn contrast_solve(info: &serde_json::Value, what: &str) -> f64 {
         f.iter().all(|v| v.is_finite()) && f[0] > 0.0,
         "{what}: force {f:?}"
     );
-    assert!(power < 1e-8, "{what}: power balance {power:e}");
-    assert!(balance < 1e-8, "{what}: drag vs magnetic force {balance:e}");
-    assert!(mult < 1e-8, "{what}: Σλ must vanish, {mult:e}");
+    assert!(
+        power < tol("hard_cases_magnetic.contrast_power_balance"),
+        "{what}: power balance {power:e}"
+    );
+    assert!(
+        balance < tol("hard_cases_magnetic.contrast_drag"),
+        "{what}: drag vs magnetic force {balance:e}"
+    );
+    assert!(
+        mult < tol("hard_cases_magnetic.contrast_multiplier_sum"),
+        "{what}: Σλ must vanish, {mult:e}"
+    );
     f[0]
 }
 
@@ -96,7 +106,7 @@ fn permeability_contrast_magnetic_force_converges_beside_a_wire() {
             "mu_r = {mu_r}: differences under refinement not decreasing {d:?}"
         );
         assert!(
-            d[1].abs() < 0.01 * f[2],
+            d[1].abs() < tol("hard_cases_magnetic.wire_finest_change") * f[2],
             "mu_r = {mu_r}: finest change {:.2e} ≥ 1 %",
             d[1] / f[2]
         );
@@ -138,7 +148,9 @@ fn permeability_contrast_exact_benchmark_force_error_is_smallest_on_the_finest_m
             "mu_r = {mu_r}: the finest mesh is not the most accurate {e:?}"
         );
         assert!(
-            e.iter().all(|x| x.abs() < 1e-2) && e[2].abs() < 5e-3,
+            e.iter()
+                .all(|x| x.abs() < tol("hard_cases_magnetic.exact_error"))
+                && e[2].abs() < tol("hard_cases_magnetic.exact_finest_error"),
             "mu_r = {mu_r}: errors {e:?} (finest must be < 0.5 %)"
         );
     }
@@ -330,7 +342,10 @@ fn particle_across_the_partition_with_points_on_mesh_lines_is_rank_independent()
             rows[0][8],
             (diss - pow) / pow
         );
-        assert!(((diss - pow) / pow).abs() < 1e-8, "power balance");
+        assert!(
+            ((diss - pow) / pow).abs() < tol("hard_cases_magnetic.partition_power_balance"),
+            "power balance"
+        );
         let u = common::read_dataset(&out, "steps/0/u");
         assert!(u.iter().all(|v| v.is_finite()));
         runs.push((rows, u));
@@ -362,7 +377,8 @@ fn particle_across_the_partition_with_points_on_mesh_lines_is_rank_independent()
         "1 vs 2 ranks over steps 0..=2: positions {:.1e} a, velocities {:.1e} |U|, forces {:.1e} |F|, nodal u at step 0 {ufield:.1e} max|u|",
         worst[0], worst[1], worst[2]
     );
-    assert!(worst[1] < 1e-9, "velocity differs by {:e}", worst[1]);
-    assert!(worst[0] < 1e-9 && worst[2] < 1e-9, "{worst:?}");
-    assert!(ufield < 1e-9, "nodal velocity differs by {ufield:e}");
+    let ranks = tol("hard_cases_magnetic.partition_ranks");
+    assert!(worst[1] < ranks, "velocity differs by {:e}", worst[1]);
+    assert!(worst[0] < ranks && worst[2] < ranks, "{worst:?}");
+    assert!(ufield < ranks, "nodal velocity differs by {ufield:e}");
 }

@@ -1,6 +1,7 @@
 //! The same scenes on 1, 2 and 3 ranks give the same nodal A (natural order in fields.h5) to
 //! 1e-10 relative: the partition changes, the answer must not.
 mod common;
+use common::reference::tol;
 
 fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -33,7 +34,7 @@ fn compare_across_ranks(name: &str, text: &str) {
         let d = max_rel_diff(&results[0], r);
         println!("{name}: max |A_1 - A_{}| / max |A_1| = {d:.2e}", i + 1);
         assert!(
-            d < 1e-10,
+            d < tol("mpi_consistency.nodal_a_across_ranks"),
             "{name}: {} ranks differ from 1 rank by {d:e}",
             i + 1
         );

@@ -8,8 +8,7 @@
 //! H = 1, μ0 = 1), summed to order 48 by an independent NumPy script during development:
 //! F = 4.8925e-3 (attracting). Its line-dipole limit would be 3.51e-3.
 mod common;
-
-const EXACT: f64 = 4.8925e-3;
+use common::reference::{reference, tol};
 
 /// The pair about (0.5 + s h, 0.5 + 0.37 s h) in a cavity of radius 0.15 (n = 40: h = 0.0075).
 fn pair_case(offset: f64, magnetic_range: Option<f64>) -> String {
@@ -67,19 +66,21 @@ fn pair_force(dir: &std::path::Path, name: &str, text: &str) -> f64 {
 fn close_pair_force_is_exact_at_every_grid_offset() {
     let dir = tempfile::tempdir().unwrap();
     let mut worst_mesh: f64 = 0.0;
+    let exact_force = reference("near_contact.pair_force");
+    let (exact_force, rel) = (exact_force.value, exact_force.tol);
     for (k, s) in [0.0, 0.25, 0.5, 0.75].into_iter().enumerate() {
         let mesh = pair_force(dir.path(), &format!("mesh{k}"), &pair_case(s, Some(0.0)));
         let exact = pair_force(dir.path(), &format!("exact{k}"), &pair_case(s, None));
-        eprintln!("offset {s} h: mesh {mesh:.4e}, replaced {exact:.4e}, exact {EXACT:.4e}");
+        eprintln!("offset {s} h: mesh {mesh:.4e}, replaced {exact:.4e}, exact {exact_force:.4e}");
         assert!(
-            (exact / EXACT - 1.0).abs() < 1e-3,
-            "offset {s}: replaced force {exact} against {EXACT}"
+            (exact / exact_force - 1.0).abs() < rel,
+            "offset {s}: replaced force {exact} against {exact_force}"
         );
-        worst_mesh = worst_mesh.max((mesh / EXACT - 1.0).abs());
+        worst_mesh = worst_mesh.max((mesh / exact_force - 1.0).abs());
     }
     // Why the replacement exists: the resolved pair force is off by far more somewhere.
     assert!(
-        worst_mesh > 0.3,
+        worst_mesh > tol("near_contact.mesh_pair_force_error"),
         "mesh pair force within {worst_mesh} of exact"
     );
 }

@@ -58,10 +58,9 @@ mod common;
 use std::path::Path;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-/// Required agreement with the 1-rank run.
-const TOL: f64 = 1e-10;
 const RANKS: [usize; 4] = [1, 2, 3, 4];
-/// The setting that reaches `TOL` (see the module comment for what the defaults give).
+/// The setting that reaches the required agreement (`parallel_matrix.ranks_agreement` of
+/// tests/reference.toml; see the module comment for what the defaults give).
 const PETSC: &str = "-magnetic_ksp_rtol 1e-15 -magnetic_guess_history 0";
 /// Environment variable replacing [`PETSC`] (whitespace-separated; empty = the defaults), to
 /// measure other settings: `PARALLEL_MATRIX_PETSC= cargo test --release --test parallel_matrix
@@ -340,9 +339,10 @@ fn scenes_agree_on_1_2_3_and_4_ranks() {
             d.scene, d.ranks, d.csv.0, d.csv.1, d.csv_plain.0, d.csv_plain.1, d.a, d.u
         );
     }
+    let tol = common::reference::tol("parallel_matrix.ranks_agreement");
     let bad: Vec<String> = table
         .iter()
-        .filter(|d| !(d.csv.0 < TOL && d.a < TOL && d.u < TOL))
+        .filter(|d| !(d.csv.0 < tol && d.a < tol && d.u < tol))
         .map(|d| {
             format!(
                 "{} on {} ranks: particles.csv {:e} ({}), A {:e}, u {:e}",
@@ -352,7 +352,7 @@ fn scenes_agree_on_1_2_3_and_4_ranks() {
         .collect();
     assert!(
         bad.is_empty(),
-        "differ from 1 rank by more than {TOL:e}:\n{}",
+        "differ from 1 rank by more than {tol:e}:\n{}",
         bad.join("\n")
     );
 }

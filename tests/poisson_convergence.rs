@@ -8,6 +8,9 @@ use magsim::magnetics::scalar::{Coefficients, ScalarSystem};
 use magsim::magnetics::WallPotential;
 use magsim::mesh::{self, numbering::Distribution, partition::partition_cells, Mesh};
 use magsim::petsc::{KspDefaults, Petsc};
+#[path = "common/reference.rs"]
+mod reference;
+use reference::{reference, tol};
 
 type Exact = fn([f64; 2]) -> f64;
 
@@ -119,7 +122,7 @@ fn reassembly_keeps_the_pattern(petsc: &Petsc, solver: &KspDefaults) {
     let fresh = l2_error(petsc, &mesh, &Laplace, wire_exact);
     let err = solution_error(petsc, &mesh, &dist, &sys, wire_exact);
     assert!(
-        (err - fresh).abs() <= 1e-6 * fresh,
+        (err - fresh).abs() <= tol("poisson_convergence.reassembly_error") * fresh,
         "re-assembled {err:e} vs fresh {fresh:e}"
     );
     if petsc.rank() == 0 {
@@ -181,7 +184,10 @@ fn reassembly_refreshes_the_coarse_level(petsc: &Petsc) {
         again, first,
         "re-assembled system: {again} iterations, fresh {first}"
     );
-    assert!(d < 1e-9, "re-assembled and fresh solutions differ by {d:e}");
+    assert!(
+        d < tol("poisson_convergence.coarse_refresh"),
+        "re-assembled and fresh solutions differ by {d:e}"
+    );
 }
 
 /// The magnetic solver's default, CG with the two-level preconditioner (`mesh::coarse`), needs
@@ -231,7 +237,7 @@ fn two_level_iterations_stay_bounded(petsc: &Petsc) {
             .unwrap()
             .unwrap();
             assert!(
-                d[0] <= 1e-7 * d[1],
+                d[0] <= tol("poisson_convergence.two_level_vs_amg") * d[1],
                 "{name}: two-level and AMG differ by {}",
                 d[0]
             );
@@ -286,7 +292,7 @@ fn projected_guess_follows_a_rotating_field(petsc: &Petsc) {
             );
         }
         assert!(
-            d[0] <= 1e-9 * d[1],
+            d[0] <= tol("poisson_convergence.projected_guess_vs_fresh") * d[1],
             "{prefix}: differs from a fresh solve by {d:?}"
         );
         results.push(its[2]);
@@ -350,12 +356,13 @@ fn moved_particles_reassemble_only_their_cells(petsc: &Petsc) {
     }
     assert_eq!(its, fresh_its, "re-assembled {its}, fresh {fresh_its}");
     assert!(
-        d[0] <= 1e-14 * d[1],
+        d[0] <= tol("poisson_convergence.moved_particles_vs_fresh") * d[1],
         "re-assembled and fresh potentials differ by {d:?}"
     );
 }
 
 fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
+    let r = reference("poisson_convergence.q2_l2_rate");
     let mut ok = true;
     for w in errors.windows(2) {
         let rate = (w[0].1 / w[1].1).ln() / (w[1].0 as f64 / w[0].0 as f64).ln();
@@ -365,7 +372,7 @@ fn check_rates(name: &str, rank: i32, errors: &[(usize, f64)]) {
                 w[1].0, w[1].1
             );
         }
-        ok &= rate >= 2.8;
+        ok &= rate >= r.value - r.tol;
     }
     assert!(ok, "{name}: L2 rate below 2.8: {errors:?}");
 }

@@ -5,6 +5,7 @@
 //! stop (SIGUSR1 to `mpirun -n 2`, or `--max-wall-time` on 1 rank) ends at a step boundary with
 //! exit code 4 and a checkpoint, and `--restart` completes it.
 mod common;
+use common::reference::tol;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -229,18 +230,19 @@ fn killed_run_restarts_and_matches_the_uninterrupted_run() {
     let s22 = spread(&f2, &f2b, "2 vs 2 ranks");
     let s23 = spread(&f2, &f3, "2 vs 3 ranks");
     let (same, other) = kill_and_restart(dir.path(), &case, &dir.path().join("full-1"), 1, 2);
-    assert!(same <= 1e-12, "1 rank: restart differs by {same:e}");
+    let (one_rank, floor) = (tol("restart.one_rank"), tol("restart.other_ranks_floor"));
+    assert!(same <= one_rank, "1 rank: restart differs by {same:e}");
     assert!(
-        other <= 2.0 * s12 + 1e-12,
+        other <= 2.0 * s12 + floor,
         "restart on 2 ranks: {other:e} vs spread {s12:e}"
     );
     let (same, other) = kill_and_restart(dir.path(), &case, &dir.path().join("full-2"), 2, 3);
     assert!(
-        same <= (10.0 * s22).max(1e-10),
+        same <= (10.0 * s22).max(tol("restart.two_ranks_floor")),
         "2 ranks: restart differs by {same:e}"
     );
     assert!(
-        other <= 2.0 * s23 + 1e-12,
+        other <= 2.0 * s23 + floor,
         "restart on 3 ranks: {other:e} vs spread {s23:e}"
     );
 }
@@ -339,6 +341,10 @@ fn stopped_runs_leave_a_checkpoint_and_restart_to_the_same_result() {
             "{}: restarted, max relative difference {d:.2e}",
             out.display()
         );
-        assert!(d <= 1e-9, "{}: restart differs by {d:e}", out.display());
+        assert!(
+            d <= tol("restart.stopped_restart"),
+            "{}: restart differs by {d:e}",
+            out.display()
+        );
     }
 }

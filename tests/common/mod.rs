@@ -1,5 +1,6 @@
 //! Helpers for tests that run the real `magsim-mpi` binary, under `mpirun` when ranks > 1.
 #![allow(dead_code)]
+pub mod reference;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
