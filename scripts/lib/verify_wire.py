@@ -1,7 +1,8 @@
 """The paper's §4 verification on our wire case (cases/wire-single*.toml): the fitted reference
 under refinement (Table 1), the error of U on M3 against the number of collocation points
 (Fig. 4), the error of U on M1–M4, and By, u, p along y = 0 and the shear rate along x = 0
-against the fitted reference (Figs. 6–9). Writes verify/wire/*.csv, *.png and results.md."""
+against the fitted reference (Figs. 6–9). Writes verify/wire/*.csv, *.png and results.md
+(VERIFY_WIRE_OUT=DIR writes them to DIR instead: scripts/test --long)."""
 import os
 import sys
 
@@ -16,7 +17,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-OUT = os.path.join(ROOT, "verify", "wire")
+OUT = os.environ.get("VERIFY_WIRE_OUT") or os.path.join(ROOT, "verify", "wire")
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136}
