@@ -3,12 +3,14 @@
 //! the coupled solve by the chosen strategy, again while the hard contacts' active set
 //! changes, and the rigid velocities read from the solution.
 use super::discrete::contact_rows::{contact_forces, set_contact_rhs, SlottedContacts};
+use super::discrete::context::StepContext;
 use super::discrete::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
+use super::discrete::dofs::StokesDofs;
 use super::discrete::fluid::FluidBlocks;
 use super::discrete::load::{add_external_loads, add_magnetic_load};
 use super::discrete::readout::rigid_velocities;
-use super::solver::{self, CoupledSolver, SolverSetup, SolverStats};
-use super::{StepContext, StokesDofs};
+use super::solver::select;
+use super::solver::{CoupledSolver, SolverSetup, SolverStats};
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::Magnetostatics;
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
@@ -132,7 +134,7 @@ impl<'p> StokesFlow<'p> {
         setup: &SolverSetup,
     ) -> Result<Self> {
         let fluid = FluidBlocks::assemble(petsc, mesh, dist, &dofs, setup.eta)?;
-        let solver = solver::build(petsc, mesh, dist, &dofs, fluid, setup)?;
+        let solver = select::build(petsc, mesh, dist, &dofs, fluid, setup)?;
         let (lo, hi) = dofs.my_range();
         let rhs = Vector::mpi(petsc, hi - lo)?;
         let solution = rhs.duplicate()?;

@@ -14,7 +14,6 @@ use super::discrete::context::StepContext;
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::{Petsc, Result, SolveStats, Vector};
 pub use options::SolverOptions;
-pub use select::build;
 
 /// Work counts of a solver over the run (for run.json).
 #[derive(Debug, Clone, Copy, Default)]

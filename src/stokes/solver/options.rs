@@ -141,7 +141,8 @@ pub fn explain() -> String {
 
 /// The PETSc solvers of a run: prefix, what it solves, its defaults in code.
 fn prefixes() -> Vec<(&'static str, &'static str, KspDefaults)> {
-    use super::{monolithic, ring_schur};
+    use super::monolithic;
+    use super::ring_schur::{self, fluid, patch};
     vec![
         (
             crate::magnetics::problem::PREFIX,
@@ -154,9 +155,9 @@ fn prefixes() -> Vec<(&'static str, &'static str, KspDefaults)> {
             monolithic::defaults(),
         ),
         (
-            ring_schur::FLUID_PREFIX,
+            fluid::FLUID_PREFIX,
             "ring-schur: the fixed fluid operator [A B^T; B 0]",
-            ring_schur::fluid_defaults(),
+            fluid::fluid_defaults(),
         ),
         (
             ring_schur::RING_PREFIX,
@@ -164,9 +165,9 @@ fn prefixes() -> Vec<(&'static str, &'static str, KspDefaults)> {
             ring_schur::ring_defaults(),
         ),
         (
-            ring_schur::patch::PATCH_PREFIX,
+            patch::PATCH_PREFIX,
             "ring-schur: the patch factorisations",
-            ring_schur::patch::patch_defaults(),
+            patch::patch_defaults(),
         ),
     ]
 }

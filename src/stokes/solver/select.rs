@@ -30,13 +30,13 @@ pub fn build<'p>(
 fn mumps_defaults(petsc: &Petsc<'_>) -> Result<()> {
     // The ring-Schur fluid factor is made once and solved with every CG iteration: METIS
     // gives it fewer entries than AMF, so each triangular solve reads less.
-    let fluid_prefix = ring_schur::FLUID_PREFIX;
+    let fluid_prefix = ring_schur::fluid::FLUID_PREFIX;
     petsc.default_option(&format!("-{fluid_prefix}mat_mumps_icntl_7"), "5")?;
     // No matching-based scaling (ICNTL(6)) or compressed ordering (ICNTL(12)): on these
     // saddle-point LDLᵀs they slow the analysis without helping the pivots. ICNTL(14): room
     // for the 2×2 and delayed pivots of the LDLᵀ beyond the analysis's estimate.
     let patch = ring_schur::patch::PATCH_PREFIX;
-    for prefix in [monolithic::PREFIX, ring_schur::FLUID_PREFIX, patch] {
+    for prefix in [monolithic::PREFIX, ring_schur::fluid::FLUID_PREFIX, patch] {
         petsc.default_option(&format!("-{prefix}mat_mumps_icntl_6"), "0")?;
         petsc.default_option(&format!("-{prefix}mat_mumps_icntl_12"), "1")?;
         petsc.default_option(&format!("-{prefix}mat_mumps_icntl_14"), "100")?;

@@ -1,13 +1,38 @@
 //! The fixed fluid solve of the ring-Schur method: K = [A Bᵀ; B 0] (eqs. 33–34) set up once
 //! per run, and the products with S = C K⁻¹ Cᵀ built from it.
-use super::{RingStats, FLUID_PREFIX};
 use crate::mesh::{numbering::Distribution, Mesh};
-use crate::petsc::{Ksp, Petsc, Result, Vector};
+use crate::petsc::{Ksp, KspDefaults, Petsc, Result, Vector};
 use crate::stokes::discrete::pressure_mass::{pressure_mass, PressureLayout};
 use crate::stokes::discrete::ring::{sample, spread};
 use crate::stokes::{StepContext, StokesDofs};
 use mpi::collective::SystemOperation;
 use mpi::traits::*;
+
+/// Options prefix of the fixed fluid solve.
+pub const FLUID_PREFIX: &str = "stokes_fluid_";
+/// Default fluid solver: one MUMPS LDLᵀ of K for the whole run (K is symmetric, see
+/// [`super::super::monolithic::defaults`]).
+pub fn fluid_defaults() -> KspDefaults {
+    KspDefaults {
+        ksp_type: "preonly",
+        pc_type: "cholesky",
+        rtol: 1e-12,
+        atol: 1e-50,
+        max_it: 10_000,
+        factor_solver: Some("mumps"),
+    }
+}
+
+/// Work counts of the last step (logged).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RingStats {
+    /// CG iterations on the multipliers.
+    pub ring_iterations: i32,
+    /// Fluid solves (one per CG iteration, plus two).
+    pub fluid_solves: usize,
+    /// Krylov iterations summed over the fluid solves (0 for a direct fluid solver).
+    pub fluid_iterations: i32,
+}
 
 /// Defaults of the iterative fluid solve (`-stokes_fluid_pc_type fieldsplit`): FGMRES to
 /// 1e-10 on K, fields "u" and "p", the Schur factorisation preconditioned by the pressure mass

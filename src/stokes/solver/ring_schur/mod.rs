@@ -29,26 +29,11 @@ use crate::petsc::{Ksp, KspDefaults, Petsc, PetscError, Result, SolveStats, Vect
 use crate::stokes::discrete::fluid::FluidBlocks;
 use crate::stokes::discrete::ring::RigidProjector;
 use crate::stokes::{StepContext, StokesDofs};
-use fluid::{broadcast_from_last, FluidSolve};
+use fluid::{broadcast_from_last, fluid_defaults, FluidSolve, RingStats, FLUID_PREFIX};
 use patch::RingPatches;
 
-/// Options prefix of the fixed fluid solve.
-pub const FLUID_PREFIX: &str = "stokes_fluid_";
 /// Options prefix of the multiplier (Schur complement) iteration.
 pub const RING_PREFIX: &str = "stokes_ring_";
-
-/// Default fluid solver: one MUMPS LDLᵀ of K for the whole run (K is symmetric, see
-/// [`super::monolithic::defaults`]).
-pub fn fluid_defaults() -> KspDefaults {
-    KspDefaults {
-        ksp_type: "preonly",
-        pc_type: "cholesky",
-        rtol: 1e-12,
-        atol: 1e-50,
-        max_it: 10_000,
-        factor_solver: Some("mumps"),
-    }
-}
 
 /// Default multiplier iteration: preconditioned CG to 1e-9 of the velocity scale.
 pub fn ring_defaults() -> KspDefaults {
@@ -60,17 +45,6 @@ pub fn ring_defaults() -> KspDefaults {
         max_it: 2_000,
         factor_solver: None,
     }
-}
-
-/// Work counts of the last step (logged).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RingStats {
-    /// CG iterations on the multipliers.
-    pub ring_iterations: i32,
-    /// Fluid solves (one per CG iteration, plus two).
-    pub fluid_solves: usize,
-    /// Krylov iterations summed over the fluid solves (0 for a direct fluid solver).
-    pub fluid_iterations: i32,
 }
 
 /// Solver state kept between steps.
