@@ -120,11 +120,13 @@ fn main() {
 fn check(case: &std::path::Path, ranks: usize, explain: bool) -> i32 {
     match magsim::case::Case::from_file(case) {
         Ok(c) => {
-            println!("{}: valid", case.display());
-            println!("{}", magsim::run::plan::Plan::of(&c, ranks.max(1), None));
+            let mut text = format!("{}: valid\n", case.display());
+            text += &format!("{}\n", magsim::run::plan::Plan::of(&c, ranks.max(1), None));
             if explain {
-                println!("\n{}", magsim::stokes::solver::options::explain());
+                text += &format!("\n{}\n", magsim::stokes::solver::options::explain());
             }
+            // A reader that stops early (`| head`) closes the pipe: not an error of the case.
+            let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes());
             0
         }
         Err(e) => {
