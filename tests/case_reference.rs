@@ -281,6 +281,7 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
                 ("enabled", "false"),
                 ("collocation_density", "3.0"),
                 ("collocation_points", "12"),
+                ("ring_shift", "0.1"),
             ],
         ),
         table(

@@ -279,6 +279,9 @@ pub struct StokesSpec {
     /// A fixed number of collocation points per particle (≥ 3), overriding the density.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub collocation_points: Option<usize>,
+    /// The collocation ring's radius is a - `ring_shift` h (element lengths, |shift| ≤ 0.5).
+    /// Default 0: the paper's ring on the particle boundary (eq. 35).
+    pub ring_shift: f64,
 }
 
 impl Default for StokesSpec {
@@ -287,6 +290,7 @@ impl Default for StokesSpec {
             enabled: true,
             collocation_density: 2.0,
             collocation_points: None,
+            ring_shift: 0.0,
         }
     }
 }

@@ -40,17 +40,27 @@ pub fn collocation_count(radius: f64, h: f64, density: f64) -> usize {
     ((density * 2.0 * std::f64::consts::PI * radius / h).round() as usize).max(8)
 }
 
+/// How many collocation points each particle's ring has, and how far inside the boundary it
+/// lies [element lengths].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingLayout {
+    pub counts: Vec<usize>,
+    pub shift: f64,
+}
+
 /// The rigid-ring constraints of eq. (35) for all particles: N_cp[i] points evenly spaced on
 /// particle i's boundary, at angles θ_i + (k + 1/2) 2π/N_cp, so the ring turns with the
 /// particle and two touching particles never put points at the same contact point (which would
-/// make two constraint rows equal). Deterministic and identical on every rank.
+/// make two constraint rows equal). The ring lies `shift` element lengths inside the boundary
+/// (0: on it, as in the paper). Deterministic and identical on every rank.
 pub fn rigid_ring_constraints(
     mesh: &Mesh,
     locator: &CellLocator,
     disks: &[Disk],
     theta: &[f64],
-    counts: &[usize],
+    ring: &RingLayout,
 ) -> Result<Vec<RingPoint>, OutsideMesh> {
+    let counts = &ring.counts;
     let bins = super::DiskBins::new(disks);
     // A quarter element: closer than this, two rings constrain the same velocity twice.
     let shadow = 0.25 * mesh.h;
@@ -58,7 +68,8 @@ pub fn rigid_ring_constraints(
     for (i, d) in disks.iter().enumerate() {
         for k in 0..counts[i] {
             let phi = theta[i] + 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / counts[i] as f64;
-            let r = [d.radius * phi.cos(), d.radius * phi.sin()];
+            let radius = d.radius - ring.shift * mesh.h;
+            let r = [radius * phi.cos(), radius * phi.sin()];
             let x = [d.center[0] + r[0], d.center[1] + r[1]];
             let (cell, xi) = locator.locate(mesh, x).ok_or(OutsideMesh {
                 particle: i,
@@ -129,7 +140,11 @@ mod tests {
         }];
         let n = collocation_count(0.3, mesh.h, 2.0);
         assert_eq!(n, 38); // 2 · 2π · 0.3 / 0.1 = 37.7
-        let pts = rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &[n]).unwrap();
+        let layout = |counts: &[usize], shift| RingLayout {
+            counts: counts.to_vec(),
+            shift,
+        };
+        let pts = rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &layout(&[n], 0.0)).unwrap();
         for p in &pts {
             // Σ N_a x_a reproduces x_k (affine cells).
             let cell = mesh.cells[p.cell];
@@ -144,7 +159,14 @@ mod tests {
             radius: 0.1,
             mu_r: 2.0,
         }];
-        assert!(rigid_ring_constraints(&mesh, &loc, &far, &[0.0], &[8]).is_err());
+        assert!(rigid_ring_constraints(&mesh, &loc, &far, &[0.0], &layout(&[8], 0.0)).is_err());
+        // A shifted ring lies `shift` element lengths inside, at the same angles.
+        let inner =
+            rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &layout(&[n], 0.25)).unwrap();
+        for (p, q) in pts.iter().zip(&inner) {
+            assert!((q.r[0].hypot(q.r[1]) - (0.3 - 0.25 * mesh.h)).abs() < 1e-14);
+            assert!((q.r[1].atan2(q.r[0]) - p.r[1].atan2(p.r[0])).abs() < 1e-12);
+        }
         assert!(pts.iter().all(|p| p.active));
         // Two touching particles: the points near the contact are switched off on both.
         let pair = [
@@ -159,7 +181,8 @@ mod tests {
                 mu_r: 2.0,
             },
         ];
-        let pts = rigid_ring_constraints(&mesh, &loc, &pair, &[0.0, 0.0], &[n, n]).unwrap();
+        let pts =
+            rigid_ring_constraints(&mesh, &loc, &pair, &[0.0; 2], &layout(&[n, n], 0.0)).unwrap();
         let off: Vec<_> = pts.iter().filter(|p| !p.active).collect();
         assert!((2..=8).contains(&off.len()), "{} points off", off.len());
         assert!(

@@ -11,7 +11,7 @@ use crate::magnetics::permeability::Permeability;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
 use crate::particles::contact::{count_chains, min_gap, remove_overlaps};
-use crate::particles::rigid_ring::collocation_count;
+use crate::particles::rigid_ring::{collocation_count, RingLayout};
 use crate::particles::stability::{check_displacement, BlowUpMonitor};
 use crate::particles::unilateral::{contact_slots, UnilateralContacts};
 use crate::particles::{Disk, DiskBins};
@@ -353,20 +353,18 @@ fn new_flow<'p>(
 ) -> Result<StokesFlow<'p>, RunError> {
     let constraints = match &fitted {
         Some(f) => Constraints::Fitted(f.boundary_nodes.clone()),
-        None => Constraints::Rings(
-            disks
+        None => Constraints::Rings(RingLayout {
+            counts: disks
                 .iter()
                 .map(|d| match case.stokes.collocation_points {
                     Some(c) => c,
                     None => collocation_count(d.radius, mesh.h, case.stokes.collocation_density),
                 })
                 .collect(),
-        ),
+            shift: case.stokes.ring_shift,
+        }),
     };
-    let counts = match &constraints {
-        Constraints::Fitted(nodes) => vec![nodes.len()],
-        Constraints::Rings(counts) => counts.clone(),
-    };
+    let counts = constraints.counts();
     let split = fitted.as_ref().map(|f| PressureSplit {
         inside: &f.inside,
         boundary_nodes: &f.boundary_nodes,

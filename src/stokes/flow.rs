@@ -16,7 +16,7 @@ use crate::magnetics::Magnetostatics;
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
 use crate::particles::motion::RigidVelocity;
 use crate::particles::rigid_ring::{
-    boundary_node_constraints, rigid_ring_constraints, OutsideMesh, RingPoint,
+    boundary_node_constraints, rigid_ring_constraints, OutsideMesh, RingLayout, RingPoint,
 };
 use crate::particles::unilateral::UnilateralContacts;
 use crate::particles::Disk;
@@ -106,10 +106,20 @@ impl<'p> CoupledSystem<'p> {
 
 /// How the particles enter the Stokes problem.
 pub enum Constraints {
-    /// Rigid-ring collocation points (eq. 35), this many per particle.
-    Rings(Vec<usize>),
+    /// Rigid-ring collocation points (eq. 35): how many per particle, and where.
+    Rings(RingLayout),
     /// Boundary-fitted reference: the particle's boundary nodes carry the constraint.
     Fitted(Vec<usize>),
+}
+
+impl Constraints {
+    /// Constraint points per particle.
+    pub fn counts(&self) -> Vec<usize> {
+        match self {
+            Constraints::Fitted(nodes) => vec![nodes.len()],
+            Constraints::Rings(ring) => ring.counts.clone(),
+        }
+    }
 }
 
 /// The Stokes part of a run: layout, the coupled system, the last step's points.
@@ -173,10 +183,7 @@ impl<'p> StokesFlow<'p> {
 
     /// Collocation points per particle (for run.json).
     pub fn counts(&self) -> Vec<usize> {
-        match &self.constraints {
-            Constraints::Fitted(nodes) => vec![nodes.len()],
-            Constraints::Rings(counts) => counts.clone(),
-        }
+        self.constraints.counts()
     }
 
     /// Consistency checks of the last coupled solve (collective), for the field `magnetics`
