@@ -205,7 +205,13 @@ fn field_time_output_and_fitted_checks() {
 #[test]
 fn the_ring_moves_at_most_half_an_element() {
     let mut case = rect(1.0, 1.0, 40, 40, vec![particle(0.5, 0.5, 0.1)]);
-    for (shift, ok) in [(0.0, true), (0.5, true), (-0.5, true), (0.51, false), (f64::NAN, false)] {
+    for (shift, ok) in [
+        (0.0, true),
+        (0.5, true),
+        (-0.5, true),
+        (0.51, false),
+        (f64::NAN, false),
+    ] {
         case.stokes.ring_shift = shift;
         let want = (!ok).then(|| "stokes.ring_shift".to_string());
         assert_eq!(key_of(&case), want, "ring_shift = {shift}");
