@@ -84,7 +84,7 @@ impl Particles {
         domain: &crate::case::Domain,
     ) -> Vec<[f64; 3]> {
         if self.contact.is_none() && !spec.disabled && self.unilateral.is_none() {
-            let model = derive_contact(spec, scales.h, &self.disks, &self.magnetic, scales);
+            let model = derive_contact(spec, &self.disks, &self.magnetic, scales);
             tracing::info!(contact = ?model, "contact repulsion (Glowinski et al. 2001)");
             self.contact = Some(model);
         }
@@ -116,14 +116,11 @@ impl Particles {
 /// a stiff repulsion makes touching particles oscillate under the explicit step.
 pub(super) fn derive_contact(
     spec: &crate::case::ContactSpec,
-    h: f64,
     disks: &[Disk],
     magnetic: &[[f64; 3]],
     scales: &ContactScales,
 ) -> ContactModel {
-    let ContactScales {
-        dt, eta, extent, ..
-    } = *scales;
+    let ContactScales { h, dt, eta, extent } = *scales;
     let a_min = disks.iter().map(|d| d.radius).fold(f64::INFINITY, f64::min);
     let f_max = magnetic
         .iter()
