@@ -20,6 +20,9 @@ OUT = os.path.join(ROOT, "verify", "accuracy")
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M5": 170, "M6": 204}
+# The radius shift the exact benchmark's translational mobility asks for (about 0.03 h), tried
+# on the wire case, which it was not read from.
+WIRE_SHIFT = 0.03
 
 
 def benchmark(n, extra="", driven=False):
@@ -119,17 +122,20 @@ def wire_part(report, csv_rows):
            "U": fit["velocity"][0]}
     head = ["mesh", "elements per diameter", "F error", "M error", "rotation error", "U error",
             "U error from F and M"]
-    rows = []
-    for name, m in MESHES.items():
-        c = particle(run_case(replace_keys(REGULAR, nx=m, ny=m), name=name)[0])
-        d = particle(run_case(replace_keys(driven_wire(REGULAR), nx=m, ny=m), name=name + "d")[0])
-        ef, em, ew, eu, pred = split(c, d, ref)
-        per_d = 4.0 * m / 20.0
-        rows.append([name, f"{per_d:.1f}", fmt(ef), fmt(em), fmt(ew), fmt(eu), fmt(pred)])
-        csv_rows.append(["wire", per_d, "", "", ef, em, ew, eu])
     report += ["## Wire case (paper §4) against the fitted reference (n = 128)\n",
-               f"Fitted reference: F = {ref['F']:.9e}, M = {ref['M']:.9e}, U = {ref['U']:.9e}.\n",
-               markdown_table(head, rows), ""]
+               f"Fitted reference: F = {ref['F']:.9e}, M = {ref['M']:.9e}, U = {ref['U']:.9e}.\n"]
+    for shift in (0.0, WIRE_SHIFT):
+        rows = []
+        for name, m in MESHES.items():
+            text = REGULAR.replace("[stokes]\n", f"[stokes]\nring_shift = {shift}\n")
+            dtext = driven_wire(text)
+            c = particle(run_case(replace_keys(text, nx=m, ny=m), name=name)[0])
+            d = particle(run_case(replace_keys(dtext, nx=m, ny=m), name=name + "d")[0])
+            ef, em, ew, eu, pred = split(c, d, ref)
+            per_d = 4.0 * m / 20.0
+            rows.append([name, f"{per_d:.1f}", fmt(ef), fmt(em), fmt(ew), fmt(eu), fmt(pred)])
+            csv_rows.append(["wire", per_d, "stokes.ring_shift", shift, ef, em, ew, eu])
+        report += [f"### `stokes.ring_shift = {shift}`\n", markdown_table(head, rows), ""]
 
 
 def main():
