@@ -277,6 +277,52 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
     assert_eq!(info["contact"]["hard"]["releases"], 0);
 }
 
+/// The ring-Schur method holds hard contacts as the monolithic one does: the same closing
+/// pair, 15 steps, both on 2 ranks. The contact forces are further constraint rows of its
+/// multiplier CG (`solver::ring_schur::constraint`), so positions, velocities and contact
+/// forces agree with the monolithic LDLᵀ to the CG's tolerance.
+#[test]
+fn ring_schur_holds_hard_contacts_as_the_monolithic_solve() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut tracks_of = Vec::new();
+    let mut forces = Vec::new();
+    for method in ["monolithic", "ring-schur"] {
+        let text =
+            approaching_pair(0.02, "") + &format!("[solver]\nstokes_method = \"{method}\"\n");
+        let info = run(dir.path(), method, &text, 2, Some(15));
+        assert_eq!(
+            info["contact"]["hard"]["most_active"], 1,
+            "{method}: one contact"
+        );
+        tracks_of.push(hard::tracks(&dir.path().join(method)));
+        let parts = info["particles"].as_array().unwrap();
+        forces.push(
+            parts
+                .iter()
+                .map(|p| f64s(&p["contact_force"]))
+                .collect::<Vec<_>>(),
+        );
+    }
+    let (mono, ring) = (&tracks_of[0], &tracks_of[1]);
+    assert_eq!(mono.len(), ring.len());
+    // Columns: step, t, id, x, y, theta, u, v, omega.
+    let speed = mono.iter().map(|r| r[6].hypot(r[7])).fold(0.0, f64::max);
+    let (mut dx, mut du) = (0.0f64, 0.0f64);
+    for (m, r) in mono.iter().zip(ring) {
+        dx = dx.max((m[3] - r[3]).hypot(m[4] - r[4]) / A);
+        du = du.max((m[6] - r[6]).hypot(m[7] - r[7]) / speed);
+    }
+    let df = (forces[0].iter().zip(&forces[1]))
+        .map(|(m, r)| (m[0] - r[0]).hypot(m[1] - r[1]) / m[0].hypot(m[1]))
+        .fold(0.0, f64::max);
+    println!("ring-schur against monolithic over 15 steps: |Δx|/a {dx:.1e}, |ΔU|/max|U| {du:.1e}, |ΔF_contact|/|F_contact| {df:.1e}");
+    let t = tol("coupled.ring_schur_vs_monolithic");
+    assert!(
+        dx < t && du < t && df < t,
+        "differences {dx:e} {du:e} {df:e}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Stability limit
 
@@ -455,10 +501,12 @@ fn diverged_solves_exit_3_with_the_reason_and_the_step() {
         assert_eq!(diverges(&case, &out, 2, petsc, solver), 0);
         assert!(!out.join("particles.csv").exists(), "nothing to keep");
     }
-    // After step 0: the ring-Schur CG's iterations vary a little as the pair closes. Measure
-    // them over 30 steps, then cap them at step 0's count: the run stops at the first step
-    // that needs more, and keeps the steps before it.
-    let text = approaching_pair(0.02, "") + "[solver]\nstokes_method = \"ring-schur\"\n";
+    // After step 0: the ring-Schur CG's iterations vary a little as the pair closes without
+    // contact forces (held, they stay at step 0's count). Measure them over 30 steps, then
+    // cap them at step 0's count: the run stops at the first step that needs more, and keeps
+    // the steps before it.
+    let text = approaching_pair(0.02, "[contact]\ndisabled = true\n")
+        + "[solver]\nstokes_method = \"ring-schur\"\n";
     let case = common::write_case(dir.path(), "ring.toml", &text);
     let out = dir.path().join("ring-measure");
     let o = common::magsim(2)

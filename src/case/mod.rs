@@ -222,8 +222,8 @@ fn is_zero(v: &f64) -> bool {
 #[serde(default, deny_unknown_fields)]
 pub struct ContactSpec {
     /// `"hard"` (default): frictionless unilateral contacts at the gap `min_gap`, their forces
-    /// solved in the coupled system (`particles::unilateral`; monolithic method only, the
-    /// others fall back to `"soft"`). `"soft"`: the repulsion of `range` and `strength`.
+    /// solved in the coupled system (`particles::unilateral`; by either Stokes method, not on
+    /// the fitted mesh). `"soft"`: the repulsion of `range` and `strength`.
     #[serde(skip_serializing_if = "ContactKind::is_hard")]
     pub kind: ContactKind,
     /// Switch both off (the overlap projection still guarantees gaps ≥ 0).

@@ -335,9 +335,9 @@ fn near_contact(case: &Case, h: f64, wall: &WallPotential, fitted: bool) -> Opti
 
 /// Hard contacts go into the coupled matrix: asked for, on the monolithic path of a regular
 /// mesh.
-fn hard_contacts(case: &Case, method: Method, fitted: bool) -> bool {
+fn hard_contacts(case: &Case, fitted: bool) -> bool {
     let c = &case.contact;
-    c.kind == ContactKind::Hard && method == Method::Monolithic && !fitted && !c.disabled
+    c.kind == ContactKind::Hard && !fitted && !c.disabled
 }
 
 /// The Stokes part for `disks`: collocation counts (or the fitted mesh's boundary nodes),
@@ -373,7 +373,7 @@ fn new_flow<'p>(
         StokesMethod::Auto | StokesMethod::Monolithic => Method::Monolithic,
         StokesMethod::RingSchur => Method::RingSchur,
     };
-    let slots = match hard_contacts(case, method, fitted.is_some()) {
+    let slots = match hard_contacts(case, fitted.is_some()) {
         true => contact_slots(disks.len()),
         false => 0,
     };

@@ -69,7 +69,8 @@ pub fn sample(
 pub struct RigidProjector {
     /// Per particle: its active points (indices into the point list).
     members: Vec<Vec<usize>>,
-    /// Per particle: (GᵀG)⁻¹, 3×3.
+    /// Per particle: GᵀG and its inverse, 3×3.
+    gram: Vec<[[f64; 3]; 3]>,
     gram_inv: Vec<[[f64; 3]; 3]>,
     /// Lever arms r_k per point.
     lever: Vec<[f64; 2]>,
@@ -84,7 +85,7 @@ impl RigidProjector {
             members[p.particle].push(j);
         }
         let lever: Vec<[f64; 2]> = points.iter().map(|p| p.r).collect();
-        let gram_inv = members
+        let gram: Vec<[[f64; 3]; 3]> = members
             .iter()
             .map(|m| {
                 let (mut sx, mut sy, mut srr) = (0.0, 0.0, 0.0);
@@ -96,12 +97,13 @@ impl RigidProjector {
                 }
                 // Columns of G: (1,0), (0,1), (-r_y, r_x) at every point.
                 let k = m.len() as f64;
-                invert3([[k, 0.0, -sy], [0.0, k, sx], [-sy, sx, srr]])
+                [[k, 0.0, -sy], [0.0, k, sx], [-sy, sx, srr]]
             })
             .collect();
         RigidProjector {
             members,
-            gram_inv,
+            gram_inv: gram.iter().map(|g| invert3(*g)).collect(),
+            gram,
             lever,
             active: points.iter().map(|p| p.active).collect(),
         }
@@ -121,7 +123,7 @@ impl RigidProjector {
     }
 
     /// Add G w_i to λ at particle i's points.
-    fn add_motion(&self, i: usize, w: [f64; 3], lambda: &mut [f64]) {
+    pub fn add_motion(&self, i: usize, w: [f64; 3], lambda: &mut [f64]) {
         for &j in &self.members[i] {
             let r = self.lever[j];
             lambda[2 * j] += w[0] - w[2] * r[1];
@@ -161,6 +163,21 @@ impl RigidProjector {
     /// Is point j active.
     pub fn is_active(&self, j: usize) -> bool {
         self.active[j]
+    }
+
+    /// GᵀG of particle i (3×3; zero for a particle without active points).
+    pub fn gram(&self, i: usize) -> [[f64; 3]; 3] {
+        self.gram[i]
+    }
+
+    /// Points (active or not).
+    pub fn points(&self) -> usize {
+        self.active.len()
+    }
+
+    /// Particles (as the projector was built for).
+    pub fn particles(&self) -> usize {
+        self.members.len()
     }
 }
 

@@ -18,6 +18,7 @@
 //!
 //! The residual tolerance is relative to the velocity scale ‖C K⁻¹(f - Cᵀλ₀)‖ of the step,
 //! not to the (warm-started, already small) initial residual.
+pub mod constraint;
 pub mod fluid;
 pub mod patch;
 
@@ -26,11 +27,14 @@ use crate::mesh::{numbering::Distribution, Mesh};
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::shell::LinearMap;
 use crate::petsc::{Ksp, KspDefaults, Petsc, PetscError, Result, SolveStats, Vector};
+use crate::stokes::discrete::contact_rows::Pair;
 use crate::stokes::discrete::fluid::FluidBlocks;
 use crate::stokes::discrete::ring::RigidProjector;
 use crate::stokes::{StepContext, StokesDofs};
+use constraint::ConstraintSpace;
 use fluid::{broadcast_from_last, fluid_defaults, FluidSolve, RingStats, FLUID_PREFIX};
 use patch::RingPatches;
+use std::collections::HashMap;
 
 /// Options prefix of the multiplier (Schur complement) iteration.
 pub const RING_PREFIX: &str = "stokes_ring_";
@@ -60,6 +64,11 @@ pub struct RingSchur<'p> {
     delta: Vector<'p>,
     /// Last step's multipliers (replicated), the warm start.
     lambda: Vec<f64>,
+    /// This step's active hard contacts (slot c holds contact c) and their slots.
+    contacts: Vec<ContactConstraint>,
+    slots: Vec<usize>,
+    /// The last solve's contact forces by pair, the warm start of a contact still active.
+    forces: HashMap<Pair, f64>,
     /// The preconditioner: local Stokes problems on patches around clusters.
     patches: RingPatches<'p>,
     /// Work of the last step.
@@ -82,10 +91,7 @@ impl<'p> RingSchur<'p> {
         if fluid_ksp.pc_type()? == "fieldsplit" {
             fluid::iterative_fluid(petsc, &fluid_ksp, mesh, dist, dofs, setup.eta)?;
         }
-        let ring_ksp = Ksp::new(petsc, RING_PREFIX, &ring_defaults())?;
-        // Tolerances are velocities [m/s]: measure the true residual, not M⁺r.
-        ring_ksp.set_unpreconditioned_norm()?;
-        ring_ksp.configure()?;
+        let ring_ksp = ring_solver(petsc)?;
         let (flo, fhi) = dofs.my_fluid_range();
         let f = Vector::mpi(petsc, fhi - flo)?;
         let npts = (dofs.ring_len() - 3 * (dofs.particle_offsets.len() - 1)) / 2;
@@ -101,33 +107,47 @@ impl<'p> RingSchur<'p> {
             fluid_ksp,
             ring_ksp,
             lambda: vec![0.0; 2 * npts],
+            contacts: Vec::new(),
+            slots: Vec::new(),
+            forces: HashMap::new(),
             patches,
             stats: RingStats::default(),
         })
     }
 }
 
-/// The matrix-free P S P (identity on inactive points) for PETSc's CG.
+/// The multiplier CG (made again when the number of active contacts, and so the size of its
+/// operator, changes).
+fn ring_solver<'p>(petsc: &'p Petsc<'_>) -> Result<Ksp<'p>> {
+    let ksp = Ksp::new(petsc, RING_PREFIX, &ring_defaults())?;
+    // Tolerances are velocities [m/s]: measure the true residual, not M⁺r.
+    ksp.set_unpreconditioned_norm()?;
+    ksp.configure()?;
+    Ok(ksp)
+}
+
+/// The matrix-free P_B [S 0; 0 0] P_B (identity on inactive points) for PETSc's CG.
 struct ProjectedSchur<'a, 'b, 'p> {
     fluid: FluidSolve<'a, 'p>,
     ctx: &'a StepContext<'b>,
-    proj: &'a RigidProjector,
+    space: &'a ConstraintSpace,
 }
 
 impl LinearMap for ProjectedSchur<'_, '_, '_> {
     fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
         let ctx = self.ctx;
-        let mut lam = vec![0.0; 2 * ctx.points.len()];
+        let mut z = vec![0.0; self.space.len()];
         if !x.is_empty() {
-            lam.copy_from_slice(x);
+            z.copy_from_slice(x);
         }
-        broadcast_from_last(self.fluid.world, ctx.dofs, &mut lam);
-        self.proj.project(&mut lam);
-        let mut s = self.fluid.schur(ctx, &lam)?;
+        broadcast_from_last(self.fluid.world, ctx.dofs, &mut z);
+        self.space.project(&mut z);
+        let mut s = self.fluid.schur(ctx, &z[..2 * ctx.points.len()])?;
         if !y.is_empty() {
-            self.proj.project(&mut s);
+            s.resize(z.len(), 0.0);
+            self.space.project(&mut s);
             y.copy_from_slice(&s);
-            pass_inactive(self.proj, x, y);
+            pass_inactive(self.space.rigid(), x, y);
         }
         Ok(())
     }
@@ -135,16 +155,17 @@ impl LinearMap for ProjectedSchur<'_, '_, '_> {
 
 /// Inactive multipliers are an identity block (they stay zero).
 fn pass_inactive(proj: &RigidProjector, x: &[f64], y: &mut [f64]) {
-    for j in (0..x.len() / 2).filter(|&j| !proj.is_active(j)) {
+    let points = proj.points();
+    for j in (0..points).filter(|&j| !proj.is_active(j)) {
         y[2 * j] = x[2 * j];
         y[2 * j + 1] = x[2 * j + 1];
     }
 }
 
-/// P M P with M ≈ S⁻¹ from this step's factorised cluster patches (last rank only: no
-/// communication).
+/// P_B M P_B with M ≈ the inverse of the reduced operator from this step's factorised cluster
+/// patches (last rank only: no communication).
 struct RingPreconditioner<'a, 'p> {
-    proj: &'a RigidProjector,
+    space: &'a ConstraintSpace,
     patches: &'a mut RingPatches<'p>,
 }
 
@@ -154,17 +175,18 @@ impl LinearMap for RingPreconditioner<'_, '_> {
             return Ok(());
         }
         let mut px = x.to_vec();
-        self.proj.project(&mut px);
+        self.space.project(&mut px);
         self.patches.apply(&px, y)?;
-        self.proj.project(y);
-        pass_inactive(self.proj, x, y);
+        self.space.project(y);
+        pass_inactive(self.space.rigid(), x, y);
         Ok(())
     }
 }
 
 impl<'p> RingSchur<'p> {
     /// Solve the coupled system for `rhs` (coupled layout: fluid load, then F_ext in the
-    /// rigid rows) into `solution` (coupled layout: fluid unknowns, λ, W). Collective.
+    /// rigid rows) into `solution` (coupled layout: fluid unknowns, λ, W, contact forces).
+    /// Collective.
     fn solve_ring(
         &mut self,
         petsc: &'p Petsc<'_>,
@@ -176,11 +198,17 @@ impl<'p> RingSchur<'p> {
         let world = petsc.world();
         let dofs = ctx.dofs;
         let n = ctx.disks.len();
+        let nl = 2 * ctx.points.len();
         let target = self.load_rhs(world, dofs, n, rhs)?;
-        let proj = RigidProjector::new(n, ctx.points);
-        // Warm start λ₀ with the force and torque balance Gᵀλ₀ = -F_ext.
-        let mut lam0 = self.lambda.clone();
-        proj.impose(&mut lam0, &target);
+        let space = ConstraintSpace::new(RigidProjector::new(n, ctx.points), nl, &self.contacts);
+        // Warm start z₀ = (λ₀, μ₀) with B z₀ = -F_ext: the last step's multipliers and the
+        // last solve's force of each contact still active.
+        let mut z0 = self.lambda.clone();
+        z0.extend(self.contacts.iter().map(|c| {
+            let pair = (c.i, c.j);
+            self.forces.get(&pair).copied().unwrap_or(0.0)
+        }));
+        space.impose(&mut z0, &target);
         let mut fluid = FluidSolve {
             world,
             ksp: &self.fluid_ksp,
@@ -188,26 +216,33 @@ impl<'p> RingSchur<'p> {
             z: &mut self.z,
             stats: &mut self.stats,
         };
-        fluid.solve(ctx, Some(&self.f), &lam0)?;
+        fluid.solve(ctx, Some(&self.f), &z0[..nl])?;
         let mut b = fluid.sample_to_last(ctx)?;
         let mut scale = [b.iter().map(|v| v * v).sum::<f64>().sqrt()];
         broadcast_from_last(world, dofs, &mut scale);
         if ctx.is_last_rank() {
-            proj.project(&mut b);
-            self.patches.update(petsc, ctx)?;
+            b.extend(self.contacts.iter().map(|c| c.rate));
+            space.project(&mut b);
+            self.patches.update(petsc, ctx, &self.contacts)?;
+        }
+        if self.rhs_ring.global_len()? != space.len() {
+            let len = if ctx.is_last_rank() { space.len() } else { 0 };
+            self.rhs_ring = Vector::mpi(petsc, len)?;
+            self.delta = self.rhs_ring.duplicate()?;
+            self.ring_ksp = ring_solver(petsc)?;
         }
         self.rhs_ring.write(|v| v.copy_from_slice(&b))?;
         let (rtol, _) = self.ring_ksp.tolerances()?;
         self.ring_ksp.set_atol(rtol * scale[0])?;
         self.delta.set_all(0.0)?;
         let mut pc = RingPreconditioner {
-            proj: &proj,
+            space: &space,
             patches: &mut self.patches,
         };
         let mut op = ProjectedSchur {
             fluid,
             ctx,
-            proj: &proj,
+            space: &space,
         };
         let stats = self.ring_ksp.solve_matrix_free(
             b.len(),
@@ -217,21 +252,27 @@ impl<'p> RingSchur<'p> {
             &mut self.delta,
         )?;
         let mut fluid = op.fluid;
-        let mut lam = vec![0.0; lam0.len()];
+        let mut z = vec![0.0; space.len()];
         if ctx.is_last_rank() {
-            self.delta.read(|v| lam.copy_from_slice(v))?;
+            self.delta.read(|v| z.copy_from_slice(v))?;
         }
-        broadcast_from_last(world, dofs, &mut lam);
-        proj.project(&mut lam);
-        lam.iter_mut().zip(&lam0).for_each(|(d, l0)| *d += l0);
-        fluid.solve(ctx, Some(&self.f), &lam)?;
+        broadcast_from_last(world, dofs, &mut z);
+        space.project(&mut z);
+        z.iter_mut().zip(&z0).for_each(|(d, z0)| *d += z0);
+        fluid.solve(ctx, Some(&self.f), &z[..nl])?;
         let s = fluid.sample_to_last(ctx)?;
         self.stats.ring_iterations = stats.iterations;
-        self.store_solution(dofs, &proj, &lam, &s, solution)?;
-        self.lambda = lam;
+        self.store_solution(dofs, space.rigid(), &z, &s, solution)?;
+        self.forces = (self.contacts.iter())
+            .zip(&z[nl..])
+            .map(|(c, &mu)| ((c.i, c.j), mu))
+            .collect();
+        z.truncate(nl);
+        self.lambda = z;
         tracing::debug!(stats = ?self.stats, "ring-Schur step");
         Ok(stats)
     }
+
     /// Copy the fluid load into `f`; return the target Gᵀλ = -F_ext of every particle.
     fn load_rhs(
         &mut self,
@@ -258,7 +299,8 @@ impl<'p> RingSchur<'p> {
         Ok(fext.chunks(3).map(|c| [-c[0], -c[1], -c[2]]).collect())
     }
 
-    /// Write z (fluid), λ and the fitted rigid motions W into the coupled solution vector.
+    /// Write z (fluid), λ, the fitted rigid motions W and the contact forces μ (after λ in
+    /// `lam`) into the coupled solution vector.
     fn store_solution(
         &self,
         dofs: &StokesDofs,
@@ -295,31 +337,42 @@ impl<'p> RingSchur<'p> {
                     }
                 }
             }
+            for slot in 0..dofs.contact_slots {
+                v[dofs.contact(slot) as usize - lo] = 0.0;
+            }
+            for (c, &slot) in self.slots.iter().enumerate() {
+                v[dofs.contact(slot) as usize - lo] = lam[2 * offset + c];
+            }
         })
     }
 }
 
 impl<'p> CoupledSolver<'p> for RingSchur<'p> {
-    /// Nothing to assemble: the ring is applied matrix-free.
+    /// Nothing to assemble: the ring is applied matrix-free; the contacts are kept for the
+    /// constraint space of the solve, contact c in slot c.
     fn assemble(
         &mut self,
         _petsc: &'p Petsc<'_>,
-        _ctx: &StepContext,
+        ctx: &StepContext,
         contacts: &[ContactConstraint],
     ) -> Result<()> {
-        match contacts.is_empty() {
-            true => Ok(()),
-            false => Err(PetscError::InvalidOption {
-                name: "solver.stokes_method",
-                message: "ring-schur has no hard-contact rows; use \"monolithic\" with \
-                          contact.kind = \"hard\""
-                    .into(),
-            }),
+        if contacts.len() > ctx.dofs.contact_slots {
+            return Err(PetscError::InvalidOption {
+                name: "contact",
+                message: format!(
+                    "{} active contacts, {} slots reserved",
+                    contacts.len(),
+                    ctx.dofs.contact_slots
+                ),
+            });
         }
+        self.contacts = contacts.to_vec();
+        self.slots = (0..contacts.len()).collect();
+        Ok(())
     }
 
     fn contact_slots(&self) -> &[usize] {
-        &[]
+        &self.slots
     }
 
     fn solve(

@@ -21,6 +21,7 @@
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{StokesElement, NP, NU};
 use crate::mesh::Mesh;
+use crate::particles::unilateral::ContactConstraint;
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, Vector};
 use crate::stokes::StepContext;
@@ -63,6 +64,10 @@ struct Patch<'p> {
     points: Vec<usize>,
     /// First λ row of the local system (after velocities and pressures).
     lam0: usize,
+    /// The cluster's active contacts (indices into the step's contact list), and the local
+    /// row of the first one's force (after λ and W).
+    contacts: Vec<usize>,
+    mu0: usize,
     ksp: Ksp<'p>,
     _matrix: Matrix<'p>,
     rhs: Vector<'p>,
@@ -73,6 +78,8 @@ struct Patch<'p> {
 pub struct RingPatches<'p> {
     patches: Vec<Patch<'p>>,
     spec: PatchSpec,
+    /// Multipliers λ of the step (2 per point); the contact forces follow them.
+    lambda_len: usize,
     /// Local system sizes of the last step (largest), for the log.
     pub largest: usize,
     /// Patches factorised and patches kept from an earlier step, over the run.
@@ -81,8 +88,8 @@ pub struct RingPatches<'p> {
 }
 
 /// Group particles whose gap is below `CLUSTER_GAP` mean radii (union–find over the pairs
-/// that `bins` finds near each disk).
-fn clusters(disks: &[Disk], bins: &DiskBins) -> Vec<Vec<usize>> {
+/// that `bins` finds near each disk), and particles in contact.
+fn clusters(disks: &[Disk], bins: &DiskBins, contacts: &[ContactConstraint]) -> Vec<Vec<usize>> {
     let n = disks.len();
     let mut parent: Vec<usize> = (0..n).collect();
     fn root(p: &mut [usize], mut i: usize) -> usize {
@@ -105,6 +112,12 @@ fn clusters(disks: &[Disk], bins: &DiskBins) -> Vec<Vec<usize>> {
             }
         });
     }
+    for c in contacts {
+        if let Some(j) = c.j {
+            let (ra, rb) = (root(&mut parent, c.i), root(&mut parent, j));
+            parent[ra] = rb;
+        }
+    }
     let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
     for i in 0..n {
         let r = root(&mut parent, i);
@@ -123,6 +136,8 @@ struct LocalSystem {
     triplets: Vec<(usize, usize, f64)>,
     points: Vec<usize>,
     lam0: usize,
+    /// The cluster's contacts: index in the step's list, and the constraint.
+    contacts: Vec<(usize, ContactConstraint)>,
 }
 
 impl LocalSystem {
@@ -291,6 +306,15 @@ fn add_rings(
         sys.add_sym(lam + 1, w + 2, -p.r[0]);
     }
     sys.points = points;
+    // Contact rows as in `discrete::contact_rows`: -n·U_i + n·U_j, and the force ∓μ n.
+    let mu0 = w0 + 3 * cluster.len();
+    for (l, (_, c)) in sys.contacts.clone().iter().enumerate() {
+        for (p, sign) in std::iter::once((c.i, -1.0)).chain(c.j.map(|j| (j, 1.0))) {
+            let w = w0 + 3 * slot[&p];
+            sys.add_sym(mu0 + l, w, sign * c.n[0]);
+            sys.add_sym(mu0 + l, w + 1, sign * c.n[1]);
+        }
+    }
     for r in first_pressure..sys.size {
         sys.triplets.push((r, r, 0.0));
     }
@@ -321,16 +345,18 @@ fn local_system(
     scene: &StepContext,
     cluster: &[usize],
     points: Vec<usize>,
+    contacts: Vec<(usize, ContactConstraint)>,
 ) -> LocalSystem {
     let cells = patch_cells(scene, cluster, spec.margin);
     let numbering = number_unknowns(scene, &spec.node_cells, &cells);
     let first_pressure = 2 * numbering.vel.len();
     let lam0 = first_pressure + numbering.pres.len();
     let mut sys = LocalSystem {
-        size: lam0 + 2 * points.len() + 3 * cluster.len(),
+        size: lam0 + 2 * points.len() + 3 * cluster.len() + contacts.len(),
         triplets: Vec::new(),
         points,
         lam0,
+        contacts,
     };
     add_fluid(&mut sys, scene, &cells, &numbering, spec.eta);
     add_rings(&mut sys, scene, cluster, &numbering.vel, first_pressure);
@@ -343,6 +369,7 @@ impl<'p> RingPatches<'p> {
     pub fn new(mesh: &Mesh, eta: f64, margin: f64) -> Self {
         RingPatches {
             patches: Vec::new(),
+            lambda_len: 0,
             spec: PatchSpec {
                 node_cells: mesh.node_cells(),
                 eta,
@@ -354,10 +381,17 @@ impl<'p> RingPatches<'p> {
         }
     }
 
-    /// Build and factorise this step's patches (call on the rank that holds λ only).
-    pub fn update(&mut self, petsc: &'p Petsc<'_>, scene: &StepContext) -> Result<()> {
+    /// Build and factorise this step's patches for the active `contacts` (call on the rank
+    /// that holds λ only).
+    pub fn update(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        scene: &StepContext,
+        contacts: &[ContactConstraint],
+    ) -> Result<()> {
         let mut old = std::mem::take(&mut self.patches);
         self.largest = 0;
+        self.lambda_len = 2 * scene.points.len();
         let mut of_particle: Vec<Vec<usize>> = vec![Vec::new(); scene.disks.len()];
         for (j, p) in scene.points.iter().enumerate() {
             if p.active {
@@ -365,15 +399,21 @@ impl<'p> RingPatches<'p> {
             }
         }
         let limit = REUSE_SHIFT * scene.mesh.h;
-        for cluster in clusters(scene.disks, scene.bins) {
+        for cluster in clusters(scene.disks, scene.bins, contacts) {
             let points: Vec<usize> = cluster
                 .iter()
                 .flat_map(|&i| of_particle[i].clone())
                 .collect();
+            let held: Vec<(usize, ContactConstraint)> = (contacts.iter().copied().enumerate())
+                .filter(|(_, c)| cluster.binary_search(&c.i).is_ok())
+                .collect();
+            let index: Vec<usize> = held.iter().map(|h| h.0).collect();
             let at = positions(scene, &points);
             let keep = old.iter().position(|p| {
                 p.cluster == cluster
                     && p.points == points
+                    && p.contacts == index
+                    && held.is_empty()
                     && p.built_at
                         .iter()
                         .zip(&at)
@@ -384,7 +424,7 @@ impl<'p> RingPatches<'p> {
                 self.reused += 1;
                 continue;
             }
-            let sys = local_system(&self.spec, scene, &cluster, points);
+            let sys = local_system(&self.spec, scene, &cluster, points, held);
             self.largest = self.largest.max(sys.size);
             self.patches
                 .push(Patch::factorise(petsc, sys, cluster, at)?);
@@ -400,17 +440,22 @@ impl<'p> RingPatches<'p> {
         Ok(())
     }
 
-    /// y = (block-diagonal over clusters) S_p⁻¹ x on the rigid-free subspace; entries of
-    /// points in no patch (inactive) are left zero.
+    /// y = (block-diagonal over clusters) inverse of the patch's reduced operator, applied
+    /// to x = (λ, μ) on the constraint-free subspace; entries of points in no patch
+    /// (inactive) are left zero.
     pub fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<()> {
         y.fill(0.0);
+        let nl = self.lambda_len;
         for p in &mut self.patches {
-            let (lam0, pts) = (p.lam0, &p.points);
+            let (lam0, pts, mu0, held) = (p.lam0, &p.points, p.mu0, &p.contacts);
             p.rhs.write(|v| {
                 v.fill(0.0);
                 for (l, &j) in pts.iter().enumerate() {
                     v[lam0 + 2 * l] = -x[2 * j];
                     v[lam0 + 2 * l + 1] = -x[2 * j + 1];
+                }
+                for (l, &c) in held.iter().enumerate() {
+                    v[mu0 + l] = -x[nl + c];
                 }
             })?;
             p.ksp.solve(&p.rhs, &mut p.sol)?;
@@ -418,6 +463,9 @@ impl<'p> RingPatches<'p> {
                 for (l, &j) in pts.iter().enumerate() {
                     y[2 * j] = v[lam0 + 2 * l];
                     y[2 * j + 1] = v[lam0 + 2 * l + 1];
+                }
+                for (l, &c) in held.iter().enumerate() {
+                    y[nl + c] = v[mu0 + l];
                 }
             })?;
         }
@@ -442,6 +490,8 @@ impl<'p> Patch<'p> {
         built_at: Vec<[f64; 2]>,
     ) -> Result<Self> {
         let (points, lam0, size) = (sys.points.clone(), sys.lam0, sys.size);
+        let contacts: Vec<usize> = sys.contacts.iter().map(|c| c.0).collect();
+        let mu0 = lam0 + 2 * points.len() + 3 * cluster.len();
         let (ptr, cols, vals) = sys.csr();
         let matrix = Matrix::seq_csr(petsc, &ptr, &cols, &vals)?;
         let ksp = Ksp::new_local(petsc, PATCH_PREFIX, &patch_defaults())?;
@@ -451,6 +501,8 @@ impl<'p> Patch<'p> {
             built_at,
             points,
             lam0,
+            contacts,
+            mu0,
             ksp,
             _matrix: matrix,
             rhs: Vector::seq(petsc, size)?,
@@ -479,7 +531,7 @@ mod tests {
             disk(12.0, 1.0),
             disk(13.7, 0.5),
         ];
-        let groups = clusters(&disks, &DiskBins::new(&disks));
+        let groups = clusters(&disks, &DiskBins::new(&disks), &[]);
         assert_eq!(groups, vec![vec![0, 1], vec![2], vec![3, 4]]);
     }
 
@@ -496,6 +548,7 @@ mod tests {
             ],
             points: Vec::new(),
             lam0: 0,
+            contacts: Vec::new(),
         };
         let (ptr, cols, vals) = sys.csr();
         assert_eq!(ptr, vec![0, 2, 3, 4]);
