@@ -67,6 +67,11 @@ pub struct RunInfo {
     /// ranks), when magsim drives MUMPS itself (`stokes::direct`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub factor_flops: Option<f64>,
+    /// Coupled solves, their outer Krylov iterations, and the fixed fluid operator's solves
+    /// (ring-schur) over the run.
+    pub stokes_solves: usize,
+    pub stokes_iterations: usize,
+    pub fluid_solves: usize,
     pub ranks: i32,
     pub steps: usize,
     pub wall_s: f64,

@@ -249,6 +249,9 @@ fn simulate(
     info.factorisations = solver.factorisations;
     info.patterns = solver.patterns;
     info.factor_flops = solver.factor_flops;
+    info.stokes_solves = solver.solves;
+    info.stokes_iterations = solver.iterations;
+    info.fluid_solves = solver.fluid_solves;
     info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;

@@ -29,6 +29,9 @@ pub struct CoupledSystem<'p> {
     pub rhs: Vector<'p>,
     /// The last solution (also the next solve's initial guess).
     pub solution: Vector<'p>,
+    /// Solves and their outer iterations over the run.
+    solves: usize,
+    iterations: usize,
 }
 
 /// What a coupled solve gives the particles.
@@ -77,6 +80,8 @@ impl<'p> CoupledSystem<'p> {
             let stats = phases.time("stokes_solve", || {
                 (self.solver).solve(petsc, ctx, &self.rhs, &mut self.solution, resolve)
             })?;
+            self.solves += 1;
+            self.iterations += stats.iterations.max(0) as usize;
             let velocity = rigid_velocities(petsc, ctx.dofs, &self.solution, ctx.disks.len())?;
             let solved = Solved { stats, velocity };
             let Some(u) = unilateral.as_deref_mut() else {
@@ -100,7 +105,11 @@ impl<'p> CoupledSystem<'p> {
     }
 
     pub fn stats(&self) -> SolverStats {
-        self.solver.stats()
+        SolverStats {
+            solves: self.solves,
+            iterations: self.iterations,
+            ..self.solver.stats()
+        }
     }
 }
 
@@ -155,6 +164,8 @@ impl<'p> StokesFlow<'p> {
                 solver,
                 rhs,
                 solution,
+                solves: 0,
+                iterations: 0,
             },
             constraints,
             ring: Vec::new(),

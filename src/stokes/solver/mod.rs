@@ -24,6 +24,13 @@ pub struct SolverStats {
     pub patterns: usize,
     /// Flops of the last numeric factorisation, when known.
     pub factor_flops: Option<f64>,
+    /// Coupled solves (a step, and each re-solve of its contact set).
+    pub solves: usize,
+    /// Outer Krylov iterations summed over the solves (FGMRES on the coupled system, or CG on
+    /// the ring-Schur constraint space).
+    pub iterations: usize,
+    /// Solves with the fixed fluid operator (ring-schur: one per CG iteration, plus two).
+    pub fluid_solves: usize,
 }
 
 /// A strategy for the coupled solve. Per step the time loop calls `assemble`, then `solve`;

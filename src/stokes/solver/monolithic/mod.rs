@@ -315,6 +315,7 @@ impl<'p> CoupledSolver<'p> for Monolithic<'p> {
             factorisations: self.factorisations,
             patterns: self.step.patterns,
             factor_flops: self.factor_flops(),
+            ..SolverStats::default()
         }
     }
 }

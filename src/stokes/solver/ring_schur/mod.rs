@@ -73,6 +73,8 @@ pub struct RingSchur<'p> {
     patches: RingPatches<'p>,
     /// Work of the last step.
     stats: RingStats,
+    /// Fluid solves over the run.
+    fluid_solves: usize,
 }
 
 impl<'p> RingSchur<'p> {
@@ -112,6 +114,7 @@ impl<'p> RingSchur<'p> {
             forces: HashMap::new(),
             patches,
             stats: RingStats::default(),
+            fluid_solves: 0,
         })
     }
 }
@@ -269,6 +272,7 @@ impl<'p> RingSchur<'p> {
             .collect();
         z.truncate(nl);
         self.lambda = z;
+        self.fluid_solves += self.stats.fluid_solves;
         tracing::debug!(stats = ?self.stats, "ring-Schur step");
         Ok(stats)
     }
@@ -390,6 +394,9 @@ impl<'p> CoupledSolver<'p> for RingSchur<'p> {
     fn restart_point(&mut self) {}
 
     fn stats(&self) -> SolverStats {
-        SolverStats::default()
+        SolverStats {
+            fluid_solves: self.fluid_solves,
+            ..SolverStats::default()
+        }
     }
 }
