@@ -403,8 +403,9 @@ fn ring_schur_iterations_stay_bounded_under_refinement() {
 
 /// The fully iterative path (ring-Schur CG outside, FGMRES + fieldsplit with BoomerAMG on the
 /// velocity and the pressure mass matrix on the Schur complement inside) solves the same
-/// system as the direct one, and its inner iterations barely grow under refinement (measured
-/// 49 → 52 → 56 at 8, 16, 32 elements per diameter).
+/// system as the direct one, and its inner iterations stay below 36 and barely grow under
+/// refinement (measured 27 → 30 at 8 and 16 elements per diameter; 49 → 52 before the mass
+/// matrix got SSOR sweeps instead of its diagonal).
 #[test]
 fn iterative_fluid_solve_matches_the_direct_one_and_stays_bounded() {
     let dir = tempfile::tempdir().unwrap();
@@ -451,7 +452,7 @@ fn iterative_fluid_solve_matches_the_direct_one_and_stays_bounded() {
     println!("most inner iterations per fluid solve at n = 32, 64: {inner:?}");
     assert_eq!(inner.len(), 2);
     assert!(
-        inner[1] <= 70 && inner[1] * 100 <= inner[0] * 115,
+        inner[1] <= 36 && inner[1] * 100 <= inner[0] * 115,
         "{inner:?}"
     );
 }

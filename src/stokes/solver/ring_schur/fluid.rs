@@ -38,7 +38,10 @@ pub struct RingStats {
 /// 1e-10 on K, fields "u" and "p", the Schur factorisation preconditioned by the pressure mass
 /// matrix -M_p/η (spectrally equivalent to B A⁻¹ Bᵀ), BoomerAMG on the velocity block as a
 /// system of two unknowns (block size 2), whose iterations grow less under refinement than
-/// with scalar AMG. Every default can be overridden under `-stokes_fluid_`.
+/// with scalar AMG. M_p is applied by four local symmetric SOR sweeps, close to its exact
+/// inverse (its Jacobi diagonal alone took 1.5-2x the iterations), and BoomerAMG relaxes by
+/// Chebyshev, which costs less per cycle than its hybrid SOR at the same iterations
+/// (docs/performance.md). Every default can be overridden under `-stokes_fluid_`.
 pub fn iterative_fluid<'p>(
     petsc: &'p Petsc<'_>,
     ksp: &Ksp<'p>,
@@ -56,8 +59,14 @@ pub fn iterative_fluid<'p>(
         ("pc_fieldsplit_schur_fact_type", "upper"),
         ("fieldsplit_u_ksp_type", "preonly"),
         ("fieldsplit_u_pc_type", "hypre"),
+        (
+            "fieldsplit_u_pc_hypre_boomeramg_relax_type_all",
+            "Chebyshev",
+        ),
         ("fieldsplit_p_ksp_type", "preonly"),
-        ("fieldsplit_p_pc_type", "jacobi"),
+        ("fieldsplit_p_pc_type", "sor"),
+        ("fieldsplit_p_pc_sor_local_symmetric", ""),
+        ("fieldsplit_p_pc_sor_its", "4"),
     ] {
         petsc.default_option(&format!("-{FLUID_PREFIX}{name}"), value)?;
     }
