@@ -278,7 +278,7 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
 }
 
 /// The ring-Schur method holds hard contacts as the monolithic one does: the same closing
-/// pair, 15 steps, both on 2 ranks. The contact forces are further constraint rows of its
+/// pair, 15 steps, monolithic on 2 ranks against ring-schur on 1, 2 and 3. The contact forces are further constraint rows of its
 /// multiplier CG (`solver::ring_schur::constraint`), so positions, velocities and contact
 /// forces agree with the monolithic LDLᵀ to the CG's tolerance.
 #[test]
@@ -286,15 +286,21 @@ fn ring_schur_holds_hard_contacts_as_the_monolithic_solve() {
     let dir = tempfile::tempdir().unwrap();
     let mut tracks_of = Vec::new();
     let mut forces = Vec::new();
-    for method in ["monolithic", "ring-schur"] {
+    // Ring-schur also on 1 and 3 ranks: the multipliers live on the last rank, the fluid on all.
+    let runs = [
+        ("monolithic", 2),
+        ("ring-schur", 2),
+        ("ring-schur", 1),
+        ("ring-schur", 3),
+    ];
+    for (method, ranks) in runs {
         let text =
             approaching_pair(0.02, "") + &format!("[solver]\nstokes_method = \"{method}\"\n");
-        let info = run(dir.path(), method, &text, 2, Some(15));
-        assert_eq!(
-            info["contact"]["hard"]["most_active"], 1,
-            "{method}: one contact"
-        );
-        tracks_of.push(hard::tracks(&dir.path().join(method)));
+        let name = format!("{method}-{ranks}");
+        let info = run(dir.path(), &name, &text, ranks, Some(15));
+        let active = &info["contact"]["hard"]["most_active"];
+        assert_eq!(active, 1, "{name}: one contact");
+        tracks_of.push(hard::tracks(&dir.path().join(&name)));
         let parts = info["particles"].as_array().unwrap();
         forces.push(
             parts
@@ -303,24 +309,30 @@ fn ring_schur_holds_hard_contacts_as_the_monolithic_solve() {
                 .collect::<Vec<_>>(),
         );
     }
-    let (mono, ring) = (&tracks_of[0], &tracks_of[1]);
-    assert_eq!(mono.len(), ring.len());
+    let mono = &tracks_of[0];
     // Columns: step, t, id, x, y, theta, u, v, omega.
     let speed = mono.iter().map(|r| r[6].hypot(r[7])).fold(0.0, f64::max);
-    let (mut dx, mut du) = (0.0f64, 0.0f64);
-    for (m, r) in mono.iter().zip(ring) {
-        dx = dx.max((m[3] - r[3]).hypot(m[4] - r[4]) / A);
-        du = du.max((m[6] - r[6]).hypot(m[7] - r[7]) / speed);
-    }
-    let df = (forces[0].iter().zip(&forces[1]))
-        .map(|(m, r)| (m[0] - r[0]).hypot(m[1] - r[1]) / m[0].hypot(m[1]))
-        .fold(0.0, f64::max);
-    println!("ring-schur against monolithic over 15 steps: |Δx|/a {dx:.1e}, |ΔU|/max|U| {du:.1e}, |ΔF_contact|/|F_contact| {df:.1e}");
     let t = tol("coupled.ring_schur_vs_monolithic");
-    assert!(
-        dx < t && du < t && df < t,
-        "differences {dx:e} {du:e} {df:e}"
-    );
+    for k in 1..runs.len() {
+        let (ring, ranks) = (&tracks_of[k], runs[k].1);
+        assert_eq!(mono.len(), ring.len());
+        let (mut dx, mut du) = (0.0f64, 0.0f64);
+        for (m, r) in mono.iter().zip(ring) {
+            dx = dx.max((m[3] - r[3]).hypot(m[4] - r[4]) / A);
+            du = du.max((m[6] - r[6]).hypot(m[7] - r[7]) / speed);
+        }
+        let df = (forces[0].iter().zip(&forces[k]))
+            .map(|(m, r)| (m[0] - r[0]).hypot(m[1] - r[1]) / m[0].hypot(m[1]))
+            .fold(0.0, f64::max);
+        println!(
+            "ring-schur on {ranks} rank(s) against monolithic over 15 steps: |Δx|/a {dx:.1e}, \
+             |ΔU|/max|U| {du:.1e}, |ΔF_contact|/|F_contact| {df:.1e}"
+        );
+        assert!(
+            dx < t && du < t && df < t,
+            "{ranks} ranks: {dx:e} {du:e} {df:e}"
+        );
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
