@@ -1,9 +1,11 @@
 """Run the chain cases (§5.2) and check each against the paper's regime; exit non-zero if any
-regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--ranks N] [--classify-only] [MA ...]
+regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--ranks N]
+[--stokes-method M] [--classify-only] [MA ...]
 
 --min-gap sets the held gap g* = contact.min_gap of every case run (the contact-range study);
 its runs go to verify/chain/g<G>/ and its tables to verify/chain/results-g<G>.md and
-regimes-g<G>.csv, so that they do not replace the shipped cases'."""
+regimes-g<G>.csv, so that they do not replace the shipped cases'. --stokes-method (e.g.
+ring-schur) likewise goes to verify/chain/<M>/ and results-<M>.md."""
 import argparse
 import csv
 import json
@@ -21,6 +23,7 @@ ap.add_argument("--coarse", action="store_true", help="n = 80 (4 elements per di
 ap.add_argument("--t-end", type=float, default=40.0)
 ap.add_argument("--min-gap", type=float, help="held gap g* for every case (default: the case's own)")
 ap.add_argument("--ranks", type=int, default=2)
+ap.add_argument("--stokes-method", help="solver.stokes_method of every case (default: the case's own)")
 ap.add_argument("--classify-only", action="store_true",
                 help="check the finished runs in verify/chain[/g<G>]/ma<MA>/ again instead of running them")
 ap.add_argument("mason", nargs="*", default=list(REGIMES))
@@ -28,6 +31,7 @@ args = ap.parse_args()
 
 # The runs of a --min-gap study go to verify/chain/g<G>/; the tables (kept in git) beside the others.
 tag = f"-g{args.min_gap:g}" if args.min_gap is not None else ""
+tag += f"-{args.stokes_method}" if args.stokes_method else ""
 table_root = os.path.join(ROOT, "verify", "chain")
 out_root = os.path.join(table_root, tag[1:])
 os.makedirs(out_root, exist_ok=True)
@@ -42,6 +46,8 @@ for ma in args.mason:
         text, found = re.subn(r"(?m)^min_gap = .*$", f"min_gap = {args.min_gap}", text)
         if not found:
             sys.exit(f"cases/chain-ma{ma}.toml has no `min_gap = ` line for --min-gap to replace")
+    if args.stokes_method:
+        text = text.rstrip() + f'\n[solver]\nstokes_method = "{args.stokes_method}"\n'
     if args.classify_only:
         out = os.path.join(out_root, f"ma{ma}")
         with open(os.path.join(out, "run.json")) as f:
@@ -64,6 +70,7 @@ header = ["Ma", "paper", "max chains", "final chains", "re-formed", "rotation of
           "max chains of >= 2", "chains of >= 2, most often in the 2nd half", "final piece sizes",
           "wall [s]", "regime"]
 gap = f", g* = {args.min_gap}" if args.min_gap is not None else ""
+gap += f", {args.stokes_method}" if args.stokes_method else ""
 title = f"# Chain regimes (mesh {'n = 80' if args.coarse else 'n = 136'}, t* = {args.t_end}{gap}, {args.ranks} ranks)"
 csv_path, md_path = (os.path.join(table_root, f"{stem}{tag}.{ext}") for stem, ext in (("regimes", "csv"), ("results", "md")))
 # A run of some Mason numbers keeps the other rows of a table made with the same settings.
