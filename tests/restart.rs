@@ -348,3 +348,23 @@ fn stopped_runs_leave_a_checkpoint_and_restart_to_the_same_result() {
         );
     }
 }
+
+/// The ring-Schur solver forgets its warm starts and kept patches at every checkpoint
+/// (`restart_point`), so on one rank a killed and restarted ring-schur run repeats the
+/// uninterrupted one to the last bit, as the monolithic one does.
+#[test]
+fn ring_schur_run_restarts_and_matches_the_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = case() + "[solver]\nstokes_method = \"ring-schur\"\n";
+    let case = common::write_case(dir.path(), "ring.toml", &text);
+    let full = dir.path().join("full");
+    common::run_ok(1, &case, &full, &[]);
+    let killed = dir.path().join("killed");
+    let at = run_and_kill(1, &case, &killed, 45);
+    assert!(at < STEPS, "the kill must come mid-way");
+    let o = restart(1, &case, &killed);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = max_difference(&rows(&full), &rows(&killed));
+    println!("ring-schur, killed after step {at}, restarted: max relative difference {d:.2e}");
+    assert!(d <= tol("restart.one_rank"), "restart differs by {d:e}");
+}

@@ -333,8 +333,8 @@ fn near_contact(case: &Case, h: f64, wall: &WallPotential, fitted: bool) -> Opti
     ))
 }
 
-/// Hard contacts go into the coupled matrix: asked for, on the monolithic path of a regular
-/// mesh.
+/// Hard contacts go into the coupled system: asked for, on a regular mesh (either Stokes
+/// method).
 fn hard_contacts(case: &Case, fitted: bool) -> bool {
     let c = &case.contact;
     c.kind == ContactKind::Hard && !fitted && !c.disabled

@@ -2,9 +2,12 @@
 //! [`CoupledSolver`], chosen by `solver.stokes_method`.
 //!
 //! - [`monolithic`] (the reference): MUMPS's LDLᵀ of the whole coupled matrix, lagged across
-//!   steps as FGMRES's preconditioner while the particles move little; it holds hard contacts.
+//!   steps as FGMRES's preconditioner while the particles move little.
 //! - [`ring_schur`]: the fixed fluid operator factorised once per run, then CG on the
-//!   multipliers (the rigid-ring Schur complement), preconditioned by patch solves.
+//!   multipliers and contact forces (the rigid-ring Schur complement), preconditioned by patch
+//!   solves.
+//!
+//! Both hold hard contacts.
 pub mod monolithic;
 pub mod options;
 pub mod ring_schur;

@@ -27,8 +27,10 @@ pub struct ConstraintSpace {
 
 struct Group {
     particles: Vec<usize>,
-    /// Lower-triangular factor of the group's BBᵀ (row-major, 3k × 3k).
+    /// Lower-triangular factor of the group's BBᵀ (row-major, 3k × 3k), and its vanishing
+    /// pivots.
     chol: Vec<f64>,
+    zero: Vec<bool>,
 }
 
 impl ConstraintSpace {
@@ -61,8 +63,12 @@ impl ConstraintSpace {
             groups: Vec::new(),
         };
         for particles in members.into_iter().filter(|m| !m.is_empty()) {
-            let chol = cholesky(space.block(&particles));
-            space.groups.push(Group { particles, chol });
+            let (chol, zero) = cholesky(space.block(&particles));
+            space.groups.push(Group {
+                particles,
+                chol,
+                zero,
+            });
         }
         space
     }
@@ -139,7 +145,7 @@ impl ConstraintSpace {
                 .iter()
                 .flat_map(|&i| (0..3).map(move |c| target[i][c] - bz[i][c]))
                 .collect();
-            solve_cholesky(&g.chol, &mut e);
+            solve_cholesky(&g.chol, &g.zero, &mut e);
             for (q, &i) in g.particles.iter().enumerate() {
                 w[i] = [e[3 * q], e[3 * q + 1], e[3 * q + 2]];
             }
@@ -159,17 +165,21 @@ impl ConstraintSpace {
     }
 }
 
-/// Cholesky factor L (row-major) of the symmetric positive semi-definite `m`; a zero pivot
-/// (a particle without active points) keeps a unit diagonal, so that its rows solve to zero.
-fn cholesky(mut m: Vec<f64>) -> Vec<f64> {
+/// Cholesky factor L (row-major) of the symmetric positive semi-definite `m`. A pivot that
+/// vanishes (a particle with fewer than two active points, or a contact direction its points
+/// already fix) gets a unit diagonal and an empty column, and is marked: [`solve_cholesky`]
+/// sets that unknown to zero, the particular solution of the consistent singular system.
+fn cholesky(mut m: Vec<f64>) -> (Vec<f64>, Vec<bool>) {
     let k = (m.len() as f64).sqrt() as usize;
     let scale = (0..k).map(|i| m[i * k + i]).fold(0.0, f64::max);
+    let mut zero = vec![false; k];
     for j in 0..k {
         let d = m[j * k + j] - (0..j).map(|q| m[j * k + q] * m[j * k + q]).sum::<f64>();
         if d <= 1e-14 * scale {
             (0..k).for_each(|q| m[j * k + q] = 0.0);
             m[j * k + j] = 1.0;
             (j + 1..k).for_each(|i| m[i * k + j] = 0.0);
+            zero[j] = true;
             continue;
         }
         m[j * k + j] = d.sqrt();
@@ -181,17 +191,23 @@ fn cholesky(mut m: Vec<f64>) -> Vec<f64> {
     for i in 0..k {
         (i + 1..k).for_each(|q| m[i * k + q] = 0.0);
     }
-    m
+    (m, zero)
 }
 
-/// v ← (L Lᵀ)⁻¹ v.
-fn solve_cholesky(l: &[f64], v: &mut [f64]) {
+/// v ← (L Lᵀ)⁻¹ v, with the marked unknowns of `zero` set to zero.
+fn solve_cholesky(l: &[f64], zero: &[bool], v: &mut [f64]) {
     let k = v.len();
     for i in 0..k {
-        v[i] = (v[i] - (0..i).map(|q| l[i * k + q] * v[q]).sum::<f64>()) / l[i * k + i];
+        v[i] = match zero[i] {
+            true => 0.0,
+            false => (v[i] - (0..i).map(|q| l[i * k + q] * v[q]).sum::<f64>()) / l[i * k + i],
+        };
     }
     for i in (0..k).rev() {
-        v[i] = (v[i] - (i + 1..k).map(|q| l[q * k + i] * v[q]).sum::<f64>()) / l[i * k + i];
+        v[i] = match zero[i] {
+            true => 0.0,
+            false => (v[i] - (i + 1..k).map(|q| l[q * k + i] * v[q]).sum::<f64>()) / l[i * k + i],
+        };
     }
 }
 
@@ -257,5 +273,15 @@ mod tests {
         assert!((dot(&px, &y) - dot(&x, &py)).abs() < 1e-12);
         let ppx = p(&px);
         assert!(px.iter().zip(&ppx).all(|(a, b)| (a - b).abs() < 1e-12));
+    }
+
+    #[test]
+    fn a_singular_block_gives_the_particular_solution() {
+        // [[1, 1], [1, 1]] x = (a, a): x = (a, 0) (the dependent unknown set to zero).
+        let (l, zero) = cholesky(vec![1.0, 1.0, 1.0, 1.0]);
+        assert_eq!(zero, vec![false, true]);
+        let mut v = vec![0.7, 0.7];
+        solve_cholesky(&l, &zero, &mut v);
+        assert_eq!(v, vec![0.7, 0.0]);
     }
 }

@@ -129,6 +129,17 @@ impl<'p> FluidSolve<'_, 'p> {
         }
     }
 
+    /// C K⁻¹(f - Cᵀλ) on the last rank (empty elsewhere).
+    pub fn solve_and_sample(
+        &mut self,
+        ctx: &StepContext,
+        f: &Vector<'p>,
+        lambda: &[f64],
+    ) -> Result<Vec<f64>> {
+        self.solve(ctx, Some(f), lambda)?;
+        self.sample_to_last(ctx)
+    }
+
     /// S λ = C K⁻¹ Cᵀ λ on the last rank.
     pub fn schur(&mut self, ctx: &StepContext, lambda: &[f64]) -> Result<Vec<f64>> {
         self.solve(ctx, None, lambda)?;

@@ -3,18 +3,19 @@
 //! The mesh never moves, so the fluid operator K = [A Bᵀ; B 0] (eqs. 33–34) is fixed for the
 //! whole run: its solver (by default a MUMPS LDLᵀ) is set up once and reused every step. Only
 //! the rigid-ring part changes. Eliminating the fluid unknowns x = K⁻¹(f - Cᵀλ) from the
-//! coupled system (see `monolithic`) leaves, for the multipliers λ and rigid motions W,
+//! coupled system (see `monolithic`) leaves, for the multipliers λ, the hard-contact forces μ
+//! and the rigid motions W (`constraint`),
 //!
 //! ```text
-//! S λ + G W = C K⁻¹ f,    Gᵀ λ = -F_ext,    S = C K⁻¹ Cᵀ  (symmetric positive semi-definite)
+//! S λ + G W = C K⁻¹ f,   H W = rate,   Gᵀλ + Hᵀμ = -F_ext,   S = C K⁻¹ Cᵀ  (SPD on active points)
 //! ```
 //!
-//! Writing λ = λ₀ + δ with Gᵀλ₀ = -F_ext (λ₀ from the previous step: a warm start) and
-//! δ = Pδ, this is P S P δ = P C K⁻¹(f - Cᵀλ₀), solved by PETSc CG (prefix `stokes_ring_`) on a
-//! matrix-free operator preconditioned by local Stokes problems on patches around clusters of
-//! particles (`patch`). Each CG iteration costs one fluid solve (prefix `stokes_fluid_`,
-//! `fluid`). Afterwards x = K⁻¹(f - Cᵀλ) and
-//! W is the rigid motion that the fluid velocity at the points matches.
+//! Writing z = (λ, μ) = z₀ + δ with B z₀ = -F_ext (z₀ from the previous solve: a warm start)
+//! and δ = P_B δ, this is CG (prefix `stokes_ring_`) on P_B [S 0; 0 0] P_B, a matrix-free
+//! operator preconditioned by local Stokes problems on patches around clusters of particles
+//! (`patch`). Each CG iteration costs one fluid solve (prefix `stokes_fluid_`, `fluid`).
+//! Afterwards x = K⁻¹(f - Cᵀλ), and W is the rigid motion that the fluid velocity at the
+//! points matches.
 //!
 //! The residual tolerance is relative to the velocity scale ‖C K⁻¹(f - Cᵀλ₀)‖ of the step,
 //! not to the (warm-started, already small) initial residual.
@@ -198,31 +199,62 @@ impl<'p> RingSchur<'p> {
         solution: &mut Vector<'p>,
     ) -> Result<SolveStats> {
         self.stats = RingStats::default();
-        let world = petsc.world();
-        let dofs = ctx.dofs;
         let n = ctx.disks.len();
         let nl = 2 * ctx.points.len();
-        let target = self.load_rhs(world, dofs, n, rhs)?;
+        let target = self.load_rhs(petsc.world(), ctx.dofs, n, rhs)?;
         let space = ConstraintSpace::new(RigidProjector::new(n, ctx.points), nl, &self.contacts);
-        // Warm start z₀ = (λ₀, μ₀) with B z₀ = -F_ext: the last step's multipliers and the
-        // last solve's force of each contact still active.
+        let z0 = self.warm_start(&space, &target);
+        self.initial_residual(petsc, ctx, &space, &z0)?;
+        let (z, stats) = self.iterate(petsc, ctx, &space, &z0)?;
+        let s = self.loaded_velocity(petsc, ctx, &z[..nl])?;
+        self.stats.ring_iterations = stats.iterations;
+        self.store_solution(ctx.dofs, space.rigid(), &z, &s, solution)?;
+        self.keep(z, nl);
+        self.fluid_solves += self.stats.fluid_solves;
+        tracing::debug!(stats = ?self.stats, "ring-Schur step");
+        Ok(stats)
+    }
+
+    /// z₀ = (λ₀, μ₀) with B z₀ = -F_ext: the last step's multipliers and the last solve's
+    /// force of each contact still active, projected onto the balance.
+    fn warm_start(&self, space: &ConstraintSpace, target: &[[f64; 3]]) -> Vec<f64> {
         let mut z0 = self.lambda.clone();
-        z0.extend(self.contacts.iter().map(|c| {
-            let pair = (c.i, c.j);
-            self.forces.get(&pair).copied().unwrap_or(0.0)
-        }));
-        space.impose(&mut z0, &target);
+        let force = |c: &ContactConstraint| self.forces.get(&(c.i, c.j)).copied();
+        z0.extend(self.contacts.iter().map(|c| force(c).unwrap_or(0.0)));
+        space.impose(&mut z0, target);
+        z0
+    }
+
+    /// C K⁻¹(f - Cᵀλ) on the last rank: the point velocities of the step's load and `lambda`.
+    fn loaded_velocity(
+        &mut self,
+        petsc: &Petsc<'_>,
+        ctx: &StepContext,
+        lambda: &[f64],
+    ) -> Result<Vec<f64>> {
         let mut fluid = FluidSolve {
-            world,
+            world: petsc.world(),
             ksp: &self.fluid_ksp,
             t: &mut self.t,
             z: &mut self.z,
             stats: &mut self.stats,
         };
-        fluid.solve(ctx, Some(&self.f), &z0[..nl])?;
-        let mut b = fluid.sample_to_last(ctx)?;
+        fluid.solve_and_sample(ctx, &self.f, lambda)
+    }
+
+    /// The CG right-hand side P_B (C K⁻¹(f - Cᵀλ₀), rate) into `rhs_ring` (made again with
+    /// the CG when the number of contacts changed), its absolute tolerance from the velocity
+    /// scale, and this step's patches.
+    fn initial_residual(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        ctx: &StepContext,
+        space: &ConstraintSpace,
+        z0: &[f64],
+    ) -> Result<()> {
+        let mut b = self.loaded_velocity(petsc, ctx, &z0[..2 * ctx.points.len()])?;
         let mut scale = [b.iter().map(|v| v * v).sum::<f64>().sqrt()];
-        broadcast_from_last(world, dofs, &mut scale);
+        broadcast_from_last(petsc.world(), ctx.dofs, &mut scale);
         if ctx.is_last_rank() {
             b.extend(self.contacts.iter().map(|c| c.rate));
             space.project(&mut b);
@@ -237,44 +269,55 @@ impl<'p> RingSchur<'p> {
         self.rhs_ring.write(|v| v.copy_from_slice(&b))?;
         let (rtol, _) = self.ring_ksp.tolerances()?;
         self.ring_ksp.set_atol(rtol * scale[0])?;
-        self.delta.set_all(0.0)?;
+        self.delta.set_all(0.0)
+    }
+
+    /// CG on the constraint space: z = z₀ + P_B δ on every rank.
+    fn iterate(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        ctx: &StepContext,
+        space: &ConstraintSpace,
+        z0: &[f64],
+    ) -> Result<(Vec<f64>, SolveStats)> {
+        let fluid = FluidSolve {
+            world: petsc.world(),
+            ksp: &self.fluid_ksp,
+            t: &mut self.t,
+            z: &mut self.z,
+            stats: &mut self.stats,
+        };
         let mut pc = RingPreconditioner {
-            space: &space,
+            space,
             patches: &mut self.patches,
         };
-        let mut op = ProjectedSchur {
-            fluid,
-            ctx,
-            space: &space,
-        };
-        let stats = self.ring_ksp.solve_matrix_free(
-            b.len(),
+        let mut op = ProjectedSchur { fluid, ctx, space };
+        let len = if ctx.is_last_rank() { space.len() } else { 0 };
+        let stats = (self.ring_ksp).solve_matrix_free(
+            len,
             &mut op,
             &mut pc,
             &self.rhs_ring,
             &mut self.delta,
         )?;
-        let mut fluid = op.fluid;
         let mut z = vec![0.0; space.len()];
         if ctx.is_last_rank() {
             self.delta.read(|v| z.copy_from_slice(v))?;
         }
-        broadcast_from_last(world, dofs, &mut z);
+        broadcast_from_last(petsc.world(), ctx.dofs, &mut z);
         space.project(&mut z);
-        z.iter_mut().zip(&z0).for_each(|(d, z0)| *d += z0);
-        fluid.solve(ctx, Some(&self.f), &z[..nl])?;
-        let s = fluid.sample_to_last(ctx)?;
-        self.stats.ring_iterations = stats.iterations;
-        self.store_solution(dofs, space.rigid(), &z, &s, solution)?;
+        z.iter_mut().zip(z0).for_each(|(d, z0)| *d += z0);
+        Ok((z, stats))
+    }
+
+    /// Keep this solve's multipliers and contact forces (by pair) as the next warm start.
+    fn keep(&mut self, mut z: Vec<f64>, nl: usize) {
         self.forces = (self.contacts.iter())
             .zip(&z[nl..])
             .map(|(c, &mu)| ((c.i, c.j), mu))
             .collect();
         z.truncate(nl);
         self.lambda = z;
-        self.fluid_solves += self.stats.fluid_solves;
-        tracing::debug!(stats = ?self.stats, "ring-Schur step");
-        Ok(stats)
     }
 
     /// Copy the fluid load into `f`; return the target Gᵀλ = -F_ext of every particle.
@@ -390,8 +433,13 @@ impl<'p> CoupledSolver<'p> for RingSchur<'p> {
         self.solve_ring(petsc, ctx, rhs, solution)
     }
 
-    /// The multiplier warm start carries over, as in an uninterrupted run's next step.
-    fn restart_point(&mut self) {}
+    /// Forget the warm starts (multipliers, contact forces) and the kept patches: a run
+    /// continued from a checkpoint starts without them.
+    fn restart_point(&mut self) {
+        self.lambda.fill(0.0);
+        self.forces.clear();
+        self.patches.forget();
+    }
 
     fn stats(&self) -> SolverStats {
         SolverStats {

@@ -4,13 +4,15 @@
 //! each collocation point sits in its cell, and touching particles couple through it strongly.
 //! A rotation-averaged block per particle misses both, and its CG iterations grew under
 //! refinement and in touching chains (tried and dropped). Here the particles are grouped into clusters (gaps below one mean
-//! radius), and each cluster gets the coupled Stokes problem of eqs. 33–35 restricted to a patch
-//! of cells within `margin` radii of its particles, with no-slip on the patch boundary:
+//! radius, and particles in contact), and each cluster gets the coupled Stokes problem of eqs.
+//! 33–35 restricted to a patch of cells within `margin` radii of its particles, with no-slip on
+//! the patch boundary, and the cluster's hard-contact rows H (`discrete::contact_rows`):
 //!
 //! ```text
-//! [ K_p  C_pᵀ  0  ] [u]   [ 0 ]
-//! [ C_p  0    -G  ] [λ] = [-r ]      ⇒  λ = (C_p K_p⁻¹ C_pᵀ)⁻¹ r on Gᵀλ = 0
-//! [ 0   -Gᵀ    0  ] [W]   [ 0 ]
+//! [ K_p  C_pᵀ  0    0  ] [u]   [ 0  ]
+//! [ C_p  0    -G    0  ] [λ] = [-r_λ]      ⇒  (λ, μ): the reduced patch problem
+//! [ 0   -Gᵀ    0   -Hᵀ ] [W]   [ 0  ]          [S_p 0; 0 0] + Bᵀ W = r on B (λ, μ) = 0
+//! [ 0    0    -H    0  ] [μ]   [-r_μ]
 //! ```
 //!
 //! Its Schur complement has the near field of S exactly (the same cells, the same points);
@@ -48,9 +50,9 @@ pub fn patch_defaults() -> KspDefaults {
     }
 }
 
-/// A patch is kept for later steps while its cluster and active points stay the same and no
-/// point has moved more than this fraction of h since it was factorised (CG needs only a fixed
-/// SPD preconditioner). Larger moves let the kept patch drift from S and the iterations grow; a
+/// A patch without contacts is kept for later steps while its cluster and active points stay
+/// the same and no point has moved more than this fraction of h since it was factorised (CG
+/// needs only a fixed SPD preconditioner). Larger moves let the kept patch drift from S and the iterations grow; a
 /// slow particle keeps its patch for several steps.
 const REUSE_SHIFT: f64 = 0.02;
 
@@ -130,7 +132,7 @@ fn clusters(disks: &[Disk], bins: &DiskBins, contacts: &[ContactConstraint]) -> 
 
 /// The local system of one patch, as (row, column, value) triplets in local numbering:
 /// free velocities (2 per node, interleaved), pressures, λ (2 per active point), W (3 per
-/// particle).
+/// particle), μ (1 per contact).
 struct LocalSystem {
     size: usize,
     triplets: Vec<(usize, usize, f64)>,
@@ -339,7 +341,7 @@ struct PatchSpec {
     margin: f64,
 }
 
-/// The local system of one cluster's patch (cells, numbering, K_p, C_p, G).
+/// The local system of one cluster's patch (cells, numbering, K_p, C_p, G, H).
 fn local_system(
     spec: &PatchSpec,
     scene: &StepContext,
@@ -407,12 +409,12 @@ impl<'p> RingPatches<'p> {
             let held: Vec<(usize, ContactConstraint)> = (contacts.iter().copied().enumerate())
                 .filter(|(_, c)| cluster.binary_search(&c.i).is_ok())
                 .collect();
-            let index: Vec<usize> = held.iter().map(|h| h.0).collect();
             let at = positions(scene, &points);
+            // A patch with contacts is not kept: their normals and slots change every step.
             let keep = old.iter().position(|p| {
                 p.cluster == cluster
                     && p.points == points
-                    && p.contacts == index
+                    && p.contacts.is_empty()
                     && held.is_empty()
                     && p.built_at
                         .iter()
@@ -470,6 +472,11 @@ impl<'p> RingPatches<'p> {
             })?;
         }
         Ok(())
+    }
+
+    /// Drop the kept patches (the next `update` factorises every patch anew).
+    pub fn forget(&mut self) {
+        self.patches.clear();
     }
 
     /// Number of patches (clusters) of the last step.
