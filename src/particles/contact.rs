@@ -166,19 +166,9 @@ pub fn count_chains(disks: &[Disk], bins: &DiskBins, contact: f64) -> usize {
 /// Label of each particle's cluster: the smallest index among the particles it reaches
 /// through gaps below `contact` (union–find over the binned close pairs, O(N)).
 pub fn cluster_labels(disks: &[Disk], bins: &DiskBins, contact: f64) -> Vec<usize> {
-    let mut parent: Vec<usize> = (0..disks.len()).collect();
-    fn root(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
-    for_each_close_pair(disks, bins, contact, |i, j, _, _| {
-        let (a, b) = (root(&mut parent, i), root(&mut parent, j));
-        parent[a.max(b)] = a.min(b);
-    });
-    (0..disks.len()).map(|i| root(&mut parent, i)).collect()
+    let mut groups = super::groups::Groups::new(disks.len());
+    for_each_close_pair(disks, bins, contact, |i, j, _, _| groups.join(i, j));
+    groups.labels()
 }
 
 #[cfg(test)]

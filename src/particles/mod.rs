@@ -2,6 +2,7 @@
 //! per-point or per-pair query O(1) instead of a loop over all particles.
 pub mod bins;
 pub mod contact;
+pub mod groups;
 pub mod motion;
 pub mod rigid_ring;
 pub mod stability;

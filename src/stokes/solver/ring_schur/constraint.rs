@@ -12,6 +12,7 @@
 //! the same saddle form as without contacts, with B = [Gᵀ Hᵀ] in place of Gᵀ. CG runs on the
 //! null space of B, with P_B = I − Bᵀ(BBᵀ)⁻¹B. BBᵀ = GᵀG + HᵀH is block diagonal over the
 //! groups of particles that the active contacts connect, and each block is factorised here.
+use crate::particles::groups::Groups;
 use crate::particles::unilateral::ContactConstraint;
 use crate::stokes::discrete::ring::RigidProjector;
 
@@ -36,33 +37,15 @@ struct Group {
 impl ConstraintSpace {
     /// For `rigid`'s particles and points (`lambda_len` = 2 × points) and the active contacts.
     pub fn new(rigid: RigidProjector, lambda_len: usize, contacts: &[ContactConstraint]) -> Self {
-        let n = rigid.particles();
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn root(p: &mut [usize], mut i: usize) -> usize {
-            while p[i] != i {
-                p[i] = p[p[i]];
-                i = p[i];
-            }
-            i
-        }
-        for c in contacts {
-            if let Some(j) = c.j {
-                let (a, b) = (root(&mut parent, c.i), root(&mut parent, j));
-                parent[a] = b;
-            }
-        }
-        let mut members: Vec<Vec<usize>> = vec![Vec::new(); n];
-        for i in 0..n {
-            let r = root(&mut parent, i);
-            members[r].push(i);
-        }
+        let mut groups = Groups::new(rigid.particles());
+        groups.join_pairs(contacts.iter().map(|c| (c.i, c.j)));
         let mut space = ConstraintSpace {
             rigid,
             lambda_len,
             contacts: contacts.to_vec(),
             groups: Vec::new(),
         };
-        for particles in members.into_iter().filter(|m| !m.is_empty()) {
+        for particles in groups.members() {
             let (chol, zero) = cholesky(space.block(&particles));
             space.groups.push(Group {
                 particles,

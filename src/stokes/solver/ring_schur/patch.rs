@@ -23,6 +23,7 @@
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{StokesElement, NP, NU};
 use crate::mesh::Mesh;
+use crate::particles::groups::Groups;
 use crate::particles::unilateral::ContactConstraint;
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, Result, Vector};
@@ -92,15 +93,7 @@ pub struct RingPatches<'p> {
 /// Group particles whose gap is below `CLUSTER_GAP` mean radii (union–find over the pairs
 /// that `bins` finds near each disk), and particles in contact.
 fn clusters(disks: &[Disk], bins: &DiskBins, contacts: &[ContactConstraint]) -> Vec<Vec<usize>> {
-    let n = disks.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
+    let mut groups = Groups::new(disks.len());
     let largest = disks.iter().map(|d| d.radius).fold(0.0, f64::max);
     for (i, a) in disks.iter().enumerate() {
         // Boundaries of the partners within a_i + gap of X_i, gap ≤ CLUSTER_GAP (a_i + a_max)/2.
@@ -109,25 +102,12 @@ fn clusters(disks: &[Disk], bins: &DiskBins, contacts: &[ContactConstraint]) -> 
             let b = &disks[j];
             let d = (a.center[0] - b.center[0]).hypot(a.center[1] - b.center[1]);
             if j > i && d - a.radius - b.radius < CLUSTER_GAP * 0.5 * (a.radius + b.radius) {
-                let (ra, rb) = (root(&mut parent, i), root(&mut parent, j));
-                parent[ra] = rb;
+                groups.join(i, j);
             }
         });
     }
-    for c in contacts {
-        if let Some(j) = c.j {
-            let (ra, rb) = (root(&mut parent, c.i), root(&mut parent, j));
-            parent[ra] = rb;
-        }
-    }
-    let mut groups: HashMap<usize, Vec<usize>> = HashMap::new();
-    for i in 0..n {
-        let r = root(&mut parent, i);
-        groups.entry(r).or_default().push(i);
-    }
-    let mut out: Vec<Vec<usize>> = groups.into_values().collect();
-    out.sort();
-    out
+    groups.join_pairs(contacts.iter().map(|c| (c.i, c.j)));
+    groups.members()
 }
 
 /// The local system of one patch, as (row, column, value) triplets in local numbering:
@@ -143,6 +123,11 @@ struct LocalSystem {
 }
 
 impl LocalSystem {
+    /// Row of the first contact force: after λ and the W of `particles` particles.
+    fn mu0(&self, particles: usize) -> usize {
+        self.lam0 + 2 * self.points.len() + 3 * particles
+    }
+
     fn add_sym(&mut self, i: usize, j: usize, v: f64) {
         self.triplets.push((i, j, v));
         self.triplets.push((j, i, v));
@@ -309,14 +294,16 @@ fn add_rings(
     }
     sys.points = points;
     // Contact rows as in `discrete::contact_rows`: -n·U_i + n·U_j, and the force ∓μ n.
-    let mu0 = w0 + 3 * cluster.len();
-    for (l, (_, c)) in sys.contacts.clone().iter().enumerate() {
+    let mu0 = sys.mu0(cluster.len());
+    let contacts = std::mem::take(&mut sys.contacts);
+    for (l, (_, c)) in contacts.iter().enumerate() {
         for (p, sign) in std::iter::once((c.i, -1.0)).chain(c.j.map(|j| (j, 1.0))) {
             let w = w0 + 3 * slot[&p];
             sys.add_sym(mu0 + l, w, sign * c.n[0]);
             sys.add_sym(mu0 + l, w + 1, sign * c.n[1]);
         }
     }
+    sys.contacts = contacts;
     for r in first_pressure..sys.size {
         sys.triplets.push((r, r, 0.0));
     }
@@ -498,7 +485,7 @@ impl<'p> Patch<'p> {
     ) -> Result<Self> {
         let (points, lam0, size) = (sys.points.clone(), sys.lam0, sys.size);
         let contacts: Vec<usize> = sys.contacts.iter().map(|c| c.0).collect();
-        let mu0 = lam0 + 2 * points.len() + 3 * cluster.len();
+        let mu0 = sys.mu0(cluster.len());
         let (ptr, cols, vals) = sys.csr();
         let matrix = Matrix::seq_csr(petsc, &ptr, &cols, &vals)?;
         let ksp = Ksp::new_local(petsc, PATCH_PREFIX, &patch_defaults())?;
