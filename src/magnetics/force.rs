@@ -60,6 +60,32 @@ pub fn rigid_test_gradients(
     gv
 }
 
+/// Call `f(lc, coords, i, psi)` for every local cell `lc` (node coordinates `coords`) and
+/// particle i whose cut-off ψ_i (nodal values `psi`, reach 2.5 h) varies in the cell: the
+/// cells where ∇ψ_i ≠ 0, the only ones the volume form of a contour integral visits.
+pub fn for_each_cutoff_cell(
+    mesh: &Mesh,
+    dist: &Distribution,
+    perm: &Permeability,
+    mut f: impl FnMut(usize, &[[f64; 2]; NN], usize, &[f64; NN]),
+) {
+    let reach = 2.5 * mesh.h;
+    let mut near = Vec::new();
+    for (lc, &c) in dist.my_cells.iter().enumerate() {
+        let cell = mesh.cells[c];
+        let coords = cell.map(|n| mesh.nodes[n]);
+        near.clear();
+        perm.bins
+            .for_each_near(coords[8], reach + 1.5 * mesh.h, |i| near.push(i));
+        for &i in &near {
+            let psi = cell_cutoff(mesh, perm, i, &cell, reach);
+            if psi.iter().any(|&v| v != psi[0]) {
+                f(lc, &coords, i, &psi);
+            }
+        }
+    }
+}
+
 /// (F_x, F_y, τ) on every particle (collective: summed over ranks). `local_a` holds A at
 /// `dist.local_nodes`; `mu0` is the fluid permeability; `sub` the cut-cell sub-division.
 #[allow(clippy::too_many_arguments)]
@@ -73,37 +99,18 @@ pub fn magnetic_forces<C: mpi::topology::Communicator>(
     comm: &C,
 ) -> Vec<[f64; 3]> {
     let disks: &[Disk] = perm.disks;
-    let reach = 2.5 * mesh.h;
     let mut sums = vec![0.0; 3 * disks.len()];
-    let mut near = Vec::new();
-    for (lc, &c) in dist.my_cells.iter().enumerate() {
-        let cell = mesh.cells[c];
-        let coords = cell.map(|n| mesh.nodes[n]);
-        near.clear();
-        perm.bins
-            .for_each_near(coords[8], reach + 1.5 * mesh.h, |i| near.push(i));
-        if near.is_empty() {
-            continue;
-        }
+    for_each_cutoff_cell(mesh, dist, perm, |lc, coords, i, psi| {
         let a = dist.local_cells[lc].map(|l| local_a[l as usize]);
-        for &i in &near {
-            let psi = cell_cutoff(mesh, perm, i, &cell, reach);
-            if psi.iter().all(|&v| v == psi[0]) {
-                continue; // ∇ψ = 0 in this cell
+        let xc = disks[i].center;
+        for_each_point(coords, perm.subdivisions(coords, sub), |p| {
+            let t = maxwell_stress(flux_density(p, &a), mu0 * perm.mu_r(p.x));
+            for (slot, gv) in rigid_test_gradients(p, coords, psi, xc).iter().enumerate() {
+                let tg: f64 = (0..4).map(|m| t[m / 2][m % 2] * gv[m / 2][m % 2]).sum();
+                sums[3 * i + slot] -= p.wdet * tg; // -T : ∇v
             }
-            let xc = disks[i].center;
-            for_each_point(&coords, perm.subdivisions(&coords, sub), |p| {
-                let t = maxwell_stress(flux_density(p, &a), mu0 * perm.mu_r(p.x));
-                for (slot, gv) in rigid_test_gradients(p, &coords, &psi, xc)
-                    .iter()
-                    .enumerate()
-                {
-                    let tg: f64 = (0..4).map(|m| t[m / 2][m % 2] * gv[m / 2][m % 2]).sum();
-                    sums[3 * i + slot] -= p.wdet * tg; // -T : ∇v
-                }
-            });
-        }
-    }
+        });
+    });
     all_sum(comm, &mut sums);
     sums.chunks(3).map(|s| [s[0], s[1], s[2]]).collect()
 }

@@ -9,7 +9,7 @@ use crate::fem::geometry::for_each_point;
 use crate::fem::q2::shape_q1;
 use crate::fem::NN;
 use crate::magnetics::field::all_sum;
-use crate::magnetics::force::{cell_cutoff, rigid_test_gradients};
+use crate::magnetics::force::{for_each_cutoff_cell, rigid_test_gradients};
 use crate::magnetics::permeability::Permeability;
 use crate::mesh::{numbering::Distribution, Mesh};
 use crate::petsc::{Gather, Petsc, Result, Vector};
@@ -54,51 +54,35 @@ pub fn hydrodynamic_forces<'p, C: mpi::topology::Communicator>(
 ) -> Result<Vec<[f64; 3]>> {
     pressure.gather.update(solution)?;
     let disks = perm.disks;
-    let reach = 2.5 * mesh.h;
     let mut sums = vec![0.0; 3 * disks.len()];
     pressure.gather.local.read(|pc| {
-        let mut near = Vec::new();
-        for (lc, &c) in dist.my_cells.iter().enumerate() {
-            let cell = mesh.cells[c];
-            let coords = cell.map(|n| mesh.nodes[n]);
-            near.clear();
-            perm.bins
-                .for_each_near(coords[8], reach + 1.5 * mesh.h, |i| near.push(i));
+        for_each_cutoff_cell(mesh, dist, perm, |lc, coords, i, psi| {
             let l = dist.local_cells[lc];
             let uc: [[f64; 2]; NN] = std::array::from_fn(|k| {
                 [u_local[2 * l[k] as usize], u_local[2 * l[k] as usize + 1]]
             });
             let p4 = &pc[4 * lc..4 * lc + 4];
-            for &i in &near {
-                let psi = cell_cutoff(mesh, perm, i, &cell, reach);
-                if psi.iter().all(|&v| v == psi[0]) {
-                    continue;
-                }
-                let xc = disks[i].center;
-                for_each_point(&coords, 1, |q| {
-                    let g = velocity_gradient(q, &uc);
-                    let d = [
-                        [g[0][0], 0.5 * (g[0][1] + g[1][0])],
-                        [0.5 * (g[0][1] + g[1][0]), g[1][1]],
-                    ];
-                    let n1 = shape_q1(q.xi);
-                    let p: f64 = (0..4).map(|k| n1[k] * p4[k]).sum();
-                    for (slot, gv) in rigid_test_gradients(q, &coords, &psi, xc)
-                        .iter()
-                        .enumerate()
-                    {
-                        let mut s = 0.0; // (2η D - p I) : ∇v
-                        for a in 0..2 {
-                            for b in 0..2 {
-                                let sigma = 2.0 * eta * d[a][b] - if a == b { p } else { 0.0 };
-                                s += sigma * gv[a][b];
-                            }
+            let xc = disks[i].center;
+            for_each_point(coords, 1, |q| {
+                let g = velocity_gradient(q, &uc);
+                let d = [
+                    [g[0][0], 0.5 * (g[0][1] + g[1][0])],
+                    [0.5 * (g[0][1] + g[1][0]), g[1][1]],
+                ];
+                let n1 = shape_q1(q.xi);
+                let p: f64 = (0..4).map(|k| n1[k] * p4[k]).sum();
+                for (slot, gv) in rigid_test_gradients(q, coords, psi, xc).iter().enumerate() {
+                    let mut s = 0.0; // (2η D - p I) : ∇v
+                    for a in 0..2 {
+                        for b in 0..2 {
+                            let sigma = 2.0 * eta * d[a][b] - if a == b { p } else { 0.0 };
+                            s += sigma * gv[a][b];
                         }
-                        sums[3 * i + slot] -= q.wdet * s;
                     }
-                });
-            }
-        }
+                    sums[3 * i + slot] -= q.wdet * s;
+                }
+            });
+        });
     })?;
     all_sum(comm, &mut sums);
     Ok(sums.chunks(3).map(|s| [s[0], s[1], s[2]]).collect())
