@@ -20,8 +20,8 @@ use std::fmt;
 use std::path::Path;
 
 use magsim::case::{
-    Case, ContactSpec, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, StokesSpec,
-    Time,
+    Case, ContactSpec, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, Source,
+    StokesSpec, Time,
 };
 use serde::de::{self, DeserializeOwned, Deserializer, Visitor};
 use serde::Serialize;
@@ -157,6 +157,13 @@ fn struct_keys() -> BTreeSet<String> {
         };
         keys.extend(fields.iter().map(|f| format!("{section}.{f}")));
     }
+    // `[[field.sources]]`: one table per source, with the keys of its own raw struct.
+    assert!(keys.remove("field.sources"), "[field] has no `sources`");
+    keys.extend(
+        fields_of::<Source>()
+            .iter()
+            .map(|f| format!("field.sources.{f}")),
+    );
     serializable::<Domain>();
     serializable::<Field>();
     keys
@@ -165,6 +172,9 @@ fn struct_keys() -> BTreeSet<String> {
 // ---------------------------------------------------------------------------------------
 // The parser: maximal cases
 // ---------------------------------------------------------------------------------------
+
+/// The tables written `[[name]]`, one per element.
+const ARRAYS: [&str; 2] = ["particles", "field.sources"];
 
 /// One table of a case file: `[name]` (or `[[name]]` if `array`) and its `key = value`s.
 #[derive(Clone)]
@@ -177,7 +187,7 @@ struct Table {
 fn table(name: &'static str, entries: &[(&'static str, &'static str)]) -> Table {
     Table {
         name,
-        array: name == "particles",
+        array: ARRAYS.contains(&name),
         entries: entries.to_vec(),
     }
 }
@@ -319,16 +329,77 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
             ("images", "true"),
         ],
     );
+    let magnet = table(
+        "field",
+        &[
+            ("kind", "\"magnet\""),
+            ("corners", "[[-1.0, 0.2], [-0.5, 0.8]]"),
+            ("magnetization", "[1.0, 0.0]"),
+            ("amplitude", "0.5"),
+            ("frequency", "2.0"),
+            ("phase", "0.1"),
+            ("waveform", "\"on-off\""),
+        ],
+    );
+    // The list form: an empty [field] (so that an unknown key can be added to it), a
+    // rotating source with a phase, a magnet and a switched wire.
+    let sources = vec![
+        table("field", &[]),
+        table(
+            "field.sources",
+            &[
+                ("kind", "\"rotating\""),
+                ("b0", "0.5"),
+                ("omega", "1.0"),
+                ("phase", "0.3"),
+            ],
+        ),
+        table(
+            "field.sources",
+            &[
+                ("kind", "\"magnet\""),
+                ("corners", "[[2.5, 0.0], [3.0, 1.0]]"),
+                ("magnetization", "[0.0, 1.0]"),
+            ],
+        ),
+        table(
+            "field.sources",
+            &[
+                ("kind", "\"wire\""),
+                ("position", "[-1.0, 0.5]"),
+                ("current", "1.0"),
+                ("images", "true"),
+                ("amplitude", "2.0"),
+                ("frequency", "0.5"),
+                ("waveform", "\"square\""),
+            ],
+        ),
+    ];
+    let listed_mason = vec![
+        table("field", &[]),
+        table(
+            "field.sources",
+            &[
+                ("kind", "\"rotating\""),
+                ("omega", "1.0"),
+                ("mason", "0.002"),
+            ],
+        ),
+    ];
+
     [
-        ("rectangle + uniform", &rectangle, uniform),
-        ("circle + rotating", &circle, rotating),
-        ("circle + rotating (mason)", &circle, mason),
-        ("rectangle + wire (images)", &rectangle, wire),
+        ("rectangle + uniform", &rectangle, vec![uniform]),
+        ("circle + rotating", &circle, vec![rotating]),
+        ("circle + rotating (mason)", &circle, vec![mason]),
+        ("rectangle + wire (images)", &rectangle, vec![wire]),
+        ("rectangle + magnet", &rectangle, vec![magnet]),
+        ("rectangle + three sources", &rectangle, sources),
+        ("circle + one listed source (mason)", &circle, listed_mason),
     ]
     .into_iter()
     .map(|(name, domain, field)| {
         let mut tables = domain.to_vec();
-        tables.push(field);
+        tables.extend(field);
         tables.extend(particles.iter().cloned());
         tables.extend(rest.iter().cloned());
         (name, tables)
@@ -425,9 +496,15 @@ fn maximal_cases_parse_and_serialise_to_every_key() {
             listed(&lost),
             listed(&extra)
         );
-        for tag in ["domain.kind", "field.kind"] {
-            assert!(keys.contains(tag), "{name}: `{tag}` not serialised");
-        }
+        assert!(
+            keys.contains("domain.kind"),
+            "{name}: `domain.kind` not serialised"
+        );
+        let field_kind = ["field.kind", "field.sources.kind"];
+        assert!(
+            field_kind.iter().any(|k| keys.contains(*k)),
+            "{name}: no field kind serialised"
+        );
         all.extend(keys);
     }
     let missing: BTreeSet<String> = structs.difference(&all).cloned().collect();
@@ -451,7 +528,7 @@ fn maximal_cases_parse_and_serialise_to_every_key() {
 fn every_reference_key_is_read_by_the_parser() {
     let cases = maximal_cases();
     for key in reference_keys() {
-        let (section, name) = key.split_once('.').expect("dotted key");
+        let (section, name) = key.rsplit_once('.').expect("dotted key");
         // The first maximal case (and table) that sets the key: its kind uses the key.
         let found = cases.iter().find_map(|(case, tables)| {
             let i = tables
@@ -471,8 +548,9 @@ fn every_reference_key_is_read_by_the_parser() {
             Ok(_) => panic!("{case}: `{key} = [true]` was accepted\n{text}"),
             Err(e) => e,
         };
-        let expected = if section == "particles" {
-            format!("particles[0].{name}")
+        let expected = if ARRAYS.contains(&section) {
+            let before = tables[..i].iter().filter(|t| t.name == section).count();
+            format!("{section}[{before}].{name}")
         } else {
             key.clone()
         };
@@ -488,7 +566,7 @@ fn every_reference_key_is_read_by_the_parser() {
 fn unknown_keys_are_rejected_in_every_section() {
     let sections: BTreeSet<String> = struct_keys()
         .iter()
-        .filter_map(|k| k.split_once('.').map(|(s, _)| s.to_string()))
+        .filter_map(|k| k.rsplit_once('.').map(|(s, _)| s.to_string()))
         .collect();
     for (case, tables) in maximal_cases() {
         let top = format!("no_such_section = 1\n{}", render(&tables));
@@ -496,15 +574,19 @@ fn unknown_keys_are_rejected_in_every_section() {
         assert_eq!(e.key, "no_such_section", "{case}: {e}");
         assert!(e.message.contains("unknown field"), "{case}: {e}");
         for section in &sections {
-            let i = tables
-                .iter()
-                .position(|t| t.name == section)
-                .unwrap_or_else(|| panic!("{case}: maximal case lacks [{section}]"));
+            let Some(i) = tables.iter().position(|t| t.name == section) else {
+                // A sub-table only the list form has.
+                assert!(
+                    section.contains('.'),
+                    "{case}: maximal case lacks [{section}]"
+                );
+                continue;
+            };
             let mut bad = tables.clone();
             bad[i].entries.push(("no_such_key", "1"));
             let e = parse(&render(&bad)).expect_err("unknown key");
-            let expected = if section == "particles" {
-                "particles[0].no_such_key".to_string()
+            let expected = if ARRAYS.contains(&section.as_str()) {
+                format!("{section}[0].no_such_key")
             } else {
                 format!("{section}.no_such_key")
             };

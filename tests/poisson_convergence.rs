@@ -1,7 +1,11 @@
 //! Q2 convergence of the distributed scalar solver (the magnetostatic operator of eq. 31):
 //! manufactured solution with a smooth variable coefficient on the square and on the circular
-//! O-grid, and the wire potential A = -C ln r (eq. 38) with no particle. L2 errors must fall at
-//! rate ≥ 2.8 over three refinements. One MPI initialisation per process: `harness = false`.
+//! O-grid, the wire potential A = -C ln r (eq. 38) and the sum of several sources (wires, a
+//! magnet, a bias field) with no particle. L2 errors must fall at rate ≥ 2.8 over three
+//! refinements. One MPI initialisation per process: `harness = false`.
+use std::sync::LazyLock;
+
+use magsim::case::{Field, SourceKind};
 use magsim::fem::{geometry::Point, NN};
 use magsim::magnetics::field::{all_sum, for_each_local_point};
 use magsim::magnetics::scalar::{Coefficients, ScalarSystem};
@@ -39,13 +43,42 @@ impl Coefficients for Laplace {
 }
 
 fn wire_exact(x: [f64; 2]) -> f64 {
+    static WIRE: LazyLock<WallPotential> = LazyLock::new(|| WallPotential::wire([2.5, 0.3], 15.0));
     WIRE.value(x, 0.0)
 }
-const WIRE: WallPotential = WallPotential::Wire {
-    position: [2.5, 0.3],
-    c: 15.0,
-    images: None,
-};
+
+/// Three wires with alternating currents under the square, a magnet beside it and a bias
+/// field, at t = 0.3 with the AC factor of one wire (the list form of `[field]`): A is their
+/// sum, harmonic in the domain.
+fn sources_exact(x: [f64; 2]) -> f64 {
+    static SOURCES: LazyLock<WallPotential> = LazyLock::new(|| {
+        let text = r#"
+            [[sources]]
+            kind = "wire"
+            position = [-0.6, -1.3]
+            current = 20.0
+            [[sources]]
+            kind = "wire"
+            position = [0.0, -1.2]
+            current = -20.0
+            frequency = 0.5
+            [[sources]]
+            kind = "wire"
+            position = [0.6, -1.3]
+            current = 20.0
+            [[sources]]
+            kind = "magnet"
+            corners = [[1.2, -0.5], [1.6, 0.7]]
+            magnetization = [0.0, 15.0]
+            [[sources]]
+            kind = "uniform"
+            b0 = [0.5, 0.2]
+        "#;
+        let field: Field = toml::from_str(text).expect("a valid [field]");
+        WallPotential::from_field(&field, 1.0)
+    });
+    SOURCES.value(x, 0.3)
+}
 
 /// CG + BoomerAMG to 1e-12: tight enough that solver error is far below the Q2 error.
 const SOLVER: KspDefaults = KspDefaults {
@@ -314,10 +347,12 @@ fn moved_particles_reassemble_only_their_cells(petsc: &Petsc) {
     use magsim::particles::{Disk, DiskBins};
     let m = mesh::circle([0.5, 0.5], 0.5, 40);
     let dist = distribute(petsc, &m);
-    let wall = WallPotential::Uniform {
-        b0: [1.0, 0.0],
+    let rotating = SourceKind::Rotating {
+        b0: 1.0,
         omega: 1.0,
+        mason: None,
     };
+    let wall = WallPotential::from_field(&Field::single(rotating), 1.0);
     let disks = |shift: f64| -> Vec<Disk> {
         (0..3)
             .map(|i| Disk {
@@ -406,6 +441,14 @@ fn main() {
         })
         .collect();
     check_rates("wire A = -C ln r, square", rank, &wire);
+    let sources: Vec<_> = ns
+        .iter()
+        .map(|&n| {
+            let m = mesh::rectangle([-1.0, 1.0], [-1.0, 1.0], n, n);
+            (n, l2_error(&petsc, &m, &Laplace, sources_exact))
+        })
+        .collect();
+    check_rates("3 wires + magnet + bias, square", rank, &sources);
     reassembly_keeps_the_pattern(&petsc, &SOLVER);
     // The two-level default rebuilds PᵀA P and its smoother's eigenvalue estimate from the new
     // values.

@@ -20,7 +20,7 @@
 //! kind = "regular"           # or "fitted" (boundary-fitted reference, one particle)
 //! n = 120                    # circle: elements across the diameter; rectangle: nx, ny
 //! [field]
-//! kind = "rotating"          # or "uniform" (b0 = [bx, by]) or "wire" (position, current)
+//! kind = "rotating"          # or "uniform", "wire", "magnet"; or [[field.sources]] tables
 //! b0 = 1.0
 //! omega = 1.0
 //! [[particles]]
@@ -29,8 +29,11 @@
 //! mu_r = 2.0
 //! ```
 
+mod field;
 mod parse;
 mod validate;
+
+pub use field::{Field, Source, SourceKind, TimeFactor, Waveform};
 
 use std::path::{Path, PathBuf};
 
@@ -145,42 +148,6 @@ impl Default for Fluid {
             permeability: 1.0,
         }
     }
-}
-
-/// `[field]`: the applied magnetic field, selected by `kind`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-// Read through `parse::FieldRaw` (key-level errors) and written through `parse::FieldOut`
-// (a Mason run writes no `b0`): the TOML form of `[field]` lives there, not in attributes here.
-#[serde(try_from = "parse::FieldRaw", into = "parse::FieldOut")]
-pub enum Field {
-    /// Constant field `b0 = [bx, by]` (T).
-    Uniform {
-        /// Field vector (T).
-        b0: [f64; 2],
-    },
-    /// Field of magnitude `b0` (T) rotating counter-clockwise at `omega` (rad per time
-    /// unit): B(t) = b0 (cos omega t, sin omega t).
-    Rotating {
-        /// Magnitude |B0| >= 0 (T); 0 and unused when `mason` is given.
-        b0: f64,
-        /// Angular frequency (rad per time unit).
-        omega: f64,
-        /// Mason number Ma = η ω / (μ0 χ_p H0²) (eq. 45) in place of `b0`: the run is then
-        /// nondimensional (eqs. 39–44): η = μ0 = ω = 1, |B0| = 1/sqrt(χ_p Ma) with χ_p = μ_r - 1,
-        /// and times (`time.dt`, `time.t_end`, the `t` column) are t* = ω t.
-        mason: Option<f64>,
-    },
-    /// Straight wire perpendicular to the plane at `position` carrying `current` (A):
-    /// vector potential A = -mu_0 I ln r / (2 pi). The wire must lie outside the domain.
-    Wire {
-        /// Wire position `[xw, yw]`, outside the domain.
-        position: [f64; 2],
-        /// Current I (A).
-        current: f64,
-        /// Add the image currents of a cylinder centred at the first particle (the exact
-        /// free-space field of a wire outside a permeable cylinder; see `magnetics::wall`).
-        images: bool,
-    },
 }
 
 /// `[[particles]]`: one rigid circular particle.
@@ -441,10 +408,10 @@ impl Case {
     /// |B0| of a Mason-number run: 1/sqrt(χ_p Ma) with χ_p = μ_r - 1 (eq. 45 with η = μ0 = ω
     /// = 1). `None` unless `field.mason` is given.
     pub fn mason_field(&self) -> Option<f64> {
-        match self.field {
-            Field::Rotating {
+        match self.field.only() {
+            Some(SourceKind::Rotating {
                 mason: Some(ma), ..
-            } => {
+            }) => {
                 let chi = self.particles.first().map_or(1.0, |p| p.mu_r - 1.0);
                 Some((chi * ma).recip().sqrt())
             }

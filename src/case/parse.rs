@@ -124,7 +124,7 @@ impl<'de> Visitor<'de> for PairVisitor {
 }
 
 /// `[a, b]` as a standalone value, for optional keys of the raw structs.
-struct Pair([f64; 2]);
+pub(super) struct Pair(pub(super) [f64; 2]);
 
 impl<'de> Deserialize<'de> for Pair {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -133,7 +133,7 @@ impl<'de> Deserialize<'de> for Pair {
 }
 
 /// `field.b0`: a number (rotating field) or a pair (uniform field).
-enum B0 {
+pub(super) enum B0 {
     Scalar(f64),
     Vector([f64; 2]),
 }
@@ -189,7 +189,7 @@ pub(super) struct DomainRaw {
 }
 
 /// Reject the first key in `present` that is set: it belongs to another `kind`.
-fn foreign(kind: &str, present: &[(&str, bool)], expected: &str) -> Result<(), String> {
+pub(super) fn foreign(kind: &str, present: &[(&str, bool)], expected: &str) -> Result<(), String> {
     match present.iter().find(|(_, set)| *set) {
         Some((name, _)) => Err(format!(
             "unknown field `{name}` for kind = \"{kind}\", expected {expected}"
@@ -199,7 +199,7 @@ fn foreign(kind: &str, present: &[(&str, bool)], expected: &str) -> Result<(), S
 }
 
 /// A key that `kind` requires.
-fn required<T>(value: Option<T>, name: &str, kind: &str) -> Result<T, String> {
+pub(super) fn required<T>(value: Option<T>, name: &str, kind: &str) -> Result<T, String> {
     value.ok_or_else(|| format!("missing field `{name}` (required for kind = \"{kind}\")"))
 }
 
@@ -230,159 +230,6 @@ impl TryFrom<DomainRaw> for Domain {
                 Ok(Domain::Circle {
                     center: required(r.center, "center", k)?.0,
                     radius: required(r.radius, "radius", k)?,
-                })
-            }
-        }
-    }
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-enum FieldKind {
-    Uniform,
-    Rotating,
-    Wire,
-}
-
-/// `[field]` with every key of every kind optional; converted by `TryFrom`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct FieldRaw {
-    kind: FieldKind,
-    b0: Option<B0>,
-    omega: Option<f64>,
-    position: Option<Pair>,
-    current: Option<f64>,
-    images: Option<bool>,
-    mason: Option<f64>,
-}
-
-/// `[field]` as written back: a Mason-number run writes `mason` and no `b0` (it has none: |B0|
-/// follows from Ma), so that a serialised case parses to the same case.
-#[derive(serde::Serialize)]
-#[serde(tag = "kind", rename_all = "lowercase")]
-pub(super) enum FieldOut {
-    Uniform {
-        b0: [f64; 2],
-    },
-    Rotating {
-        #[serde(skip_serializing_if = "Option::is_none")]
-        b0: Option<f64>,
-        omega: f64,
-        #[serde(skip_serializing_if = "Option::is_none")]
-        mason: Option<f64>,
-    },
-    Wire {
-        position: [f64; 2],
-        current: f64,
-        #[serde(skip_serializing_if = "std::ops::Not::not")]
-        images: bool,
-    },
-}
-
-impl From<Field> for FieldOut {
-    fn from(f: Field) -> Self {
-        match f {
-            Field::Uniform { b0 } => FieldOut::Uniform { b0 },
-            Field::Rotating { b0, omega, mason } => FieldOut::Rotating {
-                b0: mason.is_none().then_some(b0),
-                omega,
-                mason,
-            },
-            Field::Wire {
-                position,
-                current,
-                images,
-            } => FieldOut::Wire {
-                position,
-                current,
-                images,
-            },
-        }
-    }
-}
-
-impl TryFrom<FieldRaw> for Field {
-    type Error = String;
-
-    fn try_from(r: FieldRaw) -> Result<Self, String> {
-        let (omega, position, current) =
-            (r.omega.is_some(), r.position.is_some(), r.current.is_some());
-        let images = r.images.is_some();
-        let mason = r.mason.is_some();
-        match r.kind {
-            FieldKind::Uniform => {
-                let k = "uniform";
-                foreign(
-                    k,
-                    &[
-                        ("omega", omega),
-                        ("position", position),
-                        ("current", current),
-                        ("images", images),
-                        ("mason", mason),
-                    ],
-                    "`b0`",
-                )?;
-                match required(r.b0, "b0", k)? {
-                    B0::Vector(b0) => Ok(Field::Uniform { b0 }),
-                    B0::Scalar(_) => Err("invalid field `b0`: kind = \"uniform\" needs a vector \
-                                          b0 = [bx, by], found a number"
-                        .to_string()),
-                }
-            }
-            FieldKind::Rotating => {
-                let k = "rotating";
-                foreign(
-                    k,
-                    &[
-                        ("position", position),
-                        ("current", current),
-                        ("images", images),
-                    ],
-                    "`b0` and `omega`",
-                )?;
-                if let Some(ma) = r.mason {
-                    if r.b0.is_some() {
-                        return Err(
-                            "invalid field `mason`: give either `b0` (physical units) or \
-                                    `mason` (the nondimensional run of eqs. 39-45), not both"
-                                .to_string(),
-                        );
-                    }
-                    return Ok(Field::Rotating {
-                        b0: 0.0,
-                        omega: r.omega.unwrap_or(1.0),
-                        mason: Some(ma),
-                    });
-                }
-                let b0 = match required(r.b0, "b0", k)? {
-                    B0::Scalar(b0) => b0,
-                    B0::Vector(_) => {
-                        return Err(
-                            "invalid field `b0`: kind = \"rotating\" needs the magnitude \
-                                    b0 = |B0| as a number, found an array"
-                                .to_string(),
-                        )
-                    }
-                };
-                Ok(Field::Rotating {
-                    b0,
-                    omega: required(r.omega, "omega", k)?,
-                    mason: None,
-                })
-            }
-            FieldKind::Wire => {
-                let k = "wire";
-                foreign(
-                    k,
-                    &[("b0", r.b0.is_some()), ("omega", omega), ("mason", mason)],
-                    "`position` and `current`",
-                )?;
-                Ok(Field::Wire {
-                    position: required(r.position, "position", k)?.0,
-                    current: required(r.current, "current", k)?,
-                    images: r.images.unwrap_or(false),
                 })
             }
         }
@@ -478,6 +325,10 @@ fn clean_key(raw: &str) -> Option<String> {
 /// The dotted key at byte `offset`: the current table path, then the `key =` of the line
 /// unless the line is the header itself, then a field named in `msg` if not already last.
 fn key_at(text: &str, offset: usize, msg: &str) -> String {
+    // A conversion that knows the element's key says so: "`a.b[i]`: missing field `c` …".
+    if let Some((table, rest)) = msg.strip_prefix('`').and_then(|m| m.split_once("`: ")) {
+        return named_field(rest).map_or(table.to_string(), |f| join(table, f));
+    }
     let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
     let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
     let mut table = String::new();

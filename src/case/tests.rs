@@ -77,11 +77,11 @@ fn full_case_parses_with_values() {
     );
     assert_eq!(
         c.field,
-        Field::Rotating {
+        Field::single(SourceKind::Rotating {
             b0: 1.0,
             omega: 1.0,
             mason: None
-        }
+        })
     );
     assert_eq!(
         c.particles,
@@ -139,7 +139,10 @@ fn defaults_for_optional_sections() {
     assert!(c.particles.is_empty());
     assert_eq!(c.mesh_counts(), (40, 20));
     assert_eq!(c.element_size(), 0.05);
-    assert_eq!(c.field, Field::Uniform { b0: [0.0, 1.0] });
+    assert_eq!(
+        c.field,
+        Field::single(SourceKind::Uniform { b0: [0.0, 1.0] })
+    );
 }
 
 #[test]
@@ -163,8 +166,8 @@ fn unknown_keys_rejected_everywhere() {
     assert!(e.message.contains("unknown field `z`"), "{e}");
     assert!(e.fix.contains("`x`"), "{e}");
     bad(
-        &MINIMAL.replace("b0 = [0.0, 1.0]", "b0 = [0.0, 1.0]\nphase = 0"),
-        "field.phase",
+        &MINIMAL.replace("b0 = [0.0, 1.0]", "b0 = [0.0, 1.0]\ncolour = 0"),
+        "field.colour",
     );
     let p = "[[particles]]\ncenter = [1, 0.5]\nradius = 0.1\nmu_r = 2\n";
     bad(
@@ -380,4 +383,79 @@ fn touching_chain_of_2000_validates_quickly() {
     // Push the last particle slightly into its neighbour.
     let squeezed = text.replace("center = [3.999, 0.005]", "center = [3.9979, 0.005]");
     bad(&squeezed, "particles[1999].center");
+}
+
+/// The list form of `[field]`: the minimal case's domain and mesh with `sources` tables.
+fn listed(sources: &str) -> String {
+    let head = MINIMAL.replace("[field]\nkind = \"uniform\"\nb0 = [0.0, 1.0]\n", "");
+    format!("{head}{sources}")
+}
+
+#[test]
+fn field_sources_as_a_list() {
+    let wire = "kind = \"wire\"\nposition = [1.0, -0.5]\ncurrent = 2.0\n";
+    let one = parse(&listed(&format!("[field]\n{wire}"))).expect("one-source form");
+    let list = parse(&listed(&format!("[[field.sources]]\n{wire}"))).expect("list form");
+    assert_eq!(one.field.sources, list.field.sources);
+    assert!(list.field.listed && !one.field.listed);
+    let text = listed(&format!(
+        "[[field.sources]]\n{wire}amplitude = 0.5\nfrequency = 2.0\nwaveform = \"on-off\"\n\
+         [[field.sources]]\nkind = \"magnet\"\ncorners = [[-1, -1], [3, -0.5]]\n\
+         magnetization = [0, 2]\n[[field.sources]]\nkind = \"uniform\"\nb0 = [0.1, 0]\n"
+    ));
+    let c = parse(&text).expect("three sources");
+    assert_eq!(c.field.sources.len(), 3);
+    assert_eq!(
+        c.field.sources[1].kind,
+        SourceKind::Magnet {
+            corners: [[-1.0, -1.0], [3.0, -0.5]],
+            magnetization: [0.0, 2.0]
+        }
+    );
+    assert_eq!(c.field.sources[0].time.waveform, Waveform::OnOff);
+    // The round trip keeps the form and every source.
+    let back = parse(&toml::to_string(&c).expect("toml")).expect("re-parse");
+    assert_eq!(back, c);
+    let back = parse(&toml::to_string(&one).expect("toml")).expect("re-parse");
+    assert_eq!(back, one);
+}
+
+#[test]
+fn field_source_errors_name_the_source() {
+    let wire = "[[field.sources]]\nkind = \"wire\"\nposition = [1.0, -0.5]\ncurrent = 2.0\n";
+    let e = bad(
+        &listed(&format!(
+            "{wire}[[field.sources]]\nkind = \"wire\"\nposition = [1, -1]\n"
+        )),
+        "field.sources[1].current",
+    );
+    assert!(e.message.contains("missing"), "{e}");
+    bad(
+        &listed(&format!("{wire}[[field.sources]]\nkind = \"magnet\"\ncorners = [[0, 0], [1, 1]]\nmagnetization = [0, 1]\n")),
+        "field.sources[1].corners",
+    );
+    bad(
+        &listed(&format!(
+            "{wire}[[field.sources]]\nkind = \"uniform\"\nb0 = [0, 1]\ncurrent = 1\n"
+        )),
+        "field.sources[1].current",
+    );
+    bad(
+        &listed(&format!("[field]\nkind = \"uniform\"\nb0 = [0, 1]\n{wire}")),
+        "field.kind",
+    );
+    bad(
+        &listed(&format!("{wire}frequency = -1\n")),
+        "field.sources[0].frequency",
+    );
+    bad(
+        &listed("[[field.sources]]\nkind = \"rotating\"\nb0 = 1\nomega = 1\nfrequency = 2\n"),
+        "field.sources[0].frequency",
+    );
+    bad(
+        &listed(&format!(
+            "{wire}[[field.sources]]\nkind = \"rotating\"\nomega = 1\nmason = 0.01\n"
+        )),
+        "field.sources[1].mason",
+    );
 }

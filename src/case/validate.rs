@@ -5,7 +5,10 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use super::{Case, CaseError, Domain, Field, MeshKind, ParticleSpec};
+mod field;
+
+use super::{Case, CaseError, Domain, MeshKind, ParticleSpec};
+use field::check_field;
 
 /// Relative tolerance for "touching" (particle–particle and particle–wall contact).
 const CONTACT_TOL: f64 = 1e-12;
@@ -253,78 +256,6 @@ fn check_mesh(case: &Case) -> Check {
         ));
     }
     Ok(())
-}
-
-/// The nondimensional Mason-number run (eqs. 39–45) fixes η = μ0 = ω = 1 and needs one
-/// susceptibility χ_p = μ_r - 1 > 0 shared by all particles.
-fn check_mason(case: &Case, ma: f64, omega: f64) -> Check {
-    positive(ma, "field.mason", "the Mason number")?;
-    let nondim = "with `field.mason` the run is nondimensional (eqs. 39–44)";
-    for (key, v) in [
-        ("field.omega", omega),
-        ("fluid.viscosity", case.fluid.viscosity),
-        ("fluid.permeability", case.fluid.permeability),
-    ] {
-        if v != 1.0 {
-            return Err(issue(
-                key,
-                format!("{nondim}: it must be 1, found {v}"),
-                format!("remove `{key}` (or set it to 1)"),
-            ));
-        }
-    }
-    let chi: Vec<f64> = case.particles.iter().map(|p| p.mu_r - 1.0).collect();
-    // Name the first particle with mu_r <= 1 (or not finite), else the first unlike particle 0.
-    let bad = chi.iter().position(|&c| !(c.is_finite() && c > 0.0));
-    if let Some(i) = bad.or_else(|| chi.iter().position(|&c| c != chi[0])) {
-        return Err(issue(
-            format!("particles[{i}].mu_r"),
-            format!("{nondim}: all particles need the same mu_r > 1 (χ_p = mu_r - 1 sets |B0|)"),
-            "give every particle the same mu_r > 1, or use `b0` instead of `mason`",
-        ));
-    }
-    let b0 = case.mason_field().unwrap_or(0.0);
-    let msg = format!("the Mason number {ma} is so small that |B0| = 1/sqrt(χ_p Ma) overflows");
-    let fix = "set `field.mason` to a realistic value (cases/chain-ma*.toml use 0.0005 to 0.1)";
-    require(b0.is_finite(), "field.mason", msg, fix)
-}
-
-/// Uniform b0 finite; rotating |b0| >= 0 and omega finite; wire strictly outside the domain.
-fn check_field(case: &Case) -> Check {
-    match case.field {
-        Field::Uniform { b0 } => finite_pair(b0, "field.b0"),
-        Field::Rotating {
-            b0,
-            omega,
-            mason: None,
-        } => {
-            non_negative(b0, "field.b0", "the field magnitude |B0|")?;
-            finite(omega, "field.omega")
-        }
-        Field::Rotating {
-            omega,
-            mason: Some(ma),
-            ..
-        } => check_mason(case, ma, omega),
-        Field::Wire {
-            position, current, ..
-        } => {
-            finite_pair(position, "field.position")?;
-            finite(current, "field.current")?;
-            if clearance(&case.domain, position) < 0.0 {
-                return Ok(());
-            }
-            Err(issue(
-                "field.position",
-                format!(
-                    "the wire at ({}, {}) lies inside or on the boundary of the domain, where \
-                     its potential A = -mu_0 I ln r / (2 pi) is singular",
-                    position[0], position[1]
-                ),
-                "move `field.position` outside the domain",
-            ))
-        }
-    }
 }
 
 /// Output every >= 1 and a non-empty directory.

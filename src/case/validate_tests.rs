@@ -1,6 +1,6 @@
 //! Unit tests of the case validation: every rule rejects at its dotted key with a fix.
 use super::*;
-use crate::case::{Fluid, MeshSpec, Output, Solver, Time};
+use crate::case::{Field, Fluid, MeshSpec, Output, Solver, SourceKind, Time};
 
 fn particle(x: f64, y: f64, r: f64) -> ParticleSpec {
     ParticleSpec {
@@ -27,7 +27,7 @@ fn rect(w: f64, h: f64, nx: usize, ny: usize, particles: Vec<ParticleSpec>) -> C
             cut_subdivisions: 4,
         },
         fluid: Fluid::default(),
-        field: Field::Uniform { b0: [1.0, 0.0] },
+        field: Field::single(SourceKind::Uniform { b0: [1.0, 0.0] }),
         particles,
         time: Time::default(),
         output: Output::default(),
@@ -152,41 +152,41 @@ fn extreme_values_do_not_panic() {
 #[test]
 fn field_time_output_and_fitted_checks() {
     let mut c = rect(1.0, 1.0, 40, 40, vec![particle(0.5, 0.5, 0.1)]);
-    c.field = Field::Wire {
+    c.field = Field::single(SourceKind::Wire {
         images: false,
         position: [1.0, 0.5],
         current: 1.0,
-    };
+    });
     assert_eq!(
         key_of(&c).as_deref(),
         Some("field.position"),
         "wire on the boundary"
     );
-    c.field = Field::Wire {
+    c.field = Field::single(SourceKind::Wire {
         images: false,
         position: [1.0 + 1e-9, 0.5],
         current: 1.0,
-    };
+    });
     assert_eq!(key_of(&c), None);
-    c.field = Field::Rotating {
+    c.field = Field::single(SourceKind::Rotating {
         b0: -1.0,
         omega: 1.0,
         mason: None,
-    };
+    });
     assert_eq!(key_of(&c).as_deref(), Some("field.b0"));
-    c.field = Field::Rotating {
+    c.field = Field::single(SourceKind::Rotating {
         b0: 0.0,
         omega: 2.0,
         mason: Some(0.002),
-    };
+    });
     assert_eq!(key_of(&c).as_deref(), Some("field.omega"));
-    c.field = Field::Rotating {
+    c.field = Field::single(SourceKind::Rotating {
         b0: 0.0,
         omega: 1.0,
         mason: Some(-1.0),
-    };
+    });
     assert_eq!(key_of(&c).as_deref(), Some("field.mason"));
-    c.field = Field::Uniform { b0: [0.0, 0.0] };
+    c.field = Field::single(SourceKind::Uniform { b0: [0.0, 0.0] });
     c.time.t_end = -1.0;
     assert_eq!(key_of(&c).as_deref(), Some("time.t_end"));
     c.time.t_end = 1.0;

@@ -10,6 +10,7 @@ pub mod nodal;
 pub mod permeability;
 pub mod problem;
 pub mod scalar;
+pub mod sources;
 pub mod wall;
 
 pub use problem::{Magnetostatics, RootGather};

@@ -32,6 +32,13 @@ pub enum AppliedField {
     Uniform { h: [f64; 2] },
     /// Line current: A = -c ln|z - z0| (eq. 38 with c = μ0 I / 2π), Ω_ext = i (c/μ0) ln(z - z0).
     Line { position: [f64; 2], c_over_mu0: f64 },
+    /// Straight current sheet from `start` to `end` (a magnet's side), c = μ0 K / 2π per unit
+    /// length: Ω_ext = i (c/μ0) ∫ ln(z - ζ(s)) ds.
+    Sheet {
+        start: [f64; 2],
+        end: [f64; 2],
+        c_over_mu0: f64,
+    },
 }
 
 impl AppliedField {
@@ -55,8 +62,37 @@ impl AppliedField {
                     *gm = C64::new(0.0, c_over_mu0) * p * (sign / m as f64);
                 }
             }
+            AppliedField::Sheet {
+                start,
+                end,
+                c_over_mu0,
+            } => sheet_regular(&mut g, center, a, start, end, c_over_mu0),
         }
         g
+    }
+}
+
+/// The sheet's terms: ∫ ln(w + d(s)) ds with d(s) = d0 - s e (d0 = c_k - start, e the unit
+/// tangent) gives γ_m = i (c/μ0) (-1)^(m+1)/m · I_m, I_m = ∫ (a/d(s))^m ds in closed form:
+/// I_1 = (a/e) Ln(d0/d1), I_m = a/(e (m-1)) [(a/d1)^(m-1) - (a/d0)^(m-1)], d1 = c_k - end.
+/// The segment lies outside the cylinder, so d(s) never crosses 0 and Ln needs no branch care.
+fn sheet_regular(g: &mut [C64], center: [f64; 2], a: f64, start: [f64; 2], end: [f64; 2], c: f64) {
+    let d0 = C64::new(center[0] - start[0], center[1] - start[1]);
+    let d1 = C64::new(center[0] - end[0], center[1] - end[1]);
+    let t = d0 - d1;
+    let e = t / t.norm();
+    let (r0, r1) = (C64::new(a, 0.0) / d0, C64::new(a, 0.0) / d1);
+    let (mut p0, mut p1) = (C64::new(1.0, 0.0), C64::new(1.0, 0.0));
+    for (m, gm) in g.iter_mut().enumerate().skip(1) {
+        let integral = if m == 1 {
+            (d0 / d1).ln() * a / e
+        } else {
+            p0 *= r0;
+            p1 *= r1;
+            (p1 - p0) * (a / (m - 1) as f64) / e
+        };
+        let sign = if m % 2 == 1 { 1.0 } else { -1.0 };
+        *gm += C64::new(0.0, c) * integral * (sign / m as f64);
     }
 }
 
@@ -127,7 +163,7 @@ impl Default for MultipoleOptions {
 pub fn cylinder_forces(
     cyl: &[Cylinder],
     pairs: &[(usize, usize)],
-    applied: &AppliedField,
+    applied: &[AppliedField],
     mu0: f64,
     opt: &MultipoleOptions,
 ) -> (Vec<[f64; 2]>, usize) {
@@ -140,7 +176,15 @@ pub fn cylinder_forces(
     }
     let ext: Vec<Vec<C64>> = cyl
         .iter()
-        .map(|c| applied.regular(c.center, c.radius, n))
+        .map(|c| {
+            applied
+                .iter()
+                .fold(vec![C64::new(0.0, 0.0); n + 1], |mut sum, f| {
+                    let g = f.regular(c.center, c.radius, n);
+                    sum.iter_mut().zip(&g).for_each(|(s, g)| *s += g);
+                    sum
+                })
+        })
         .collect();
     let beta: Vec<f64> = cyl
         .iter()
@@ -210,7 +254,7 @@ mod tests {
             .flat_map(|k| (k + 1..c.len()).map(move |j| (k, j)))
             .collect();
         let applied = AppliedField::Uniform { h };
-        cylinder_forces(c, &pairs, &applied, 1.0, &MultipoleOptions::default()).0
+        cylinder_forces(c, &pairs, &[applied], 1.0, &MultipoleOptions::default()).0
     }
 
     #[test]
@@ -263,7 +307,7 @@ mod tests {
                 order,
                 ..Default::default()
             };
-            cylinder_forces(&c, &[(0, 1)], &applied, 1.0, &opt).0[1][0]
+            cylinder_forces(&c, &[(0, 1)], &[applied], 1.0, &opt).0[1][0]
         };
         let (f16, f32, f48) = (at(16), at(32), at(48));
         assert!(f32 < 0.0, "attracts: {f32}");
@@ -323,11 +367,46 @@ mod tests {
             c_over_mu0: r,
         };
         let p = pair(0.2, 0.0, 2.0);
-        let fl = cylinder_forces(&p, &[(0, 1)], &line, 1.0, &MultipoleOptions::default()).0;
+        let fl = cylinder_forces(&p, &[(0, 1)], &[line], 1.0, &MultipoleOptions::default()).0;
         let fu = force(&p, [1.0, 0.0]);
         assert!(
             (fl[1][0] - fu[1][0]).abs() < 1e-3 * fu[1][0].abs(),
             "{fl:?} {fu:?}"
         );
+    }
+
+    #[test]
+    fn a_sheet_is_the_sum_of_the_line_currents_along_it() {
+        // A magnet's side near a pair: its closed-form expansion against 4000 midpoint wires.
+        let p = pair(0.3, 0.7, 3.0);
+        let (start, end, c) = ([-1.5, -2.5], [4.0, -1.8], 0.9);
+        let sheet = AppliedField::Sheet {
+            start,
+            end,
+            c_over_mu0: c,
+        };
+        let n = 4000;
+        let len = (end[0] - start[0]).hypot(end[1] - start[1]);
+        let wires: Vec<AppliedField> = (0..n)
+            .map(|i| {
+                let t = (i as f64 + 0.5) / n as f64;
+                AppliedField::Line {
+                    position: [
+                        start[0] + t * (end[0] - start[0]),
+                        start[1] + t * (end[1] - start[1]),
+                    ],
+                    c_over_mu0: c * len / n as f64,
+                }
+            })
+            .collect();
+        let opt = MultipoleOptions::default();
+        let fs = cylinder_forces(&p, &[(0, 1)], &[sheet], 1.0, &opt).0;
+        let fw = cylinder_forces(&p, &[(0, 1)], &wires, 1.0, &opt).0;
+        for k in 0..2 {
+            let scale = fw[k][0].hypot(fw[k][1]);
+            for i in 0..2 {
+                assert!((fs[k][i] - fw[k][i]).abs() < 1e-5 * scale, "{fs:?} {fw:?}");
+            }
+        }
     }
 }

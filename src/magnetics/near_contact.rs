@@ -14,7 +14,7 @@
 //! plus the forces (ΔT/J) e_z × (X_i - X_C), J = Σ|X_i - X_C|², that carry the residual torque
 //! ΔT. Isolated particles keep the mesh's force, so cases without close pairs are unchanged,
 //! and the correction's reach shrinks with h: under refinement the method is the paper's.
-use super::multipole::{cylinder_forces, AppliedField, Cylinder, MultipoleOptions};
+use super::multipole::{cylinder_forces, Cylinder, MultipoleOptions};
 use super::WallPotential;
 use crate::particles::contact::{cluster_labels, for_each_close_pair};
 use crate::particles::{Disk, DiskBins};
@@ -54,23 +54,6 @@ impl NearContact {
             wall,
             mu0,
             options: MultipoleOptions::default(),
-        }
-    }
-
-    /// The applied field at time `t` as a complex potential. A wire's images (the exact
-    /// benchmark's single particle) are left out: they stand for a particle's own response.
-    fn applied(&self, t: f64) -> AppliedField {
-        match self.wall {
-            WallPotential::Uniform { .. } => {
-                let b = self.wall.applied_b(t).unwrap_or([0.0; 2]);
-                AppliedField::Uniform {
-                    h: [b[0] / self.mu0, b[1] / self.mu0],
-                }
-            }
-            WallPotential::Wire { position, c, .. } => AppliedField::Line {
-                position,
-                c_over_mu0: c / self.mu0,
-            },
         }
     }
 
@@ -141,7 +124,13 @@ impl NearContact {
             })
             .collect();
         let pairs: Vec<(usize, usize)> = pairs.iter().map(|&(i, j)| (local[i], local[j])).collect();
-        let (f, sweeps) = cylinder_forces(&cyl, &pairs, &self.applied(t), self.mu0, &self.options);
+        let (f, sweeps) = cylinder_forces(
+            &cyl,
+            &pairs,
+            &self.wall.applied(t, self.mu0),
+            self.mu0,
+            &self.options,
+        );
         (members, f, sweeps)
     }
 }
@@ -213,14 +202,7 @@ mod tests {
             [0.9, 0.1, 0.2],
         ];
         let mut f = mesh;
-        let nc = NearContact::new(
-            0.01,
-            WallPotential::Uniform {
-                b0: [3.0, 1.0],
-                omega: 0.0,
-            },
-            1.0,
-        );
+        let nc = NearContact::new(0.01, WallPotential::uniform([3.0, 1.0]), 1.0);
         let s = nc.replace(&disks, &bins, &mut f, 0.0);
         assert_eq!((s.clustered, s.solved), (3, 3));
         assert_eq!(f[3], mesh[3]);
@@ -249,14 +231,7 @@ mod tests {
         let disks = [disk(0.5, 0.5), disk(0.554, 0.5)];
         let bins = DiskBins::new(&disks);
         let mut f = [[0.1, 0.0, 0.0], [-0.1, 0.0, 0.0]];
-        let nc = NearContact::new(
-            0.01,
-            WallPotential::Uniform {
-                b0: [1.0, 0.0],
-                omega: 0.0,
-            },
-            1.0,
-        );
+        let nc = NearContact::new(0.01, WallPotential::uniform([1.0, 0.0]), 1.0);
         nc.replace(&disks, &bins, &mut f, 0.0);
         // Exact force of a pair at gap 0.16 a along H = 1 (a = 0.025): 4.80e-3 (attracting).
         assert!(

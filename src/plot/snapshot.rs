@@ -10,25 +10,26 @@ use super::canvas::{self, Chart, DrawResult};
 use super::colormap::{format_value, ColorScale};
 use super::field::{SampledStep, Scene};
 use super::PlotError;
-use crate::case::{Case, Field};
+use crate::case::{Case, SourceKind};
 use crate::magnetics::wall::WallPotential;
 
 const ARROW: RGBColor = RGBColor(214, 39, 40);
 
-/// The unit direction of the applied field at time `t`, evaluated at `at` for a wire;
-/// `None` for a zero field.
+/// The unit direction of the applied field at time `t` at `at`; `None` for a zero field.
 pub fn applied_direction(case: &Case, t: f64, at: [f64; 2]) -> Option<[f64; 2]> {
-    let b = match WallPotential::from_case(case) {
-        WallPotential::Wire { position, c, .. } => {
-            // A = -c ln r: B = curl A = c (-(y - yw), x - xw) / r²
-            let d = [at[0] - position[0], at[1] - position[1]];
-            let r2 = d[0] * d[0] + d[1] * d[1];
-            [-c * d[1] / r2, c * d[0] / r2]
-        }
-        uniform => uniform.applied_b(t)?,
-    };
+    let b = WallPotential::from_case(case).flux_density(at, t);
     let norm = b[0].hypot(b[1]);
     (norm > 0.0 && norm.is_finite()).then(|| [b[0] / norm, b[1] / norm])
+}
+
+/// True if the applied field is the same everywhere (uniform and rotating sources only).
+fn uniform_field(case: &Case) -> bool {
+    case.field.sources.iter().all(|s| {
+        matches!(
+            s.kind,
+            SourceKind::Uniform { .. } | SourceKind::Rotating { .. }
+        )
+    })
 }
 
 /// The centroid of the particles at the step, else the centre of the view.
@@ -55,9 +56,16 @@ pub fn draw(
 ) -> Result<PathBuf, PlotError> {
     let path = dir.join(format!("particles-step{step}.png"));
     let mut title = format!("Particles at step {step}, t = {}", format_value(t));
-    if let Field::Wire { position, .. } = scene.case.field {
-        let (x, y) = (format_value(position[0]), format_value(position[1]));
-        title.push_str(&format!(", wire at ({x}, {y})"));
+    let wires: Vec<String> = scene
+        .case
+        .field
+        .wires()
+        .map(|p| format!("({}, {})", format_value(p[0]), format_value(p[1])))
+        .collect();
+    match wires.as_slice() {
+        [] => {}
+        [one] => title.push_str(&format!(", wire at {one}")),
+        _ => title.push_str(&format!(", {} wires", wires.len())),
     }
     let scale = field.map(|f| ColorScale::of(f.b.values.iter().copied()));
     canvas::render(&path, scene.layout, &title, |chart, bar| {
@@ -108,9 +116,10 @@ fn draw_field_arrow(chart: &mut Chart, scene: &Scene, t: f64) -> DrawResult {
     let from = [c[0] - half * d[0], c[1] - half * d[1]];
     let to = [c[0] + half * d[0], c[1] + half * d[1]];
     canvas::draw_arrow(chart, from, to, ARROW)?;
-    let label = match scene.case.field {
-        Field::Wire { .. } => "B of the wire at the centroid",
-        _ => "applied B",
+    let label = if uniform_field(scene.case) {
+        "applied B"
+    } else {
+        "applied B at the centroid"
     };
     canvas::draw_label(chart, [c[0] + 1.3 * half, c[1]], label, ARROW)
 }

@@ -2,7 +2,7 @@
 //! `src/case/validate.rs`, so that a validation hole fails the case-file properties.
 use std::path::Path;
 
-use magsim::case::{Case, Domain, Field, MeshKind};
+use magsim::case::{Case, Domain, MeshKind, SourceKind};
 
 /// Fail with `what` unless `cond`.
 fn ensure(cond: bool, what: impl FnOnce() -> String) -> Result<(), String> {
@@ -59,9 +59,23 @@ fn inside_by(domain: &Domain, p: [f64; 2]) -> f64 {
 }
 
 fn field_promises(case: &Case) -> Result<(), String> {
-    match case.field {
-        Field::Uniform { b0 } => b0.iter().try_for_each(|&b| finite(b, "field.b0")),
-        Field::Rotating {
+    let many = case.field.sources.len() > 1;
+    for s in &case.field.sources {
+        let t = s.time;
+        finite(t.amplitude, "field amplitude")?;
+        finite(t.phase, "field phase")?;
+        ensure(t.frequency.is_finite() && t.frequency >= 0.0, || {
+            format!("frequency {}", t.frequency)
+        })?;
+        source_promises(case, &s.kind, many)?;
+    }
+    Ok(())
+}
+
+fn source_promises(case: &Case, kind: &SourceKind, many: bool) -> Result<(), String> {
+    match *kind {
+        SourceKind::Uniform { b0 } => b0.iter().try_for_each(|&b| finite(b, "field.b0")),
+        SourceKind::Rotating {
             b0,
             omega,
             mason: None,
@@ -69,11 +83,12 @@ fn field_promises(case: &Case) -> Result<(), String> {
             finite(omega, "field.omega")?;
             ensure(b0.is_finite() && b0 >= 0.0, || format!("field.b0 = {b0}"))
         }
-        Field::Rotating {
+        SourceKind::Rotating {
             omega,
             mason: Some(ma),
             ..
         } => {
+            ensure(!many, || "mason with several sources".into())?;
             positive(ma, "field.mason")?;
             let units = [omega, case.fluid.viscosity, case.fluid.permeability];
             ensure(units == [1.0; 3], || format!("mason run with {units:?}"))?;
@@ -86,7 +101,27 @@ fn field_promises(case: &Case) -> Result<(), String> {
                 format!("mason run with |B0| = {b}")
             })
         }
-        Field::Wire {
+        SourceKind::Magnet {
+            corners: [[x0, y0], [x1, y1]],
+            magnetization,
+        } => {
+            let all = [x0, y0, x1, y1, magnetization[0], magnetization[1]];
+            all.iter().try_for_each(|&v| finite(v, "magnet"))?;
+            ensure(x0 < x1 && y0 < y1, || "magnet corners unordered".into())?;
+            // No point of the block (sampled on its boundary and inside) lies in the domain.
+            let n = 16;
+            let inside = (0..=n)
+                .flat_map(|i| (0..=n).map(move |j| (i, j)))
+                .any(|(i, j)| {
+                    let p = [
+                        x0 + (x1 - x0) * i as f64 / n as f64,
+                        y0 + (y1 - y0) * j as f64 / n as f64,
+                    ];
+                    inside_by(&case.domain, p) >= 0.0
+                });
+            ensure(!inside, || "magnet inside the domain".into())
+        }
+        SourceKind::Wire {
             position, current, ..
         } => {
             finite(current, "field.current")?;
