@@ -359,6 +359,7 @@ fn moved_particles_reassemble_only_their_cells(petsc: &Petsc) {
                 center: [0.3 + 0.2 * i as f64 + shift, 0.5 + shift],
                 radius: 0.06,
                 mu_r: 3.0,
+                law: magsim::particles::Law::Linear,
             })
             .collect()
     };

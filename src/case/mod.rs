@@ -159,8 +159,19 @@ pub struct ParticleSpec {
     pub center: [f64; 2],
     /// Radius > 0 (domain units).
     pub radius: f64,
-    /// Permeability relative to the fluid, mu_p / mu_0 > 0 (paramagnetic: > 1).
-    pub mu_r: f64,
+    /// Permeability relative to the fluid, mu_p / mu_0 > 0 (paramagnetic: > 1); the linear
+    /// law only (a saturating particle's low-field value is 1 + chi0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu_r: Option<f64>,
+    /// Magnetisation law: `linear` (M = (mu_r - 1) H), `frohlich-kennelly` or `langevin`.
+    #[serde(default, skip_serializing_if = "LawKind::is_linear")]
+    pub law: LawKind,
+    /// Initial susceptibility χ0 > 0 of a saturating law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chi0: Option<f64>,
+    /// Saturation magnetisation Ms > 0 of a saturating law, in units of H (B = μ0 (H + M)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ms: Option<f64>,
     /// Prescribed external force on the particle `[fx, fy]` (force per unit length), added to
     /// its force balance (eq. 29). Default zero: the paper's particles are driven only by the
     /// Maxwell stress.
@@ -173,6 +184,33 @@ pub struct ParticleSpec {
     /// Prescribed external torque (per unit length), added to the torque balance (eq. 30).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub torque: f64,
+}
+
+/// `particles.law`: how a particle's magnetisation follows the field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LawKind {
+    #[default]
+    Linear,
+    FrohlichKennelly,
+    Langevin,
+}
+
+impl LawKind {
+    fn is_linear(&self) -> bool {
+        *self == LawKind::Linear
+    }
+}
+
+impl ParticleSpec {
+    /// The low-field relative permeability: `mu_r`, or 1 + chi0 for a saturating law (NaN
+    /// before validation when neither is given).
+    pub fn low_field_mu_r(&self) -> f64 {
+        match self.law {
+            LawKind::Linear => self.mu_r.unwrap_or(f64::NAN),
+            _ => 1.0 + self.chi0.unwrap_or(f64::NAN),
+        }
+    }
 }
 
 fn is_zero_pair(v: &[f64; 2]) -> bool {
@@ -412,7 +450,10 @@ impl Case {
             Some(SourceKind::Rotating {
                 mason: Some(ma), ..
             }) => {
-                let chi = self.particles.first().map_or(1.0, |p| p.mu_r - 1.0);
+                let chi = self
+                    .particles
+                    .first()
+                    .map_or(1.0, |p| p.low_field_mu_r() - 1.0);
                 Some((chi * ma).recip().sqrt())
             }
             _ => None,

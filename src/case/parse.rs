@@ -456,7 +456,9 @@ mod tests {
             "{p}{p}[[particles]]\ncenter = [0, 0]\nradius = true\nmu_r = 2\n"
         ));
         assert_eq!(e.key, "particles[2].radius");
-        let e = err(&format!("{p}[[particles]]\ncenter = [0, 0]\nradius = 1\n"));
+        let e = err(&format!(
+            "{p}[[particles]]\ncenter = [0, 0]\nradius = 1\nmu_r = \"2\"\n"
+        ));
         assert_eq!(e.key, "particles[1].mu_r");
         let e = err("[particles]\ncenter = [0, 0]\n");
         assert_eq!(e.key, "particles");

@@ -88,7 +88,10 @@ fn full_case_parses_with_values() {
         vec![ParticleSpec {
             center: [0.1, 0.5],
             radius: 0.025,
-            mu_r: 2.0,
+            mu_r: Some(2.0),
+            law: LawKind::Linear,
+            chi0: None,
+            ms: None,
             force: [0.0, 0.0],
             torque: 0.0,
         }]

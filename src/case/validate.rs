@@ -7,7 +7,7 @@ use std::path::Path;
 
 mod field;
 
-use super::{Case, CaseError, Domain, MeshKind, ParticleSpec};
+use super::{Case, CaseError, Domain, LawKind, MeshKind, ParticleSpec};
 use field::check_field;
 
 /// Relative tolerance for "touching" (particle–particle and particle–wall contact).
@@ -258,6 +258,53 @@ fn check_mesh(case: &Case) -> Check {
     Ok(())
 }
 
+/// Linear: `mu_r` > 0 and no saturation keys; saturating: chi0 > 0, ms > 0 and no `mu_r`.
+fn check_law(p: &ParticleSpec, key: &dyn Fn(&str) -> String) -> Check {
+    let (mu_r, chi0, ms) = (key("mu_r"), key("chi0"), key("ms"));
+    if p.law == LawKind::Linear {
+        let foreign = [(&chi0, p.chi0.is_some()), (&ms, p.ms.is_some())];
+        if let Some((k, _)) = foreign.iter().find(|(_, set)| *set) {
+            return Err(issue(
+                *k,
+                "chi0 and ms belong to a saturating law, and this particle is linear",
+                format!("add `law = \"frohlich-kennelly\"` (or \"langevin\") or remove `{k}`"),
+            ));
+        }
+        let Some(m) = p.mu_r else {
+            return Err(issue(
+                &mu_r,
+                "missing field `mu_r`: a linear particle needs its relative permeability",
+                format!("add `{mu_r} = 2.0` (paramagnetic particles have mu_r > 1)"),
+            ));
+        };
+        finite(m, &mu_r)?;
+        let fix = format!("set `{mu_r}` > 0 (paramagnetic particles have mu_r > 1)");
+        let msg = format!("the relative permeability must be > 0, found {m}");
+        return require(m > 0.0, &mu_r, msg, &fix);
+    }
+    if p.mu_r.is_some() {
+        return Err(issue(
+            &mu_r,
+            "a saturating particle has no constant mu_r: its low-field value is 1 + chi0",
+            format!("remove `{mu_r}` and give `{chi0}` and `{ms}`"),
+        ));
+    }
+    for (k, v, what) in [
+        (&chi0, p.chi0, "the initial susceptibility"),
+        (&ms, p.ms, "the saturation magnetisation"),
+    ] {
+        let Some(v) = v else {
+            return Err(issue(
+                k,
+                format!("missing field `{k}`: a saturating law needs {what}"),
+                format!("add `{k}` > 0"),
+            ));
+        };
+        positive(v, k, what)?;
+    }
+    Ok(())
+}
+
 /// Output every >= 1 and a non-empty directory.
 fn check_output(case: &Case) -> Check {
     if case.output.every == 0 {
@@ -288,20 +335,12 @@ fn clearance(domain: &Domain, p: [f64; 2]) -> f64 {
     }
 }
 
-/// Finite centre, radius > 0, mu_r > 0, and the whole disk inside the domain.
+/// Finite centre, radius > 0, a valid magnetisation law, and the whole disk inside the domain.
 fn check_particle(i: usize, p: &ParticleSpec, domain: &Domain) -> Check {
     let key = |k: &str| format!("particles[{i}].{k}");
     finite_pair(p.center, &key("center"))?;
     positive(p.radius, &key("radius"), "the particle radius")?;
-    let mu_r = key("mu_r");
-    finite(p.mu_r, &mu_r)?;
-    if p.mu_r <= 0.0 {
-        return Err(issue(
-            &mu_r,
-            format!("the relative permeability must be > 0, found {}", p.mu_r),
-            format!("set `{mu_r}` > 0 (paramagnetic particles have mu_r > 1)"),
-        ));
-    }
+    check_law(p, &key)?;
     let gap = clearance(domain, p.center);
     if gap >= p.radius * (1.0 - CONTACT_TOL) {
         return Ok(());

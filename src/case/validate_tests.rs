@@ -1,12 +1,15 @@
 //! Unit tests of the case validation: every rule rejects at its dotted key with a fix.
 use super::*;
-use crate::case::{Field, Fluid, MeshSpec, Output, Solver, SourceKind, Time};
+use crate::case::{Field, Fluid, LawKind, MeshSpec, Output, Solver, SourceKind, Time};
 
 fn particle(x: f64, y: f64, r: f64) -> ParticleSpec {
     ParticleSpec {
         center: [x, y],
         radius: r,
-        mu_r: 2.0,
+        mu_r: Some(2.0),
+        law: LawKind::Linear,
+        chi0: None,
+        ms: None,
         force: [0.0, 0.0],
         torque: 0.0,
     }
@@ -193,7 +196,7 @@ fn field_time_output_and_fitted_checks() {
     c.output.dir = "  ".into();
     assert_eq!(key_of(&c).as_deref(), Some("output.dir"));
     c.output.dir = "out".into();
-    c.particles[0].mu_r = 0.5; // diamagnetic relative to the fluid: allowed
+    c.particles[0].mu_r = Some(0.5); // diamagnetic relative to the fluid: allowed
     assert_eq!(key_of(&c), None);
     c.mesh.kind = MeshKind::Fitted;
     // A fitted mesh counts `n` across the particle; nx/ny are foreign to it.

@@ -5,7 +5,7 @@
 //! ψ_i is the Q2 interpolant of the indicator of the nodes within `reach` of particle i that
 //! are closer to it than to any other particle, so ∇ψ_i lives only in fluid cells where T is
 //! smooth and T is never differentiated.
-use super::field::{all_sum, flux_density, maxwell_stress};
+use super::field::{all_sum, flux_density};
 use super::permeability::Permeability;
 use crate::fem::geometry::for_each_point;
 use crate::fem::{Point, NN};
@@ -104,7 +104,7 @@ pub fn magnetic_forces<C: mpi::topology::Communicator>(
         let a = dist.local_cells[lc].map(|l| local_a[l as usize]);
         let xc = disks[i].center;
         for_each_point(coords, perm.subdivisions(coords, sub), |p| {
-            let t = maxwell_stress(flux_density(p, &a), mu0 * perm.mu_r(p.x));
+            let t = perm.stress(p.x, flux_density(p, &a), mu0);
             for (slot, gv) in rigid_test_gradients(p, coords, psi, xc).iter().enumerate() {
                 let tg: f64 = (0..4).map(|m| t[m / 2][m % 2] * gv[m / 2][m % 2]).sum();
                 sums[3 * i + slot] -= p.wdet * tg; // -T : ∇v

@@ -4,10 +4,12 @@
 pub mod field;
 pub mod force;
 pub mod guess;
+pub mod law;
 pub mod multipole;
 pub mod near_contact;
 pub mod nodal;
 pub mod permeability;
+pub mod picard;
 pub mod problem;
 pub mod scalar;
 pub mod sources;

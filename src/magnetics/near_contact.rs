@@ -183,6 +183,7 @@ mod tests {
             center: [x, y],
             radius: 0.025,
             mu_r: 2.0,
+            law: crate::particles::Law::Linear,
         }
     }
 

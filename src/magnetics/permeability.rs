@@ -1,4 +1,5 @@
 //! Relative permeability μ_r(x) from the signed distance to the particles (eqs. 6–7).
+use super::field::maxwell_stress;
 use crate::particles::{Disk, DiskBins};
 
 /// Particles as the magnetic problem sees them.
@@ -14,6 +15,16 @@ impl Permeability<'_> {
         match self.bins.signed_distance(self.disks, x, 0.0) {
             (phi, Some(i)) if phi <= 0.0 => self.disks[i].mu_r,
             _ => 1.0,
+        }
+    }
+
+    /// The Maxwell stress at x for flux density `b` and fluid permeability `mu0`: eq. 16 with
+    /// the local μ, or a saturating particle's T = H B − w' I (`law`).
+    pub fn stress(&self, x: [f64; 2], b: [f64; 2], mu0: f64) -> [[f64; 2]; 2] {
+        match self.inside(x).map(|i| &self.disks[i]) {
+            Some(d) if d.law.is_nonlinear() => d.law.stress(b, mu0),
+            Some(d) => maxwell_stress(b, mu0 * d.mu_r),
+            None => maxwell_stress(b, mu0),
         }
     }
 
@@ -77,11 +88,13 @@ mod tests {
                 center: [0.0, 0.0],
                 radius: 1.0,
                 mu_r: 3.0,
+                law: crate::particles::Law::Linear,
             },
             Disk {
                 center: [2.5, 0.0],
                 radius: 0.5,
                 mu_r: 5.0,
+                law: crate::particles::Law::Linear,
             },
         ];
         let bins = DiskBins::new(&disks);

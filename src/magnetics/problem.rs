@@ -2,8 +2,9 @@
 //! κ = 1/μ_r from the particles, A from eq. (15) or (38) on the wall, solve with CG and a
 //! two-level preconditioner (BoomerAMG on the Q1 vertex space; overridable with `-magnetic_*`),
 //! and derive B, H and the Maxwell stress.
-use super::field::{all_sum, flux_density, for_each_local_point, maxwell_stress};
+use super::field::{all_sum, flux_density, for_each_local_point};
 use super::permeability::Permeability;
+use super::picard::PicardOptions;
 use super::scalar::{Coefficients, ScalarSystem};
 use super::wall::WallPotential;
 use crate::fem::{Point, NN};
@@ -39,11 +40,26 @@ pub fn defaults() -> KspDefaults {
 struct MagneticCoefficients<'a> {
     perm: Permeability<'a>,
     sub: usize,
+    /// The last potential at `dist.local_nodes` and the cells' local nodes, for the secant
+    /// permeability of saturating particles (Picard on eq. 31).
+    iterate: Option<(&'a [f64], &'a Distribution)>,
+    mu0: f64,
 }
 
 impl Coefficients for MagneticCoefficients<'_> {
     fn at(&self, p: &Point) -> (f64, f64) {
         (1.0 / self.perm.mu_r(p.x), 0.0)
+    }
+    fn at_cell(&self, cell: usize, p: &Point) -> (f64, f64) {
+        let disk = self.perm.inside(p.x).map(|i| &self.perm.disks[i]);
+        match (disk, self.iterate) {
+            (Some(d), Some((a, dist))) if d.law.is_nonlinear() => {
+                let vals = dist.local_cells[cell].map(|l| a[l as usize]);
+                let b = flux_density(p, &vals);
+                (1.0 / d.law.secant_mu_r(b[0].hypot(b[1]) / self.mu0), 0.0)
+            }
+            _ => self.at(p),
+        }
     }
     fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
         self.perm.subdivisions(coords, self.sub)
@@ -62,6 +78,8 @@ pub struct Magnetostatics<'p> {
     mu0: f64,
     /// Sub-division of cut cells (1 reproduces the paper's plain Gauss sampling of μ_r).
     pub cut_subdivisions: usize,
+    /// The Picard iteration for saturating particles (`picard`).
+    pub picard: PicardOptions,
 }
 
 impl<'p> Magnetostatics<'p> {
@@ -80,6 +98,7 @@ impl<'p> Magnetostatics<'p> {
             wall,
             mu0,
             cut_subdivisions: CUT_CELL_SUBDIVISIONS,
+            picard: PicardOptions::from_options(petsc)?,
         })
     }
 
@@ -92,13 +111,32 @@ impl<'p> Magnetostatics<'p> {
         bins: &DiskBins,
         t: f64,
     ) -> Result<()> {
+        let nonlinear = disks.iter().any(|d| d.law.is_nonlinear());
+        let last = if nonlinear {
+            self.system.local_values(|a| a.to_vec())?
+        } else {
+            Vec::new()
+        };
         let coef = MagneticCoefficients {
             perm: Permeability { disks, bins },
             sub: self.cut_subdivisions,
+            iterate: nonlinear.then_some((last.as_slice(), dist)),
+            mu0: self.mu0,
         };
         let wall = &self.wall;
         self.system
             .assemble(mesh, dist, &coef, |x| wall.value(x, t))
+    }
+
+    /// Replace the potential A by previous + ω (A − previous) (a relaxed Picard sweep).
+    pub fn relax(&mut self, previous: &Vector<'p>, omega: f64) -> Result<()> {
+        self.system.relax(previous, omega)
+    }
+
+    /// ‖K x − F‖/‖F‖ of the assembled system at the current potential (collective): with
+    /// saturating particles, assembled at that potential, the nonlinear residual.
+    pub fn relative_residual(&self) -> Result<f64> {
+        self.system.relative_residual()
     }
 
     /// Solve the assembled system.
@@ -159,11 +197,6 @@ impl<'p> Magnetostatics<'p> {
         })?;
         all_sum(comm, &mut sums);
         Ok(sums.chunks(3).map(|s| [s[0] / s[2], s[1] / s[2]]).collect())
-    }
-
-    /// Maxwell stress at a quadrature point `p` of a cell with nodal potential `a` (eq. 16).
-    pub fn stress_at(&self, p: &Point, a: &[f64; NN], mu_r: f64) -> [[f64; 2]; 2] {
-        maxwell_stress(flux_density(p, a), self.mu0 * mu_r)
     }
 
     /// Permeability μ0 of the fluid.

@@ -14,6 +14,11 @@ use crate::petsc::{Gather, Ksp, KspDefaults, Matrix, Petsc, Result, SolveStats, 
 pub trait Coefficients {
     /// (κ(x), f(x)) at the quadrature point `p`.
     fn at(&self, p: &Point) -> (f64, f64);
+    /// The same in the local cell `cell` (`dist.my_cells` order), for a κ that depends on the
+    /// last solution there (a saturating material's secant permeability).
+    fn at_cell(&self, _cell: usize, p: &Point) -> (f64, f64) {
+        self.at(p)
+    }
     /// Sub-squares per direction for the cell with nodes `coords` (1 = plain 3×3 Gauss).
     fn subdivisions(&self, _coords: &[[f64; 2]; NN]) -> usize {
         1
@@ -258,7 +263,7 @@ impl<'p> ScalarSystem<'p> {
             changed[lc] = true;
             let mut e = ElementSystem::zero();
             for_each_point(&coords, coef.subdivisions(&coords), |p| {
-                let (kappa, f) = coef.at(p);
+                let (kappa, f) = coef.at_cell(lc, p);
                 e.add_diffusion(p, kappa, f);
             });
             if walled {
@@ -287,6 +292,21 @@ impl<'p> ScalarSystem<'p> {
         tracing::debug!(basis, iterations = stats.iterations, "scalar solve");
         self.ghosts.update(&self.solution)?;
         Ok(stats)
+    }
+
+    /// Replace the solution x by previous + ω (x − previous) and refresh the ghost values.
+    pub fn relax(&mut self, previous: &Vector<'p>, omega: f64) -> Result<()> {
+        self.solution.scale(omega)?;
+        self.solution.axpy(1.0 - omega, previous)?;
+        self.ghosts.update(&self.solution)
+    }
+
+    /// ‖K x − F‖ / ‖F‖ of the assembled system at the current solution x (collective).
+    pub fn relative_residual(&self) -> Result<f64> {
+        let mut r = self.rhs.duplicate()?;
+        self.matrix.mult(&self.solution, &mut r)?;
+        r.axpy(-1.0, &self.rhs)?;
+        Ok(r.norm2()? / self.rhs.norm2()?.max(f64::MIN_POSITIVE))
     }
 
     /// Solution values at `dist.local_nodes` (owned and ghost), after [`ScalarSystem::solve`].

@@ -84,10 +84,9 @@ impl WallPotential {
                     },
                     SourceKind::Wire { images: true, .. },
                 ) => {
-                    *images = case
-                        .particles
-                        .first()
-                        .map(|p| CylinderImages::new(*position, p.center, p.radius, p.mu_r));
+                    *images = case.particles.first().map(|p| {
+                        CylinderImages::new(*position, p.center, p.radius, p.low_field_mu_r())
+                    });
                 }
                 _ => {}
             }

@@ -89,9 +89,22 @@ pub struct RunInfo {
     /// Contact statistics over the run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact: Option<ContactSummary>,
+    /// The magnetic Picard iteration of saturating particles, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnetic_picard: Option<PicardSummary>,
     /// Consistency checks of the last coupled solve.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diagnostics: Option<crate::stokes::discrete::diagnostics::FlowDiagnostics>,
+}
+
+/// Picard sweeps over the run: per nonlinear magnetic solve at most, in total, and the
+/// nonlinear residual ‖K(A) A − F‖/‖F‖ the last one reached.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct PicardSummary {
+    pub solves: usize,
+    pub sweeps: usize,
+    pub max_sweeps: usize,
+    pub residual: f64,
 }
 
 /// Mesh size figures.

@@ -123,6 +123,7 @@ mod tests {
                 center: [lcg(&mut s) * 10.0, lcg(&mut s) * 5.0],
                 radius: 0.02 + 0.08 * lcg(&mut s),
                 mu_r: 2.0,
+                law: crate::particles::Law::Linear,
             })
             .collect();
         let bins = DiskBins::new(&disks);

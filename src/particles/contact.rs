@@ -181,6 +181,7 @@ pub(crate) mod tests {
             center: [x, y],
             radius: 0.1,
             mu_r: 2.0,
+            law: crate::particles::Law::Linear,
         }
     }
     pub(crate) const DOMAIN: Domain = Domain::Rectangle {

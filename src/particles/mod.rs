@@ -8,6 +8,7 @@ pub mod rigid_ring;
 pub mod stability;
 pub mod unilateral;
 
+pub use crate::magnetics::law::Law;
 pub use bins::DiskBins;
 
 /// A rigid circular particle [length units of the case].
@@ -17,8 +18,11 @@ pub struct Disk {
     pub center: [f64; 2],
     /// Radius R_i.
     pub radius: f64,
-    /// Relative permeability μ_p/μ_0 inside the disk (eq. 6).
+    /// Relative permeability μ_p/μ_0 inside the disk (eq. 6); its low-field value for a
+    /// saturating law.
     pub mu_r: f64,
+    /// Magnetisation law (`Law::Linear`: M = (μ_r − 1) H).
+    pub law: Law,
 }
 
 impl Disk {

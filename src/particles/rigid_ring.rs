@@ -137,6 +137,7 @@ mod tests {
             center: [0.1, -0.2],
             radius: 0.3,
             mu_r: 2.0,
+            law: crate::particles::Law::Linear,
         }];
         let n = collocation_count(0.3, mesh.h, 2.0);
         assert_eq!(n, 38); // 2 · 2π · 0.3 / 0.1 = 37.7
@@ -158,6 +159,7 @@ mod tests {
             center: [0.95, 0.0],
             radius: 0.1,
             mu_r: 2.0,
+            law: crate::particles::Law::Linear,
         }];
         assert!(rigid_ring_constraints(&mesh, &loc, &far, &[0.0], &layout(&[8], 0.0)).is_err());
         // A shifted ring lies `shift` element lengths inside, at the same angles.
@@ -174,11 +176,13 @@ mod tests {
                 center: [-0.3, 0.0],
                 radius: 0.3,
                 mu_r: 2.0,
+                law: crate::particles::Law::Linear,
             },
             Disk {
                 center: [0.3, 0.0],
                 radius: 0.3,
                 mu_r: 2.0,
+                law: crate::particles::Law::Linear,
             },
         ];
         let pts =

@@ -10,7 +10,7 @@ use std::ffi::{CStr, CString};
 use std::marker::PhantomData;
 
 /// Outcome of one Krylov solve.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct SolveStats {
     /// Krylov iterations taken.
     pub iterations: i32,

@@ -42,6 +42,13 @@ pub enum RunError {
     Signals(std::io::Error),
     #[error(transparent)]
     Partition(#[from] crate::mesh::partition::PartitionError),
+    /// The magnetic Picard iteration of saturating particles did not converge.
+    #[error("{source} at step {step} (t = {time}); the steps written before it stay in the output directory")]
+    Magnetic {
+        step: usize,
+        time: f64,
+        source: crate::magnetics::picard::MagneticError,
+    },
     /// The explicit time integration blew up (see `particles::stability`).
     #[error("unstable time integration at step {step} (t = {time}): {message}; the steps written before it stay in the output directory")]
     Unstable {
@@ -60,7 +67,8 @@ impl RunError {
             RunError::Petsc(PetscError::Options { .. } | PetscError::InvalidOption { .. }) => 2,
             RunError::Numerical { .. }
             | RunError::ParticleLeft { .. }
-            | RunError::Unstable { .. } => 3,
+            | RunError::Unstable { .. }
+            | RunError::Magnetic { .. } => 3,
             RunError::Stopped { .. } => 4,
             _ => 1,
         }
@@ -75,6 +83,7 @@ impl RunError {
                 | RunError::Numerical { .. }
                 | RunError::ParticleLeft { .. }
                 | RunError::Unstable { .. }
+                | RunError::Magnetic { .. }
                 | RunError::Stopped { .. }
                 | RunError::Partition(_)
                 | RunError::Petsc(PetscError::Options { .. } | PetscError::InvalidOption { .. })
@@ -86,6 +95,24 @@ impl RunError {
     /// stopped run to restart.
     pub fn keeps_output(&self) -> bool {
         matches!(self.exit_code(), 3 | 4)
+    }
+
+    /// Wrap a magnetic failure at `step`: a solver error as [`RunError::at_step`], a Picard
+    /// iteration that did not converge as a numerical failure (exit 3).
+    pub fn magnetic(
+        e: crate::magnetics::picard::MagneticError,
+        step: usize,
+        time: f64,
+    ) -> RunError {
+        use crate::magnetics::picard::MagneticError;
+        match e {
+            MagneticError::Petsc(p) => RunError::at_step(p, step, time),
+            e @ MagneticError::NotConverged { .. } => RunError::Magnetic {
+                step,
+                time,
+                source: e,
+            },
+        }
     }
 
     /// Wrap a solver failure at `step`: divergence (or a failed MUMPS phase) becomes a numerical failure (exit 3).

@@ -9,7 +9,8 @@ pub mod simulation;
 pub mod stop;
 mod writer;
 
-use crate::case::{Case, Domain, MeshKind};
+use crate::case::{Case, Domain, LawKind, MeshKind, ParticleSpec};
+use crate::magnetics::law::Law;
 use crate::mesh::{self, numbering::Distribution, partition::partition_cells, Mesh};
 use crate::output::{Checkpoint, OutputDir, RunInfo};
 use crate::particles::{Disk, DiskBins};
@@ -92,9 +93,20 @@ pub fn disks(case: &Case) -> Vec<Disk> {
         .map(|p| Disk {
             center: p.center,
             radius: p.radius,
-            mu_r: p.mu_r,
+            mu_r: p.low_field_mu_r(),
+            law: law(p),
         })
         .collect()
+}
+
+/// A particle's magnetisation law.
+fn law(p: &ParticleSpec) -> Law {
+    let (chi0, ms) = (p.chi0.unwrap_or(0.0), p.ms.unwrap_or(0.0));
+    match p.law {
+        LawKind::Linear => Law::Linear,
+        LawKind::FrohlichKennelly => Law::FrohlichKennelly { chi0, ms },
+        LawKind::Langevin => Law::Langevin { chi0, ms },
+    }
 }
 
 /// Number of time steps: 0 when `t_end` = 0 (one solve at t = 0).
@@ -428,6 +440,7 @@ fn summary(
     if let Some(s) = sim.last_magnetic {
         info.ksp.insert("magnetic".into(), s);
     }
+    info.magnetic_picard = (sim.picard.solves > 0).then_some(sim.picard);
     if let Some(s) = sim.last_stokes {
         info.ksp.insert("stokes".into(), s);
     }

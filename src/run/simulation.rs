@@ -8,8 +8,10 @@ use crate::case::{Case, ContactKind, StokesMethod};
 use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::near_contact::{NearContact, DEFAULT_RANGE_IN_H};
 use crate::magnetics::permeability::Permeability;
+use crate::magnetics::picard::MagneticScene;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
+use crate::output::runinfo::PicardSummary;
 use crate::particles::contact::{count_chains, min_gap, remove_overlaps};
 use crate::particles::rigid_ring::{collocation_count, RingLayout};
 use crate::particles::stability::{check_displacement, BlowUpMonitor};
@@ -35,6 +37,8 @@ pub struct Simulation<'p> {
     pub particles: Particles,
     pub time_dependent_field: bool,
     pub last_magnetic: Option<SolveStats>,
+    /// The Picard sweeps of saturating particles over the run (run.json).
+    pub picard: PicardSummary,
     pub last_stokes: Option<SolveStats>,
     /// Watches the particle velocities for an unstable time step.
     stability: BlowUpMonitor,
@@ -109,6 +113,7 @@ impl<'p> Simulation<'p> {
             particles: Particles::new(case, disks, initial_projections, unilateral),
             time_dependent_field,
             last_magnetic: None,
+            picard: PicardSummary::default(),
             last_stokes: None,
             stability: BlowUpMonitor::default(),
             hard_gap,
@@ -129,15 +134,23 @@ impl<'p> Simulation<'p> {
             return Ok(());
         }
         let bins = DiskBins::new(&self.particles.disks);
-        let (m, mesh, dist) = (&mut self.magnetics, &self.mesh, &self.dist);
-        let disks = &self.particles.disks;
-        phases.time("magnetic_assembly", || {
-            m.assemble(mesh, dist, disks, &bins, t)
-        })?;
-        let stats = phases
-            .time("magnetic_solve", || m.solve())
-            .map_err(|e| RunError::at_step(e, step, t))?;
-        self.last_magnetic = Some(stats);
+        let scene = MagneticScene {
+            mesh: &self.mesh,
+            dist: &self.dist,
+            disks: &self.particles.disks,
+            bins: &bins,
+            t,
+        };
+        let stats = (self.magnetics)
+            .solve_scene(&scene, phases)
+            .map_err(|e| RunError::magnetic(e, step, t))?;
+        if stats.picard > 0 {
+            self.picard.sweeps += stats.picard;
+            self.picard.max_sweeps = self.picard.max_sweeps.max(stats.picard);
+            self.picard.solves += 1;
+            self.picard.residual = stats.residual;
+        }
+        self.last_magnetic = Some(stats.last);
         Ok(())
     }
 }

@@ -2,7 +2,7 @@
 //! `src/case/validate.rs`, so that a validation hole fails the case-file properties.
 use std::path::Path;
 
-use magsim::case::{Case, Domain, MeshKind, SourceKind};
+use magsim::case::{Case, Domain, LawKind, MeshKind, SourceKind};
 
 /// Fail with `what` unless `cond`.
 fn ensure(cond: bool, what: impl FnOnce() -> String) -> Result<(), String> {
@@ -92,8 +92,8 @@ fn source_promises(case: &Case, kind: &SourceKind, many: bool) -> Result<(), Str
             positive(ma, "field.mason")?;
             let units = [omega, case.fluid.viscosity, case.fluid.permeability];
             ensure(units == [1.0; 3], || format!("mason run with {units:?}"))?;
-            let mu0 = case.particles.first().map_or(2.0, |p| p.mu_r);
-            let same = case.particles.iter().all(|p| p.mu_r == mu0);
+            let mu0 = case.particles.first().map_or(2.0, |p| p.low_field_mu_r());
+            let same = case.particles.iter().all(|p| p.low_field_mu_r() == mu0);
             ensure(mu0 > 1.0 && same, || "mason run with unequal mu_r".into())?;
             // |B0| = 1/sqrt(χ Ma): 0 once χ Ma overflows (as b0 = 0, allowed), never inf.
             let b = case.mason_field().unwrap_or(f64::NAN);
@@ -144,7 +144,16 @@ fn particle_promises(case: &Case) -> Result<(), String> {
             .chain([&p.torque])
             .try_for_each(|&v| finite(v, &key("center/force/torque")))?;
         positive(p.radius, &key("radius"))?;
-        positive(p.mu_r, &key("mu_r"))?;
+        match p.law {
+            LawKind::Linear => positive(p.mu_r.unwrap_or(f64::NAN), &key("mu_r"))?,
+            _ => {
+                ensure(p.mu_r.is_none(), || {
+                    format!("{} with mu_r and a law", key("mu_r"))
+                })?;
+                positive(p.chi0.unwrap_or(f64::NAN), &key("chi0"))?;
+                positive(p.ms.unwrap_or(f64::NAN), &key("ms"))?;
+            }
+        }
         let gap = inside_by(&case.domain, p.center);
         ensure(gap >= p.radius * (1.0 - 1e-9), || {
             format!(

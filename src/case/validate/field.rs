@@ -137,7 +137,11 @@ fn check_mason(case: &Case, ma: f64, omega: f64, key: &dyn Fn(&str) -> String) -
             ));
         }
     }
-    let chi: Vec<f64> = case.particles.iter().map(|p| p.mu_r - 1.0).collect();
+    let chi: Vec<f64> = case
+        .particles
+        .iter()
+        .map(|p| p.low_field_mu_r() - 1.0)
+        .collect();
     // Name the first particle with mu_r <= 1 (or not finite), else the first unlike particle 0.
     let bad = chi.iter().position(|&c| !(c.is_finite() && c > 0.0));
     if let Some(i) = bad.or_else(|| chi.iter().position(|&c| c != chi[0])) {

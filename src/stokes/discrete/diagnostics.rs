@@ -6,7 +6,7 @@ use super::dofs::StokesDofs;
 use super::gradient::velocity_gradient;
 use crate::fem::geometry::for_each_point;
 use crate::fem::NN;
-use crate::magnetics::field::{all_sum, flux_density, maxwell_stress};
+use crate::magnetics::field::{all_sum, flux_density};
 use crate::magnetics::permeability::Permeability;
 use crate::mesh::{numbering::Distribution, Mesh};
 use crate::particles::rigid_ring::RingPoint;
@@ -111,7 +111,7 @@ pub fn diagnose<'p>(
             for_each_point(&coords, s.perm.subdivisions(&coords, s.sub), |p| {
                 let g = velocity_gradient(p, &uc);
                 let d01 = 0.5 * (g[0][1] + g[1][0]);
-                let t = maxwell_stress(flux_density(p, &a), s.mu0 * s.perm.mu_r(p.x));
+                let t = s.perm.stress(p.x, flux_density(p, &a), s.mu0);
                 sums[1] -= p.wdet * (t[0][0] * g[0][0] + t[1][1] * g[1][1] + 2.0 * t[0][1] * d01);
             });
             for_each_point(&coords, 1, |p| {

@@ -5,6 +5,7 @@
 use super::dofs::StokesDofs;
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{add_maxwell_load, NU};
+use crate::magnetics::field::flux_density;
 use crate::magnetics::permeability::Permeability;
 use crate::magnetics::Magnetostatics;
 use crate::mesh::{numbering::Distribution, Mesh};
@@ -28,7 +29,7 @@ pub fn add_magnetic_load(
             let a = dist.local_cells[lc].map(|l| a_local[l as usize]);
             let mut f = [0.0; NU];
             for_each_point(&coords, perm.subdivisions(&coords, sub), |p| {
-                let t = magnetics.stress_at(p, &a, perm.mu_r(p.x));
+                let t = perm.stress(p.x, flux_density(p, &a), magnetics.mu0());
                 add_maxwell_load(&mut f, p, &t);
             });
             for (k, &n) in cell.iter().enumerate() {

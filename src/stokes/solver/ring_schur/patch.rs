@@ -517,6 +517,7 @@ mod tests {
             center: [x, 0.0],
             radius,
             mu_r: 2.0,
+            law: crate::particles::Law::Linear,
         };
         let disks = [
             disk(0.0, 1.0),
