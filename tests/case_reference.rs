@@ -261,7 +261,9 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
             &[
                 ("center", "[0.7, 0.5]"),
                 ("radius", "0.05"),
-                ("mu_r", "2.0"),
+                ("law", "\"langevin\""),
+                ("chi0", "1.0"),
+                ("ms", "0.5"),
             ],
         ),
     ];

@@ -28,6 +28,16 @@ impl Permeability<'_> {
         }
     }
 
+    /// The field energy density ∫₀^B H·dB at x (B²/2μ for a linear material).
+    pub fn energy(&self, x: [f64; 2], b: [f64; 2], mu0: f64) -> f64 {
+        let linear = |mu: f64| 0.5 * (b[0] * b[0] + b[1] * b[1]) / mu;
+        match self.inside(x).map(|i| &self.disks[i]) {
+            Some(d) if d.law.is_nonlinear() => d.law.energy(b, mu0),
+            Some(d) => linear(mu0 * d.mu_r),
+            None => linear(mu0),
+        }
+    }
+
     /// Index of the disk containing x (φ ≤ 0), if any.
     pub fn inside(&self, x: [f64; 2]) -> Option<usize> {
         match self.bins.signed_distance(self.disks, x, 0.0) {

@@ -199,6 +199,29 @@ impl<'p> Magnetostatics<'p> {
         Ok(sums.chunks(3).map(|s| [s[0] / s[2], s[1] / s[2]]).collect())
     }
 
+    /// The field energy W = ∫_Ω ∫₀^B H·dB dA of the last solve, summed over ranks
+    /// (collective), with the assembly's quadrature. At fixed wall data (fixed flux) the
+    /// magnetic force on particle i is -∂W/∂X_i: the virtual-work check of the Maxwell stress.
+    pub fn field_energy(
+        &self,
+        mesh: &Mesh,
+        dist: &Distribution,
+        disks: &[Disk],
+        bins: &DiskBins,
+        comm: &impl mpi::topology::Communicator,
+    ) -> Result<f64> {
+        let perm = Permeability { disks, bins };
+        let mut w = [0.0];
+        self.system.local_values(|a| {
+            let sub = |c: &[[f64; 2]; NN]| perm.subdivisions(c, self.cut_subdivisions);
+            for_each_local_point(mesh, dist, a, sub, |p, vals| {
+                w[0] += p.wdet * perm.energy(p.x, flux_density(p, vals), self.mu0);
+            });
+        })?;
+        all_sum(comm, &mut w);
+        Ok(w[0])
+    }
+
     /// Permeability μ0 of the fluid.
     pub fn mu0(&self) -> f64 {
         self.mu0

@@ -407,6 +407,13 @@ fn summary(
         &bins,
         petsc.world(),
     )?;
+    info.magnetic_energy = sim.magnetics.field_energy(
+        &sim.mesh,
+        &sim.dist,
+        &sim.particles.disks,
+        &bins,
+        petsc.world(),
+    )?;
     let p = &sim.particles;
     let contact = p.unilateral.as_ref().map(|u| u.loads(p.disks.len()));
     info.particles = mean_b
