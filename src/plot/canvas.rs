@@ -83,15 +83,22 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The layout for a picture of `domain`, with or without a colour bar.
-    pub fn new(domain: &Domain, colorbar: bool) -> Layout {
+    /// The layout for a picture of `domain`, with or without a colour bar, that also holds
+    /// `points` (the sources near it).
+    pub fn holding(domain: &Domain, points: &[[f64; 2]], colorbar: bool) -> Layout {
         let bar = if colorbar { BAR_W } else { 0 };
         let w = SIZE.0 - bar - 2 * MARGIN - Y_LABEL;
         let h = SIZE.1 - TITLE_H - 2 * MARGIN - X_LABEL;
+        let mut view = ViewBox::of_domain(domain);
+        let pad = 0.03 * (view.x[1] - view.x[0]).max(view.y[1] - view.y[0]);
+        for p in points {
+            view.x = [view.x[0].min(p[0] - pad), view.x[1].max(p[0] + pad)];
+            view.y = [view.y[0].min(p[1] - pad), view.y[1].max(p[1] + pad)];
+        }
         Layout {
             colorbar,
             plot_px: (w, h),
-            view: ViewBox::of_domain(domain).fit(w, h),
+            view: view.fit(w, h),
         }
     }
 
@@ -314,7 +321,7 @@ mod tests {
             y: [0.0, 1.0],
         };
         for colorbar in [false, true] {
-            let l = Layout::new(&d, colorbar);
+            let l = Layout::holding(&d, &[], colorbar);
             let (w, h) = (l.view.x[1] - l.view.x[0], l.view.y[1] - l.view.y[0]);
             assert!((w / h - l.plot_px.0 as f64 / l.plot_px.1 as f64).abs() < 1e-12);
             assert!(l.view.x[0] < 0.0 && l.view.x[1] > 4.0 && l.view.y[0] < 0.0);

@@ -10,6 +10,7 @@ use super::canvas::{self, Chart, DrawResult, Layout};
 use super::colormap::{format_value, ColorScale};
 use super::read::{Mesh, StepFields, StepParticles};
 use super::resample::{Grid, Sampler};
+use super::sources;
 use super::streamline::{self, Occupancy, Tracer};
 use super::PlotError;
 use crate::case::Case;
@@ -111,6 +112,7 @@ fn draw_scalar(
     canvas::render(path, scene.layout, title, |chart, bar| {
         canvas::draw_raster(chart, grid, &scale)?;
         canvas::draw_domain(chart, &scene.case.domain)?;
+        sources::draw(chart, scene.case, &scene.layout.view)?;
         scene.draw_outlines(chart, WHITE)?;
         extra(chart)?;
         if let Some(bar) = bar {

@@ -3,7 +3,8 @@
 //!
 //! - `trajectories.png`: every particle's path, start and end marked, over the domain.
 //! - `particles-step<k>.png` per snapshot: the particles as discs of their radius (a spoke
-//!   shows θ) over |B|, with an arrow for the applied field's direction.
+//!   shows θ) over |B|, with an arrow for the applied field's direction; wires and magnets
+//!   near the domain are drawn where they are (`sources`).
 //! - `field-B-step<k>.png` per snapshot: |B| as a colour map with a colour bar.
 //! - `field-speed-step<k>.png` per snapshot when the flow was solved: |u| with streamlines.
 //!
@@ -28,6 +29,7 @@ mod font;
 mod read;
 mod resample;
 mod snapshot;
+mod sources;
 mod streamline;
 mod tracks;
 
@@ -179,8 +181,9 @@ pub fn plot_run(
     let trajectories = plotdir.join("trajectories.png");
     tracks::draw(&trajectories, &run.case, &run.particles)?;
     let mut written = vec![trajectories];
-    let with_bar = Layout::new(&run.case.domain, true);
-    let plain = Layout::new(&run.case.domain, false);
+    let near = sources::near_points(&run.case);
+    let with_bar = Layout::holding(&run.case.domain, &near, true);
+    let plain = Layout::holding(&run.case.domain, &near, false);
     let sampler = run
         .fields
         .as_ref()

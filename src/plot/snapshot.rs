@@ -9,6 +9,7 @@ use plotters::prelude::*;
 use super::canvas::{self, Chart, DrawResult};
 use super::colormap::{format_value, ColorScale};
 use super::field::{SampledStep, Scene};
+use super::sources;
 use super::PlotError;
 use crate::case::{Case, SourceKind};
 use crate::magnetics::wall::WallPotential;
@@ -73,6 +74,7 @@ pub fn draw(
             canvas::draw_raster(chart, &f.b, scale)?;
         }
         canvas::draw_domain(chart, &scene.case.domain)?;
+        sources::draw(chart, scene.case, &scene.layout.view)?;
         draw_particles(chart, scene, field.is_some())?;
         draw_field_arrow(chart, scene, t)?;
         if let (Some(bar), Some(scale)) = (bar, &scale) {

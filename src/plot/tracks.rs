@@ -7,12 +7,13 @@ use plotters::prelude::*;
 use super::canvas::{self, Chart, DrawResult, Layout};
 use super::colormap::{format_value, particle_color};
 use super::read::ParticleTable;
+use super::sources;
 use super::PlotError;
 use crate::case::Case;
 
 /// Draw the trajectories of `table` over the domain of `case` into `path`.
 pub fn draw(path: &Path, case: &Case, table: &ParticleTable) -> Result<(), PlotError> {
-    let layout = Layout::new(&case.domain, false);
+    let layout = Layout::holding(&case.domain, &sources::near_points(case), false);
     let title = match (table.steps.first(), table.steps.last()) {
         (Some(a), Some(b)) => format!(
             "Trajectories of {} particle{}, t = {} to {} (○ start, ● end)",
@@ -25,6 +26,7 @@ pub fn draw(path: &Path, case: &Case, table: &ParticleTable) -> Result<(), PlotE
     };
     canvas::render(path, &layout, &title, |chart, _| {
         canvas::draw_domain(chart, &case.domain)?;
+        sources::draw(chart, case, &layout.view)?;
         draw_tracks(chart, case, table)
     })
 }

@@ -55,12 +55,14 @@ pub fn text_edit() -> impl Strategy<Value = TextEdit> {
 
 /// The dotted key of `key = value` line `k` of `lines`, tracking the headers above it.
 pub fn dotted_key(lines: &[&str], k: usize) -> Option<String> {
-    let (mut table, mut particles) = (String::new(), 0usize);
+    let mut table = String::new();
+    let mut counts = std::collections::HashMap::<String, usize>::new();
     for l in &lines[..k] {
         let t = l.trim();
-        if t == "[[particles]]" {
-            table = format!("particles[{particles}]");
-            particles += 1;
+        if let Some(name) = t.strip_prefix("[[").and_then(|t| t.strip_suffix("]]")) {
+            let i = counts.entry(name.to_string()).or_insert(0);
+            table = format!("{name}[{i}]");
+            *i += 1;
         } else if let Some(name) = t.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
             table = name.to_string();
         }
@@ -73,7 +75,7 @@ pub fn dotted_key(lines: &[&str], k: usize) -> Option<String> {
 pub fn shipped_ty(dotted: &str) -> Option<Ty> {
     let key = dotted.rsplit('.').next()?;
     Some(match key {
-        "x" | "y" | "center" | "position" | "force" => Ty::Pair,
+        "x" | "y" | "center" | "position" | "force" | "magnetization" => Ty::Pair,
         "n" | "nx" | "ny" | "every" | "collocation_points" | "cut_subdivisions" => Ty::Count,
         "radius"
         | "viscosity"
@@ -85,7 +87,12 @@ pub fn shipped_ty(dotted: &str) -> Option<Ty> {
         | "dt"
         | "t_end"
         | "torque"
-        | "collocation_density" => Ty::Float,
+        | "collocation_density"
+        | "chi0"
+        | "ms"
+        | "amplitude"
+        | "frequency"
+        | "phase" => Ty::Float,
         "dir" => Ty::Dir,
         "images" => Ty::Bool,
         _ => return None,
