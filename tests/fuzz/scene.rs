@@ -26,6 +26,13 @@ enum FieldKnob {
         current: f64,
         images: Option<bool>,
     },
+    /// A square magnet whose centre is `distance` circumradii from the domain's centre, its
+    /// half side small enough to stay outside the circumcircle.
+    Magnet {
+        distance: f64,
+        angle: f64,
+        m: [f64; 2],
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -100,6 +107,12 @@ fn field_knob() -> impl Strategy<Value = FieldKnob> {
                 current,
                 images,
             }),
+        (
+            1.1..3.0f64,
+            0.0..6.3f64,
+            [-100.0..100.0f64, -100.0..100.0f64]
+        )
+            .prop_map(|(distance, angle, m)| FieldKnob::Magnet { distance, angle, m }),
     ]
 }
 
@@ -252,7 +265,7 @@ fn mesh_section(s: &Scene, w: f64, h: f64, radii: &[f64]) -> Section {
 }
 
 fn field_section(s: &Scene, center: [f64; 2], reach: f64) -> Section {
-    let kind = Ty::Kind(&["uniform", "rotating", "wire"]);
+    let kind = Ty::Kind(&["uniform", "rotating", "wire", "magnet"]);
     let field = Section::new("field");
     let with_kind = |k: &str| field.clone().with("kind", format!("\"{k}\""), kind, true);
     match s.field {
@@ -273,6 +286,19 @@ fn field_section(s: &Scene, center: [f64; 2], reach: f64) -> Section {
                 .with("position", pair(at), Ty::Pair, true)
                 .with("current", num(current), Ty::Float, true)
                 .maybe("images", images.map(|b| b.to_string()), Ty::Bool)
+        }
+        FieldKnob::Magnet { distance, angle, m } => {
+            let d = distance * reach;
+            let c = [center[0] + d * angle.cos(), center[1] + d * angle.sin()];
+            let half = 0.3 * (distance - 1.0) * reach;
+            let corners = format!(
+                "[{}, {}]",
+                pair([c[0] - half, c[1] - half]),
+                pair([c[0] + half, c[1] + half])
+            );
+            with_kind("magnet")
+                .with("corners", corners, Ty::Corners, true)
+                .with("magnetization", pair(m), Ty::Pair, true)
         }
     }
 }

@@ -143,6 +143,8 @@ pub enum Ty {
     /// A PETSc option string: any string.
     Options,
     Bool,
+    /// `field.corners`: two pairs; no token is one.
+    Corners,
     Kind(&'static [&'static str]),
 }
 
@@ -159,6 +161,7 @@ pub fn rejected_at_key(ty: Ty, tok: &str, class: Tok) -> Option<bool> {
         (Ty::Dir, _) => class != Str,
         (Ty::Options, _) => !matches!(class, Str | Blank),
         (Ty::Bool, _) => class != Bool,
+        (Ty::Corners, _) => true,
         (Ty::Kind(names), _) => !names.iter().any(|n| tok == format!("\"{n}\"")),
     })
 }
