@@ -71,6 +71,13 @@ impl Coefficients for MagneticCoefficients<'_> {
     }
 }
 
+/// What [`Magnetostatics::summary`] measures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldSummary {
+    pub mean_b: Vec<[f64; 2]>,
+    pub energy: f64,
+}
+
 /// Magnetostatics on a fixed distributed mesh.
 pub struct Magnetostatics<'p> {
     system: ScalarSystem<'p>,
@@ -173,53 +180,37 @@ impl<'p> Magnetostatics<'p> {
         Ok(())
     }
 
-    /// Mean B over each particle, ∫_P B dA / ∫_P dA, summed over ranks (collective).
-    pub fn mean_flux_density(
+    /// The end-of-run figures of the last solve, summed over ranks (collective), with the
+    /// assembly's quadrature: the mean B over each particle, ∫_P B dA / ∫_P dA, and the field
+    /// energy W = ∫_Ω ∫₀^B H·dB dA. At fixed wall data (fixed flux) the magnetic force on
+    /// particle i is −∂W/∂X_i: the virtual-work check of the Maxwell stress.
+    pub fn summary(
         &self,
         mesh: &Mesh,
         dist: &Distribution,
         disks: &[Disk],
         bins: &DiskBins,
         comm: &impl mpi::topology::Communicator,
-    ) -> Result<Vec<[f64; 2]>> {
+    ) -> Result<FieldSummary> {
         let perm = Permeability { disks, bins };
-        let mut sums = vec![0.0; 3 * disks.len()];
+        // Per particle ∫B_x, ∫B_y, area; then the energy.
+        let mut sums = vec![0.0; 3 * disks.len() + 1];
         self.system.local_values(|a| {
             let sub = |c: &[[f64; 2]; NN]| perm.subdivisions(c, self.cut_subdivisions);
             for_each_local_point(mesh, dist, a, sub, |p, vals| {
+                let b = flux_density(p, vals);
                 if let Some(i) = perm.inside(p.x) {
-                    let b = flux_density(p, vals);
                     sums[3 * i] += p.wdet * b[0];
                     sums[3 * i + 1] += p.wdet * b[1];
                     sums[3 * i + 2] += p.wdet;
                 }
+                sums[3 * disks.len()] += p.wdet * perm.energy(p.x, b, self.mu0);
             });
         })?;
         all_sum(comm, &mut sums);
-        Ok(sums.chunks(3).map(|s| [s[0] / s[2], s[1] / s[2]]).collect())
-    }
-
-    /// The field energy W = ∫_Ω ∫₀^B H·dB dA of the last solve, summed over ranks
-    /// (collective), with the assembly's quadrature. At fixed wall data (fixed flux) the
-    /// magnetic force on particle i is -∂W/∂X_i: the virtual-work check of the Maxwell stress.
-    pub fn field_energy(
-        &self,
-        mesh: &Mesh,
-        dist: &Distribution,
-        disks: &[Disk],
-        bins: &DiskBins,
-        comm: &impl mpi::topology::Communicator,
-    ) -> Result<f64> {
-        let perm = Permeability { disks, bins };
-        let mut w = [0.0];
-        self.system.local_values(|a| {
-            let sub = |c: &[[f64; 2]; NN]| perm.subdivisions(c, self.cut_subdivisions);
-            for_each_local_point(mesh, dist, a, sub, |p, vals| {
-                w[0] += p.wdet * perm.energy(p.x, flux_density(p, vals), self.mu0);
-            });
-        })?;
-        all_sum(comm, &mut w);
-        Ok(w[0])
+        let energy = sums.pop().unwrap_or(0.0);
+        let mean_b = sums.chunks(3).map(|s| [s[0] / s[2], s[1] / s[2]]).collect();
+        Ok(FieldSummary { mean_b, energy })
     }
 
     /// Permeability μ0 of the fluid.

@@ -89,7 +89,7 @@ pub struct RunInfo {
     /// Contact statistics over the run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact: Option<ContactSummary>,
-    /// Field energy ∫∫₀^B H·dB dA of the last magnetic solve (see `Magnetostatics::field_energy`).
+    /// Field energy ∫∫₀^B H·dB dA of the last magnetic solve (see `Magnetostatics::summary`).
     pub magnetic_energy: f64,
     /// The magnetic Picard iteration of saturating particles, if any.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -400,23 +400,18 @@ fn summary(
 ) -> Result<RunInfo, RunError> {
     let mut info = RunInfo::default();
     let bins = DiskBins::new(&sim.particles.disks);
-    let mean_b = sim.magnetics.mean_flux_density(
+    let field = sim.magnetics.summary(
         &sim.mesh,
         &sim.dist,
         &sim.particles.disks,
         &bins,
         petsc.world(),
     )?;
-    info.magnetic_energy = sim.magnetics.field_energy(
-        &sim.mesh,
-        &sim.dist,
-        &sim.particles.disks,
-        &bins,
-        petsc.world(),
-    )?;
+    info.magnetic_energy = field.energy;
     let p = &sim.particles;
     let contact = p.unilateral.as_ref().map(|u| u.loads(p.disks.len()));
-    info.particles = mean_b
+    info.particles = field
+        .mean_b
         .iter()
         .enumerate()
         .map(|(id, &b)| crate::output::runinfo::ParticleSummary {

@@ -145,6 +145,22 @@ impl<'p> Simulation<'p> {
             .solve_scene(&scene, phases)
             .map_err(|e| RunError::magnetic(e, step, t))?;
         if stats.picard > 0 {
+            // The first nonlinear solve and each new maximum at info; the rest at debug.
+            if stats.picard > self.picard.max_sweeps {
+                tracing::info!(
+                    step,
+                    sweeps = stats.picard,
+                    residual = stats.residual,
+                    "magnetic Picard"
+                );
+            } else {
+                tracing::debug!(
+                    step,
+                    sweeps = stats.picard,
+                    residual = stats.residual,
+                    "magnetic Picard"
+                );
+            }
             self.picard.sweeps += stats.picard;
             self.picard.max_sweeps = self.picard.max_sweeps.max(stats.picard);
             self.picard.solves += 1;
