@@ -99,13 +99,14 @@ pub struct RunInfo {
     pub diagnostics: Option<crate::stokes::discrete::diagnostics::FlowDiagnostics>,
 }
 
-/// Picard sweeps over the run: per nonlinear magnetic solve at most, in total, and the
-/// nonlinear residual ‖K(A) A − F‖/‖F‖ the last one reached.
+/// Picard sweeps over the run: per nonlinear magnetic solve at most, in total, their Krylov
+/// iterations in total, and the nonlinear residual ‖K(A) A − F‖/‖F‖ the last one reached.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct PicardSummary {
     pub solves: usize,
     pub sweeps: usize,
     pub max_sweeps: usize,
+    pub krylov: usize,
     pub residual: f64,
 }
 

@@ -162,6 +162,7 @@ impl<'p> Simulation<'p> {
                 );
             }
             self.picard.sweeps += stats.picard;
+            self.picard.krylov += stats.krylov;
             self.picard.max_sweeps = self.picard.max_sweeps.max(stats.picard);
             self.picard.solves += 1;
             self.picard.residual = stats.residual;
