@@ -101,3 +101,30 @@ fn the_one_source_form_and_the_list_run_the_same_scene() {
     // The particles moved towards the wire: the scene is not trivially static.
     assert!(ra.last().unwrap()[3] != ra[1][3] || ra.last().unwrap()[2] != ra[1][2]);
 }
+
+#[test]
+fn an_ac_wire_is_re_solved_every_step_with_its_time_factor() {
+    // No particles, no flow: A(t_k) must be cos(2π f t_k + phase) times the DC potential, so the
+    // run re-solves each step (the wall data depend on time) with the source's factor.
+    let dir = tempfile::tempdir().unwrap();
+    let rest = "[stokes]\nenabled = false\n[time]\ndt = 0.1\nt_end = 0.3\n";
+    let ac = format!("[[field.sources]]\n{WIRE}frequency = 1.25\nphase = 0.5\n");
+    let ac = run(dir.path(), "ac", &ac, rest);
+    let dc = run(
+        dir.path(),
+        "dc",
+        &format!("[field]\n{WIRE}"),
+        "[stokes]\nenabled = false\n",
+    );
+    let a0 = common::read_dataset(&dc, "steps/0/A");
+    let scale = a0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..=3 {
+        let s = (2.0 * std::f64::consts::PI * 1.25 * 0.1 * k as f64 + 0.5).cos();
+        let a = common::read_dataset(&ac, &format!("steps/{k}/A"));
+        let d = a
+            .iter()
+            .zip(&a0)
+            .fold(0.0f64, |m, (x, y)| m.max((x - s * y).abs()));
+        assert!(d <= 1e-10 * scale, "step {k}: factor {s}, off by {d:e}");
+    }
+}
