@@ -365,7 +365,7 @@ fn moved_particles_reassemble_only_their_cells(petsc: &Petsc) {
     };
     let solve = |mag: &mut Magnetostatics, d: &[Disk], t: f64| {
         mag.assemble(&m, &dist, d, &DiskBins::new(d), t).unwrap();
-        mag.potential_mut().set_all(0.0).unwrap();
+        mag.set_potential(|v| v.fill(0.0)).unwrap();
         mag.solve().unwrap().iterations
     };
     let mut moved = Magnetostatics::new(petsc, &m, &dist, wall.clone(), 1.0).unwrap();

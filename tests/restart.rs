@@ -368,3 +368,26 @@ fn ring_schur_run_restarts_and_matches_the_uninterrupted_run() {
     println!("ring-schur, killed after step {at}, restarted: max relative difference {d:.2e}");
     assert!(d <= tol("restart.one_rank"), "restart differs by {d:e}");
 }
+
+/// Saturating particles: each step's Picard iteration starts from the last potential and its
+/// guess history, both checkpointed, so a killed run restarts onto the uninterrupted one.
+#[test]
+fn saturating_run_restarts_and_matches_the_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let law = "law = \"frohlich-kennelly\"\nchi0 = 2.0\nms = 0.5";
+    let text = case().replace("mu_r = 2.0", law).replace("mu_r = 3.0", law);
+    assert_eq!(text.matches("frohlich").count(), 2);
+    let case = common::write_case(dir.path(), "saturating.toml", &text);
+    let full = dir.path().join("full");
+    common::run_ok(1, &case, &full, &[]);
+    let sweeps = common::run_json(&full)["magnetic_picard"]["max_sweeps"].as_u64();
+    assert!(sweeps.is_some_and(|s| s >= 2), "Picard sweeps {sweeps:?}");
+    let killed = dir.path().join("killed");
+    let at = run_and_kill(1, &case, &killed, 45);
+    assert!(at < STEPS, "the kill must come mid-way");
+    let o = restart(1, &case, &killed);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = max_difference(&rows(&full), &rows(&killed));
+    println!("saturating, killed after step {at}, restarted: max relative difference {d:.2e}");
+    assert!(d <= tol("restart.one_rank"), "restart differs by {d:e}");
+}

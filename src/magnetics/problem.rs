@@ -151,9 +151,11 @@ impl<'p> Magnetostatics<'p> {
         self.system.solve()
     }
 
-    /// The potential, to restore it from a checkpoint (the next solve's initial guess).
-    pub fn potential_mut(&mut self) -> &mut Vector<'p> {
-        self.system.solution_mut()
+    /// Write this rank's owned entries of the potential (to restore it from a checkpoint, the
+    /// next solve's initial guess) and refresh its ghost values, which a saturating particle's
+    /// secant permeability reads at the next assembly. The earlier potentials are forgotten.
+    pub fn set_potential(&mut self, f: impl FnOnce(&mut [f64])) -> Result<()> {
+        self.system.set_solution(f)
     }
 
     /// The distributed A (PETSc order).
@@ -167,7 +169,7 @@ impl<'p> Magnetostatics<'p> {
         self.system.history().earlier().collect()
     }
 
-    /// Restore the earlier potentials (after [`Magnetostatics::potential_mut`], which forgets
+    /// Restore the earlier potentials (after [`Magnetostatics::set_potential`], which forgets
     /// them): this rank's owned entries of each, newest first.
     pub fn restore_earlier_potentials(&mut self, owned: Vec<Vec<f64>>) -> Result<()> {
         let mut vectors = Vec::with_capacity(owned.len());

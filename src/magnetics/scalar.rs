@@ -321,6 +321,14 @@ impl<'p> ScalarSystem<'p> {
         &mut self.solution
     }
 
+    /// Write the owned solution entries with `f`, forget the earlier solutions and refresh
+    /// the ghost values.
+    pub fn set_solution(&mut self, f: impl FnOnce(&mut [f64])) -> Result<()> {
+        self.history.clear();
+        self.solution.write(f)?;
+        self.ghosts.update(&self.solution)
+    }
+
     /// The distributed solution vector (PETSc order).
     pub fn solution(&self) -> &Vector<'p> {
         &self.solution

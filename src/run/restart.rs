@@ -77,7 +77,7 @@ pub fn restore(sim: &mut Simulation, cp: &Checkpoint) -> Result<(), RunError> {
     // This rank's owned entries of a nodal field in natural order.
     let mine = |all: &Vec<f64>| -> Vec<f64> { owned.iter().map(|&n| all[n]).collect() };
     let potential = mine(&cp.potential);
-    (sim.magnetics.potential_mut()).write(|v| v.copy_from_slice(&potential))?;
+    (sim.magnetics).set_potential(|v| v.copy_from_slice(&potential))?;
     let earlier = cp
         .earlier_potentials
         .iter()
