@@ -38,9 +38,15 @@ def exact(law, b0):
 
 def main():
     work, repeat, load = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-    print(f"\nSaturating cylinder, 16 elements per diameter, 2 ranks, median of {repeat} runs, load average {load}\n")
-    print("| law | B0 / (mu0 Ms) | Picard sweeps | Krylov iterations | magnetics [s] | x linear | mean-B error |")
-    print("|---|---|---|---|---|---|---|")
+    md = open("bench/saturation.md", "w")
+
+    def say(line=""):
+        print(line)
+        md.write(line + "\n")
+
+    say(f"\nSaturating cylinder, 16 elements per diameter, 2 ranks, median of {repeat} runs, load average {load}\n")
+    say("| law | B0 / (mu0 Ms) | Picard sweeps | Krylov iterations | magnetics [s] | x linear | mean-B error |")
+    say("|---|---|---|---|---|---|---|")
     out = csv.writer(open("bench/saturation.csv", "w"))
     out.writerow(["law", "b0", "sweeps", "krylov", "magnetic_s", "vs_linear", "error"])
     linear = {}
@@ -56,9 +62,9 @@ def main():
             want = exact(law, float(b0))
             err = abs(d["particles"][0]["mean_b"][0] - want) / want
             ratio = t / linear[b0]
-            print(f"| {law} | {b0} | {picard['sweeps']} | {krylov} | {t:.3f} | {ratio:.1f} | {100 * err:.2f} % |")
+            say(f"| {law} | {b0} | {picard['sweeps']} | {krylov} | {t:.3f} | {ratio:.1f} | {100 * err:.2f} % |")
             out.writerow([law, b0, picard["sweeps"], krylov, t, ratio, err])
-    print("\nwritten bench/saturation.csv")
+    print("\nwritten bench/saturation.md, bench/saturation.csv")
 
 
 if __name__ == "__main__":
