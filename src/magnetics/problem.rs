@@ -52,14 +52,16 @@ impl Coefficients for MagneticCoefficients<'_> {
     }
     fn at_cell(&self, cell: usize, p: &Point) -> (f64, f64) {
         let disk = self.perm.inside(p.x).map(|i| &self.perm.disks[i]);
-        match (disk, self.iterate) {
+        let mu_r = match (disk, self.iterate) {
             (Some(d), Some((a, dist))) if d.law.is_nonlinear() => {
                 let vals = dist.local_cells[cell].map(|l| a[l as usize]);
                 let b = flux_density(p, &vals);
-                (1.0 / d.law.secant_mu_r(b[0].hypot(b[1]) / self.mu0), 0.0)
+                d.law.secant_mu_r(b[0].hypot(b[1]) / self.mu0)
             }
-            _ => self.at(p),
-        }
+            (Some(d), _) => d.mu_r,
+            (None, _) => 1.0,
+        };
+        (1.0 / mu_r, 0.0)
     }
     fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
         self.perm.subdivisions(coords, self.sub)

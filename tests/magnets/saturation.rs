@@ -8,8 +8,8 @@
 //! naming the key) and a Picard iteration that fails at a later step (exit 3, the earlier
 //! steps kept).
 //!
-//! Run: `cargo test --release --test saturation`.
-mod common;
+//! Run: `cargo test --release --test magnets saturation`.
+use crate::common;
 use magsim::magnetics::law::Law;
 use std::path::Path;
 

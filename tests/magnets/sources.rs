@@ -2,8 +2,8 @@
 //! `[[field.sources]]` form run the same scene, and a run with two sources is the sum of the
 //! two one-source runs (A is linear in its Dirichlet data when no particle is present).
 //!
-//! Run: `cargo test --release --test field_sources`.
-mod common;
+//! Run: `cargo test --release --test magnets sources`.
+use crate::common;
 use std::path::Path;
 
 const SCENE: &str = r#"

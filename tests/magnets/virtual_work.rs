@@ -8,8 +8,8 @@
 //!   particle): < 0.5 %;
 //! - between two wires, where the force points at neither: < 1 %.
 //!
-//! Run: `cargo test --release --test virtual_work`.
-mod common;
+//! Run: `cargo test --release --test magnets virtual_work`.
+use crate::common;
 use std::path::Path;
 
 const N: usize = 80;
