@@ -44,8 +44,14 @@ impl RunInfo {
             );
         }
         if !self.output.is_empty() {
+            // particles.csv has a row per particle per step: none without particles.
+            let csv = if self.particles.is_empty() {
+                ""
+            } else {
+                " particles.csv,"
+            };
             s += &format!(
-                "\n  output: {}/ (fields.h5, fields.xdmf, particles.csv, run.json)",
+                "\n  output: {}/ (fields.h5, fields.xdmf,{csv} run.json)",
                 self.output
             );
         }
