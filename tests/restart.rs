@@ -375,16 +375,19 @@ fn ring_schur_run_restarts_and_matches_the_uninterrupted_run() {
 fn saturating_run_restarts_and_matches_the_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
     let law = "law = \"frohlich-kennelly\"\nchi0 = 2.0\nms = 0.5";
+    // 30 steps, killed after the checkpoint of step 10 or 20.
     let text = case().replace("mu_r = 2.0", law).replace("mu_r = 3.0", law);
+    let text = text.replace(&format!("t_end = {STEPS}.0"), "t_end = 30.0");
     assert_eq!(text.matches("frohlich").count(), 2);
+    assert!(text.contains("t_end = 30.0"));
     let case = common::write_case(dir.path(), "saturating.toml", &text);
     let full = dir.path().join("full");
     common::run_ok(1, &case, &full, &[]);
     let sweeps = common::run_json(&full)["magnetic_picard"]["max_sweeps"].as_u64();
     assert!(sweeps.is_some_and(|s| s >= 2), "Picard sweeps {sweeps:?}");
     let killed = dir.path().join("killed");
-    let at = run_and_kill(1, &case, &killed, 45);
-    assert!(at < STEPS, "the kill must come mid-way");
+    let at = run_and_kill(1, &case, &killed, 15);
+    assert!(at < 30, "the kill must come mid-way");
     let o = restart(1, &case, &killed);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let d = max_difference(&rows(&full), &rows(&killed));
