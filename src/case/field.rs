@@ -174,76 +174,56 @@ enum Kind {
     Magnet,
 }
 
-/// The keys of one source, every one optional; the one-source `[field]` has the same keys
-/// plus `sources`, so both forms share this struct's conversion.
+/// The keys of one source, every one optional, declared once: `[[field.sources]]` has them
+/// ([`SourceRaw`]), and the one-source `[field]` has them plus `sources` ([`FieldRaw`]), whose
+/// `split` hands them on to the same conversion.
 macro_rules! source_keys {
-    ($(#[$m:meta])* $name:ident { $($extra:ident : $t:ty),* }) => {
-        $(#[$m])*
+    ($($key:ident: $t:ty),* $(,)?) => {
+        /// `[[field.sources]]`: one source.
         #[derive(Deserialize, Default)]
         #[serde(deny_unknown_fields)]
-        pub(super) struct $name {
-            kind: Option<Kind>,
-            b0: Option<B0>,
-            omega: Option<f64>,
-            mason: Option<f64>,
-            position: Option<Pair>,
-            current: Option<f64>,
-            images: Option<bool>,
-            corners: Option<[Pair; 2]>,
-            magnetization: Option<Pair>,
-            amplitude: Option<f64>,
-            frequency: Option<f64>,
-            phase: Option<f64>,
-            waveform: Option<Waveform>,
-            $($extra: $t),*
+        pub(super) struct SourceRaw {
+            $($key: Option<$t>),*
+        }
+
+        /// `[field]`: one source's keys, or `sources` alone.
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub(super) struct FieldRaw {
+            $($key: Option<$t>,)*
+            sources: Option<Vec<SourceRaw>>,
+        }
+
+        impl FieldRaw {
+            /// The one-source keys, and the list.
+            fn split(self) -> (SourceRaw, Option<Vec<SourceRaw>>) {
+                (SourceRaw { $($key: self.$key),* }, self.sources)
+            }
         }
     };
 }
 
 source_keys!(
-    /// `[[field.sources]]`: one source.
-    SourceRaw {}
-);
-source_keys!(
-    /// `[field]`: one source's keys, or `sources` alone.
-    FieldRaw { sources: Option<Vec<SourceRaw>> }
+    kind: Kind,
+    b0: B0,
+    omega: f64,
+    mason: f64,
+    position: Pair,
+    current: f64,
+    images: bool,
+    corners: [Pair; 2],
+    magnetization: Pair,
+    amplitude: f64,
+    frequency: f64,
+    phase: f64,
+    waveform: Waveform,
 );
 
 impl TryFrom<FieldRaw> for Field {
     type Error = String;
 
     fn try_from(r: FieldRaw) -> Result<Self, String> {
-        let FieldRaw {
-            kind,
-            b0,
-            omega,
-            mason,
-            position,
-            current,
-            images,
-            corners,
-            magnetization,
-            amplitude,
-            frequency,
-            phase,
-            waveform,
-            sources,
-        } = r;
-        let one = SourceRaw {
-            kind,
-            b0,
-            omega,
-            mason,
-            position,
-            current,
-            images,
-            corners,
-            magnetization,
-            amplitude,
-            frequency,
-            phase,
-            waveform,
-        };
+        let (one, sources) = r.split();
         match (sources, one.kind.is_some()) {
             (Some(_), true) => Err("unknown field `kind` next to `sources`: give either one \
                                     source's keys in [field] or a [[field.sources]] table per \
@@ -423,12 +403,12 @@ pub(super) enum FieldOut {
 
 impl From<Field> for FieldOut {
     fn from(f: Field) -> Self {
-        match (f.listed, <[Source; 1]>::try_from(f.sources)) {
-            (false, Ok([s])) => FieldOut::Single(Box::new(s.into())),
-            (_, Ok(one)) => FieldOut::Listed {
-                sources: one.to_vec(),
+        match <[Source; 1]>::try_from(f.sources) {
+            Ok([s]) if !f.listed => FieldOut::Single(Box::new(s.into())),
+            Ok(one) => FieldOut::Listed {
+                sources: one.into(),
             },
-            (_, Err(sources)) => FieldOut::Listed { sources },
+            Err(sources) => FieldOut::Listed { sources },
         }
     }
 }
