@@ -12,16 +12,18 @@ pub struct Permeability<'a> {
 impl Permeability<'_> {
     /// μ_r at x: the particle's μ_r where φ(x) ≤ 0, 1 in the fluid (eq. 6).
     pub fn mu_r(&self, x: [f64; 2]) -> f64 {
-        match self.bins.signed_distance(self.disks, x, 0.0) {
-            (phi, Some(i)) if phi <= 0.0 => self.disks[i].mu_r,
-            _ => 1.0,
-        }
+        self.disk_at(x).map_or(1.0, |d| d.mu_r)
+    }
+
+    /// The disk containing x (φ ≤ 0), if any.
+    pub fn disk_at(&self, x: [f64; 2]) -> Option<&Disk> {
+        self.inside(x).map(|i| &self.disks[i])
     }
 
     /// The Maxwell stress at x for flux density `b` and fluid permeability `mu0`: eq. 16 with
     /// the local μ, or a saturating particle's T = H B − w' I (`law`).
     pub fn stress(&self, x: [f64; 2], b: [f64; 2], mu0: f64) -> [[f64; 2]; 2] {
-        match self.inside(x).map(|i| &self.disks[i]) {
+        match self.disk_at(x) {
             Some(d) if d.law.is_nonlinear() => d.law.stress(b, mu0),
             Some(d) => maxwell_stress(b, mu0 * d.mu_r),
             None => maxwell_stress(b, mu0),
@@ -31,7 +33,7 @@ impl Permeability<'_> {
     /// The field energy density ∫₀^B H·dB at x (B²/2μ for a linear material).
     pub fn energy(&self, x: [f64; 2], b: [f64; 2], mu0: f64) -> f64 {
         let linear = |mu: f64| 0.5 * (b[0] * b[0] + b[1] * b[1]) / mu;
-        match self.inside(x).map(|i| &self.disks[i]) {
+        match self.disk_at(x) {
             Some(d) if d.law.is_nonlinear() => d.law.energy(b, mu0),
             Some(d) => linear(mu0 * d.mu_r),
             None => linear(mu0),

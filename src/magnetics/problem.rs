@@ -51,7 +51,7 @@ impl Coefficients for MagneticCoefficients<'_> {
         (1.0 / self.perm.mu_r(p.x), 0.0)
     }
     fn at_cell(&self, cell: usize, p: &Point) -> (f64, f64) {
-        let disk = self.perm.inside(p.x).map(|i| &self.perm.disks[i]);
+        let disk = self.perm.disk_at(p.x);
         let mu_r = match (disk, self.iterate) {
             (Some(d), Some((a, dist))) if d.law.is_nonlinear() => {
                 let vals = dist.local_cells[cell].map(|l| a[l as usize]);
