@@ -148,8 +148,7 @@ impl Magnetostatics<'_> {
                     rtol: opt.rtol,
                 });
             }
-            let previous = self.potential().duplicate()?;
-            let mut previous = previous;
+            let mut previous = self.potential().duplicate()?;
             previous.copy_from(self.potential())?;
             out.last = phases.time("magnetic_solve", || self.solve())?;
             out.krylov += out.last.iterations.max(0) as usize;

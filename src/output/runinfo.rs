@@ -116,6 +116,19 @@ pub struct PicardSummary {
     pub residual: f64,
 }
 
+impl PicardSummary {
+    /// Add one nonlinear magnetic solve; true if its sweeps are a new maximum.
+    pub fn record(&mut self, s: &crate::magnetics::picard::MagneticSolve) -> bool {
+        let new_max = s.picard > self.max_sweeps;
+        self.solves += 1;
+        self.sweeps += s.picard;
+        self.krylov += s.krylov;
+        self.max_sweeps = self.max_sweeps.max(s.picard);
+        self.residual = s.residual;
+        new_max
+    }
+}
+
 /// Mesh size figures.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct MeshSummary {

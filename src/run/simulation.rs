@@ -146,26 +146,12 @@ impl<'p> Simulation<'p> {
             .map_err(|e| RunError::magnetic(e, step, t))?;
         if stats.picard > 0 {
             // The first nonlinear solve and each new maximum at info; the rest at debug.
-            if stats.picard > self.picard.max_sweeps {
-                tracing::info!(
-                    step,
-                    sweeps = stats.picard,
-                    residual = stats.residual,
-                    "magnetic Picard"
-                );
+            let (sweeps, residual) = (stats.picard, stats.residual);
+            if self.picard.record(&stats) {
+                tracing::info!(step, sweeps, residual, "magnetic Picard");
             } else {
-                tracing::debug!(
-                    step,
-                    sweeps = stats.picard,
-                    residual = stats.residual,
-                    "magnetic Picard"
-                );
+                tracing::debug!(step, sweeps, residual, "magnetic Picard");
             }
-            self.picard.sweeps += stats.picard;
-            self.picard.krylov += stats.krylov;
-            self.picard.max_sweeps = self.picard.max_sweeps.max(stats.picard);
-            self.picard.solves += 1;
-            self.picard.residual = stats.residual;
         }
         self.last_magnetic = Some(stats.last);
         Ok(())
