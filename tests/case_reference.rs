@@ -20,8 +20,8 @@ use std::fmt;
 use std::path::Path;
 
 use magsim::case::{
-    Case, ContactSpec, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver, Source,
-    StokesSpec, Time,
+    Case, ContactSpec, Domain, Field, FlowSpec, Fluid, MeshSpec, Output, ParticleSpec, Side,
+    Solver, Source, StokesSpec, Time,
 };
 use serde::de::{self, DeserializeOwned, Deserializer, Visitor};
 use serde::Serialize;
@@ -150,6 +150,14 @@ fn struct_keys() -> BTreeSet<String> {
             "solver" => fields_of::<Solver>(),
             "stokes" => fields_of::<StokesSpec>(),
             "contact" => fields_of::<ContactSpec>(),
+            "flow" => {
+                // One inline table per side, each with the keys of a side.
+                for &side in fields_of::<FlowSpec>() {
+                    let keys_of_side = fields_of::<Side>().iter();
+                    keys.extend(keys_of_side.map(|f| format!("flow.{side}.{f}")));
+                }
+                continue;
+            }
             other => panic!(
                 "Case has a new section `{other}`: add its type here and its keys to the \
                  README case-file table"
@@ -389,8 +397,68 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
         ),
     ];
 
+    // Open sides: every side key is set by one of the two channels.
+    let side = |name, entries: &[(&'static str, &'static str)]| table(name, entries);
+    let channel_x = vec![
+        uniform.clone(),
+        side(
+            "flow.left",
+            &[
+                ("kind", "\"inflow\""),
+                ("mean", "1.0"),
+                ("profile", "\"uniform\""),
+            ],
+        ),
+        side("flow.right", &[("kind", "\"outflow\"")]),
+        side(
+            "flow.bottom",
+            &[("kind", "\"moving-wall\""), ("velocity", "[0.5, 0.0]")],
+        ),
+        side(
+            "flow.top",
+            &[("kind", "\"moving-wall\""), ("velocity", "[-0.5, 0.0]")],
+        ),
+    ];
+    let channel_y = vec![
+        uniform.clone(),
+        side(
+            "flow.bottom",
+            &[
+                ("kind", "\"inflow\""),
+                ("mean", "1.0"),
+                ("profile", "\"parabolic\""),
+            ],
+        ),
+        side("flow.top", &[("kind", "\"outflow\"")]),
+        side(
+            "flow.left",
+            &[("kind", "\"moving-wall\""), ("velocity", "[0.0, 0.5]")],
+        ),
+        side(
+            "flow.right",
+            &[("kind", "\"moving-wall\""), ("velocity", "[0.0, -0.5]")],
+        ),
+    ];
+    let inflow = |name| {
+        let entries = [
+            ("kind", "\"inflow\""),
+            ("mean", "0.5"),
+            ("profile", "\"uniform\""),
+        ];
+        side(name, &entries)
+    };
+    let two_inflows = vec![
+        uniform.clone(),
+        inflow("flow.right"),
+        inflow("flow.top"),
+        side("flow.left", &[("kind", "\"outflow\"")]),
+        side("flow.bottom", &[("kind", "\"outflow\"")]),
+    ];
     [
         ("rectangle + uniform", &rectangle, vec![uniform]),
+        ("rectangle + channel along x", &rectangle, channel_x),
+        ("rectangle + channel along y", &rectangle, channel_y),
+        ("rectangle + two inflows", &rectangle, two_inflows),
         ("circle + rotating", &circle, vec![rotating]),
         ("circle + rotating (mason)", &circle, vec![mason]),
         ("rectangle + wire (images)", &rectangle, vec![wire]),

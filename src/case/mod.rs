@@ -30,10 +30,12 @@
 //! ```
 
 mod field;
+mod flow;
 mod parse;
 mod validate;
 
 pub use field::{Field, Source, SourceKind, TimeFactor, Waveform};
+pub use flow::{FlowSpec, Profile, Side, SideName};
 
 use std::path::{Path, PathBuf};
 
@@ -68,6 +70,9 @@ pub struct Case {
     pub stokes: StokesSpec,
     /// `[contact]`: short-range repulsion (optional).
     pub contact: ContactSpec,
+    /// `[flow]`: the condition on each side of a rectangle (optional; walls by default).
+    #[serde(default, skip_serializing_if = "FlowSpec::is_closed_cavity")]
+    pub flow: FlowSpec,
 }
 
 /// `[domain]`: the fluid domain, selected by `kind`. Lengths in domain units.

@@ -17,8 +17,8 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 
 use super::{
-    Case, CaseError, ContactSpec, Domain, Field, Fluid, MeshSpec, Output, ParticleSpec, Solver,
-    StokesSpec, Time,
+    Case, CaseError, ContactSpec, Domain, Field, FlowSpec, Fluid, MeshSpec, Output, ParticleSpec,
+    Solver, StokesSpec, Time,
 };
 
 /// The whole file as parsed, before the required sections are checked for presence.
@@ -42,6 +42,8 @@ struct RawCase {
     stokes: StokesSpec,
     #[serde(default)]
     contact: ContactSpec,
+    #[serde(default)]
+    flow: FlowSpec,
 }
 
 /// Parse `text` (no validation beyond types and key names). `path` is used in messages.
@@ -84,6 +86,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
         solver: raw.solver,
         stokes: raw.stokes,
         contact: raw.contact,
+        flow: raw.flow,
     })
 }
 

@@ -6,9 +6,11 @@ use std::collections::HashMap;
 use std::path::Path;
 
 mod field;
+mod flow;
 
 use super::{Case, CaseError, Domain, LawKind, MeshKind, ParticleSpec};
 use field::check_field;
+use flow::check_flow;
 
 /// Relative tolerance for "touching" (particle–particle and particle–wall contact).
 const CONTACT_TOL: f64 = 1e-12;
@@ -55,6 +57,7 @@ fn check_all(case: &Case) -> Check {
         "the permeability",
     )?;
     check_field(case)?;
+    check_flow(case)?;
     positive(case.time.dt, "time.dt", "the time step")?;
     non_negative(case.time.t_end, "time.t_end", "the end time")?;
     check_output(case)?;

@@ -37,6 +37,7 @@ fn rect(w: f64, h: f64, nx: usize, ny: usize, particles: Vec<ParticleSpec>) -> C
         solver: Solver::default(),
         stokes: crate::case::StokesSpec::default(),
         contact: crate::case::ContactSpec::default(),
+        flow: crate::case::FlowSpec::default(),
     }
 }
 

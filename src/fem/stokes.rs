@@ -1,5 +1,5 @@
 //! Element kernels of the Stokes problem on Taylor–Hood Q2/Q1 (paper §3.2, eqs. 33–34):
-//! viscous block ∫ 2η D(u):D(v), divergence block -∫ q ∇·u, pressure mass ∫ p q, and the
+//! viscous block ∫ 2η D(u):D(v) (or ∫ η ∇u:∇v, see [`ViscousForm`]), divergence block -∫ q ∇·u, pressure mass ∫ p q, and the
 //! magnetic load -∫ T:D(v) (the Maxwell stress enters undifferentiated, eq. 33).
 //! Local velocity dofs are interleaved: dof 2a + c is component c of node a.
 use super::geometry::Point;
@@ -9,6 +9,20 @@ use super::q2::{shape_q1, NN};
 pub const NU: usize = 2 * NN;
 /// Pressure dofs per element (Q1 corners).
 pub const NP: usize = 4;
+
+/// How the viscous term is written. Both give the same Stokes solution where the velocity is
+/// prescribed on the whole boundary (their difference integrates to ∫ ∇(∇·u)·v and boundary
+/// terms); they differ in their natural condition on an open side: the symmetric form's is
+/// zero traction, the gradient form's the do-nothing (η∇u − pI)·n = 0, under which Poiseuille
+/// flow leaves a channel undisturbed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ViscousForm {
+    /// ∫ 2η D(u):D(v) (eq. 33, the paper's). Default.
+    #[default]
+    Symmetric,
+    /// ∫ η ∇u:∇v.
+    Gradient,
+}
 
 /// The fixed (geometry-only) element blocks.
 #[derive(Debug, Clone, Copy)]
@@ -32,9 +46,11 @@ impl StokesElement {
     }
 
     /// Add one quadrature point with viscosity `eta`:
-    /// 2η D(N_a e_c):D(N_b e_d) = η (δ_cd ∇N_a·∇N_b + ∂_d N_a ∂_c N_b).
-    pub fn add_point(&mut self, p: &Point, eta: f64) {
+    /// 2η D(N_a e_c):D(N_b e_d) = η (δ_cd ∇N_a·∇N_b + ∂_d N_a ∂_c N_b), or its first term
+    /// alone in the gradient form.
+    pub fn add_point(&mut self, p: &Point, eta: f64, form: ViscousForm) {
         let w = p.wdet;
+        let sym = (form == ViscousForm::Symmetric) as u8 as f64;
         for a in 0..NN {
             let ga = p.grad[a];
             for b in 0..NN {
@@ -43,7 +59,7 @@ impl StokesElement {
                 for c in 0..2 {
                     for d in 0..2 {
                         let delta = if c == d { dot } else { 0.0 };
-                        self.a[2 * a + c][2 * b + d] += w * eta * (delta + ga[d] * gb[c]);
+                        self.a[2 * a + c][2 * b + d] += w * eta * (delta + sym * ga[d] * gb[c]);
                     }
                 }
             }
@@ -83,7 +99,7 @@ mod tests {
     fn element(coords: &[[f64; 2]; NN], eta: f64) -> StokesElement {
         let mut e = StokesElement::zero();
         for &(xi, w) in gauss3x3().iter() {
-            e.add_point(&map_point(coords, xi, w), eta);
+            e.add_point(&map_point(coords, xi, w), eta, ViscousForm::Symmetric);
         }
         e
     }

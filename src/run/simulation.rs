@@ -19,6 +19,7 @@ use crate::particles::unilateral::{contact_slots, UnilateralContacts};
 use crate::particles::{Disk, DiskBins};
 use crate::petsc::{Petsc, SolveStats};
 use crate::phases::Phases;
+use crate::stokes::discrete::boundary::FlowBoundary;
 use crate::stokes::discrete::diagnostics::FlowDiagnostics;
 use crate::stokes::discrete::dofs::PressureSplit;
 use crate::stokes::flow::Constraints;
@@ -78,8 +79,10 @@ impl<'p> Simulation<'p> {
         let hard_gap = hard_gap(&case.contact, mesh.h, &disks);
         // Touching particles (a chain) start `hard_gap` apart; round-off overlaps go too.
         let initial_projections = remove_overlaps(&mut disks, &case.domain, hard_gap);
-        let flow = match disks.is_empty() || !case.stokes.enabled {
-            true => None, // no particles (or flow switched off): nothing moves
+        // No particles in a closed cavity (or flow switched off): nothing moves.
+        let still = disks.is_empty() && case.flow.is_closed_cavity();
+        let flow = match still || !case.stokes.enabled {
+            true => None,
             false => Some(phases.time("stokes_assembly", || {
                 new_flow(
                     petsc,
@@ -393,7 +396,8 @@ fn new_flow<'p>(
         true => contact_slots(disks.len()),
         false => 0,
     };
-    let dofs = StokesDofs::new(mesh, dist, &counts, split).with_contact_slots(slots);
+    let boundary = FlowBoundary::new(mesh, &case.flow);
+    let dofs = StokesDofs::new(mesh, dist, &counts, boundary, split).with_contact_slots(slots);
     let setup = SolverSetup {
         method,
         options: SolverOptions::read(petsc)?,

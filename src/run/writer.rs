@@ -42,10 +42,11 @@ impl<'p> Writer<'p> {
                     vec![]
                 };
                 let vertex = sim.mesh.vertex_mask();
-                // Non-vertex nodes read the pinned pressure (overwritten by interpolation).
+                let any = d.pres.iter().copied().find(|&g| g >= 0).unwrap_or(0);
+                // Non-vertex nodes read some pressure (overwritten by interpolation).
                 let pi: Vec<i32> = if root {
                     (0..nodes)
-                        .map(|n| if vertex[n] { d.pres[n] } else { d.pinned[0] })
+                        .map(|n| if vertex[n] { d.pres[n] } else { any })
                         .collect()
                 } else {
                     vec![]
@@ -220,7 +221,14 @@ impl<'p> Writer<'p> {
                 disks: &sim.particles.disks,
                 bins: &bins,
             };
-            derived = (nodal_pressure(mesh, pv, &perm), nodal_shear_rate(mesh, u));
+            let zero_mean = sim
+                .flow
+                .as_ref()
+                .is_some_and(|f| f.dofs.boundary.pin_pressure);
+            derived = (
+                nodal_pressure(mesh, pv, &perm, zero_mean),
+                nodal_shear_rate(mesh, u),
+            );
             fields.push(NodalField::new("u", u, 2));
             fields.push(NodalField::new("p", &derived.0, 1));
             fields.push(NodalField::new("shear_rate", &derived.1, 1));

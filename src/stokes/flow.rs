@@ -6,8 +6,8 @@ use super::discrete::contact_rows::{contact_forces, set_contact_rhs, SlottedCont
 use super::discrete::context::StepContext;
 use super::discrete::diagnostics::{diagnose, FlowDiagnostics, SolvedState, VelocityGhosts};
 use super::discrete::dofs::StokesDofs;
-use super::discrete::fluid::FluidBlocks;
-use super::discrete::load::{add_external_loads, add_magnetic_load};
+use super::discrete::fluid::{boundary_lift, FluidBlocks};
+use super::discrete::load::{add_boundary_ring_load, add_external_loads, add_magnetic_load};
 use super::discrete::readout::rigid_velocities;
 use super::solver::select;
 use super::solver::{CoupledSolver, SolverSetup, SolverStats};
@@ -29,6 +29,8 @@ pub struct CoupledSystem<'p> {
     pub rhs: Vector<'p>,
     /// The last solution (also the next solve's initial guess).
     pub solution: Vector<'p>,
+    /// The lifting of a non-zero prescribed boundary velocity (fixed for the run).
+    lift: Option<Vector<'p>>,
     /// Solves and their outer iterations over the run.
     solves: usize,
     iterations: usize,
@@ -41,8 +43,9 @@ pub struct Solved {
 }
 
 impl<'p> CoupledSystem<'p> {
-    /// Set the right-hand side: -∫T:D(v) of this step's field and the external `loads`
-    /// (F_x, F_y, τ per particle) on the rigid rows (collective).
+    /// Set the right-hand side: -∫T:D(v) of this step's field, the external `loads`
+    /// (F_x, F_y, τ per particle) on the rigid rows and the prescribed boundary velocity
+    /// (collective).
     pub fn load(
         &mut self,
         ctx: &StepContext,
@@ -54,7 +57,12 @@ impl<'p> CoupledSystem<'p> {
         let perm = ctx.permeability();
         add_magnetic_load(rhs, ctx.mesh, ctx.dist, ctx.dofs, magnetics, &perm)?;
         add_external_loads(rhs, ctx.dofs, loads)?;
-        rhs.assemble()
+        add_boundary_ring_load(rhs, ctx)?;
+        rhs.assemble()?;
+        match &self.lift {
+            Some(lift) => self.rhs.axpy(1.0, lift),
+            None => Ok(()),
+        }
     }
 
     /// Solve for the rigid velocities; with hard contacts, solve again while their active
@@ -157,6 +165,7 @@ impl<'p> StokesFlow<'p> {
         let (lo, hi) = dofs.my_range();
         let rhs = Vector::mpi(petsc, hi - lo)?;
         let solution = rhs.duplicate()?;
+        let lift = boundary_lift(mesh, dist, &dofs, setup.eta, &rhs)?;
         let ghosts = VelocityGhosts::new(petsc, mesh, dist, &dofs, &solution)?;
         Ok(StokesFlow {
             dofs,
@@ -164,6 +173,7 @@ impl<'p> StokesFlow<'p> {
                 solver,
                 rhs,
                 solution,
+                lift,
                 solves: 0,
                 iterations: 0,
             },

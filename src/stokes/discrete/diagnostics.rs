@@ -4,6 +4,7 @@
 //! -Σλ = F_ext, -Σ r×λ = T_ext, and rigid motion of the fluid inside each particle.
 use super::dofs::StokesDofs;
 use super::gradient::velocity_gradient;
+use super::sides::{side_flows, CellState, SideFlow};
 use crate::fem::geometry::for_each_point;
 use crate::fem::NN;
 use crate::magnetics::field::{all_sum, flux_density};
@@ -26,6 +27,11 @@ pub struct FlowDiagnostics {
     pub interior_deviation: Vec<f64>,
     /// Per particle: (F_x, F_y, τ) of the fluid on it (weak residual over the cut-off).
     pub hydrodynamic_force: Vec<[f64; 3]>,
+    /// Whether a pressure was pinned (no outflow fixes its level).
+    pub pressure_pinned: bool,
+    /// Flux, mean pressure and force of each side of a rectangle (empty otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sides: Vec<SideFlow>,
 }
 
 /// Velocity at the nodes of this rank's cells.
@@ -140,10 +146,24 @@ pub fn diagnose<'p>(
         &mut ghosts.pressure,
         solution,
         s.perm,
-        s.eta,
+        (s.eta, s.dofs.boundary.form),
         petsc.world(),
     )?;
+    let sides = ghosts.pressure.read(|pc| {
+        let state = |lc: usize| {
+            let l = s.dist.local_cells[lc];
+            CellState {
+                u: std::array::from_fn(|k| {
+                    [hydro[2 * l[k] as usize], hydro[2 * l[k] as usize + 1]]
+                }),
+                p: std::array::from_fn(|q| pc[4 * lc + q]),
+            }
+        };
+        side_flows(s.mesh, s.dist, s.dofs, s.eta, state, petsc.world())
+    })?;
     Ok(FlowDiagnostics {
+        pressure_pinned: !s.dofs.pinned.is_empty(),
+        sides,
         hydrodynamic_force,
         dissipation: sums[0],
         magnetic_power: sums[1],

@@ -7,6 +7,7 @@
 //! (the paper uses a discontinuous pressure there, §4.1): each Q1 vertex on the boundary then
 //! carries a second pressure used by the cells inside the particle, and the interior pressure,
 //! fixed only up to a constant by the rigid boundary, is pinned too.
+use super::boundary::FlowBoundary;
 use crate::mesh::{numbering::Distribution, Mesh};
 
 /// Where the pressure may be discontinuous: the cells inside the particle and the mesh nodes
@@ -30,11 +31,12 @@ pub struct StokesDofs {
     pub inside: Vec<bool>,
     /// First fluid row of each rank, length size + 1 (the last entry is the fluid total).
     pub fluid_offsets: Vec<usize>,
-    /// Velocity nodes with no-slip (wall) values, eliminated.
-    pub wall: Vec<bool>,
-    /// The pressures pinned to zero (the pressure is defined up to a constant with no-slip
-    /// walls, and inside a split particle up to another); reported pressures are shifted to
-    /// zero mean over the fluid afterwards.
+    /// The velocity boundary condition: prescribed nodes are eliminated.
+    pub boundary: FlowBoundary,
+    /// The pressures pinned to zero (the pressure is defined up to a constant when the
+    /// velocity is prescribed on the whole boundary, and inside a split particle up to
+    /// another); reported pressures are then shifted to zero mean over the fluid. None with
+    /// an outflow, whose do-nothing condition fixes the pressure.
     pub pinned: Vec<i32>,
     /// Nodes owned by each rank (velocity pairs come first in each rank's fluid range).
     pub owned_nodes: Vec<usize>,
@@ -50,11 +52,13 @@ pub struct StokesDofs {
 
 impl StokesDofs {
     /// Number the system for `mesh` distributed as `dist`, with `points[i]` collocation
-    /// points on particle i, and optionally a pressure split at a fitted particle boundary.
+    /// points on particle i, the velocity `boundary`, and optionally a pressure split at a
+    /// fitted particle boundary.
     pub fn new(
         mesh: &Mesh,
         dist: &Distribution,
         points: &[usize],
+        boundary: FlowBoundary,
         split: Option<PressureSplit>,
     ) -> StokesDofs {
         let size = dist.size as usize;
@@ -92,7 +96,10 @@ impl StokesDofs {
             }
         }
         let inside = split.map_or(vec![false; mesh.num_cells()], |sp| sp.inside.to_vec());
-        let pinned = pinned_pressures(mesh, &vertex, &pres, &inside);
+        let pinned = match boundary.pin_pressure {
+            true => pinned_pressures(mesh, &vertex, &pres, &inside),
+            false => Vec::new(),
+        };
         let mut particle_offsets = vec![0usize];
         for &np in points {
             particle_offsets.push(particle_offsets.last().unwrap() + 2 * np + 3);
@@ -103,7 +110,7 @@ impl StokesDofs {
             pres_inside,
             inside,
             fluid_offsets,
-            wall: mesh.on_wall.clone(),
+            boundary,
             pinned,
             owned_nodes: (0..size)
                 .map(|r| dist.offsets[r + 1] - dist.offsets[r])
@@ -247,6 +254,7 @@ mod tests {
             &mesh,
             &Distribution::new(&mesh, part, 2, 3),
             &[10, 12],
+            FlowBoundary::no_slip(&mesh),
             None,
         );
         let mut seen = vec![false; d.fluid_len() + d.particle_len()];

@@ -1,11 +1,13 @@
 //! The fixed fluid blocks of the Stokes system, [A Bᵀ; B 0] (eqs. 33–34 without the
-//! particles): assembled once per run, since the mesh never moves. No-slip velocity rows and
-//! the pinned pressure are eliminated symmetrically (their rows keep a positive diagonal).
+//! particles): assembled once per run, since the mesh never moves. Prescribed velocity rows
+//! and the pinned pressure are eliminated symmetrically (their rows keep a positive
+//! diagonal), and a non-zero prescribed velocity g moves to the right-hand side as the
+//! lifting -K_{:,D} g, fixed for the run too.
 use super::dofs::StokesDofs;
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{StokesElement, NP, NU};
 use crate::mesh::{numbering::Distribution, Mesh};
-use crate::petsc::{Matrix, Petsc, Result};
+use crate::petsc::{Matrix, Petsc, Result, Vector};
 
 /// Unknowns per element: 18 velocities, 4 pressures.
 const NE: usize = NU + NP;
@@ -18,7 +20,7 @@ fn cell_indices(dofs: &StokesDofs, c: usize, cell: &[usize; 9]) -> ([i32; NE], [
     for a in 0..9 {
         for k in 0..2 {
             idx[2 * a + k] = dofs.vel[cell[a]][k];
-            fixed[2 * a + k] = dofs.wall[cell[a]];
+            fixed[2 * a + k] = dofs.boundary.prescribed[cell[a]];
         }
     }
     for (q, g) in dofs.cell_pressure(c, cell).into_iter().enumerate() {
@@ -69,7 +71,7 @@ fn fluid_sparsity(mesh: &Mesh, dist: &Distribution, dofs: &StokesDofs) -> (Vec<i
             cols.dedup();
         };
         collect(&mut cols, None);
-        let vel_counts = if dofs.wall[n] {
+        let vel_counts = if dofs.boundary.prescribed[n] {
             (1, 0)
         } else {
             count_split(&cols, mine_lo..mine_hi)
@@ -114,17 +116,68 @@ impl<'p> FluidBlocks<'p> {
         let operator = Matrix::aij(petsc, hi - lo, &d, &o)?;
         let mut block = [[0.0; NE]; NE];
         for &c in &dist.my_cells {
-            let cell = mesh.cells[c];
-            let coords = cell.map(|n| mesh.nodes[n]);
-            let mut e = StokesElement::zero();
-            for_each_point(&coords, 1, |p| e.add_point(p, eta));
-            let (idx, fixed) = cell_indices(dofs, c, &cell);
+            let e = element(mesh, dofs, c, eta);
+            let (idx, fixed) = cell_indices(dofs, c, &mesh.cells[c]);
             fill_block(&mut block, &e, &fixed);
             operator.add_block(&idx, &idx, block.as_flattened())?;
         }
         operator.assemble()?;
         Ok(FluidBlocks { operator })
     }
+}
+
+/// The element blocks of cell `c` in the boundary's viscous form.
+fn element(mesh: &Mesh, dofs: &StokesDofs, c: usize, eta: f64) -> StokesElement {
+    let coords = mesh.cells[c].map(|n| mesh.nodes[n]);
+    let mut e = StokesElement::zero();
+    for_each_point(&coords, 1, |p| e.add_point(p, eta, dofs.boundary.form));
+    e
+}
+
+/// The lifting of the prescribed velocity g into the coupled right-hand side layout of
+/// `like`: -K_{i,D} g on the free rows i, and diag(K)_i g_i on the prescribed rows (their
+/// diagonal is the sum of the elements' A_ii, see `fill_block`), so the solve returns g
+/// there. None if every prescribed velocity is zero. Collective.
+pub fn boundary_lift<'p>(
+    mesh: &Mesh,
+    dist: &Distribution,
+    dofs: &StokesDofs,
+    eta: f64,
+    like: &Vector<'p>,
+) -> Result<Option<Vector<'p>>> {
+    let b = &dofs.boundary;
+    if !b.is_inhomogeneous() {
+        return Ok(None);
+    }
+    let lift = like.duplicate()?;
+    lift.set_all(0.0)?;
+    for &c in &dist.my_cells {
+        let cell = mesh.cells[c];
+        if cell
+            .iter()
+            .all(|&n| !b.prescribed[n] || b.value[n] == [0.0; 2])
+        {
+            continue;
+        }
+        let e = element(mesh, dofs, c, eta);
+        let (idx, fixed) = cell_indices(dofs, c, &cell);
+        let g: [f64; NU] = std::array::from_fn(|j| match fixed[j] {
+            true => b.value[cell[j / 2]][j % 2],
+            false => 0.0,
+        });
+        let mut f = [0.0; NE];
+        for i in 0..NE {
+            f[i] = match (fixed[i], i < NU) {
+                (true, true) => e.a[i][i] * g[i],
+                (true, false) => 0.0,
+                (false, true) => -(0..NU).map(|j| e.a[i][j] * g[j]).sum::<f64>(),
+                (false, false) => -(0..NU).map(|j| e.b[i - NU][j] * g[j]).sum::<f64>(),
+            };
+        }
+        lift.add_values(&idx, &f)?;
+    }
+    lift.assemble()?;
+    Ok(Some(lift))
 }
 
 /// Dense [A Bᵀ; B 0] of one cell with eliminated unknowns: their rows and columns zeroed,

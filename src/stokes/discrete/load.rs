@@ -2,7 +2,9 @@
 //! Maxwell stress evaluated from the magnetostatic solution at the same quadrature points
 //! (cut cells sub-divided exactly as in the magnetic assembly), and prescribed external
 //! forces and torques on the particles' rigid-body rows.
+use super::context::StepContext;
 use super::dofs::StokesDofs;
+use super::ring::prescribed_at_points;
 use crate::fem::geometry::for_each_point;
 use crate::fem::stokes::{add_maxwell_load, NU};
 use crate::magnetics::field::flux_density;
@@ -34,7 +36,11 @@ pub fn add_magnetic_load(
             });
             for (k, &n) in cell.iter().enumerate() {
                 for comp in 0..2 {
-                    idx[2 * k + comp] = if dofs.wall[n] { -1 } else { dofs.vel[n][comp] };
+                    idx[2 * k + comp] = if dofs.boundary.prescribed[n] {
+                        -1
+                    } else {
+                        dofs.vel[n][comp]
+                    };
                 }
             }
             rhs.add_values(&idx, &f)?;
@@ -51,6 +57,22 @@ pub fn add_external_loads(rhs: &Vector, dofs: &StokesDofs, loads: &[[f64; 3]]) -
     }
     for (i, l) in loads.iter().enumerate() {
         rhs.add_values(&dofs.rigid(i), l)?;
+    }
+    Ok(())
+}
+
+/// The prescribed boundary velocity on the λ rows: C leaves the prescribed nodes out, so
+/// C_free u - (U + ω × r) = -Σ_D N_a(x_k) g_a at each active point (last rank).
+pub fn add_boundary_ring_load(rhs: &Vector, ctx: &StepContext) -> Result<()> {
+    if !ctx.is_last_rank() || !ctx.dofs.boundary.is_inhomogeneous() {
+        return Ok(());
+    }
+    let g = prescribed_at_points(ctx.dofs, &ctx.mesh.cells, ctx.points);
+    for (j, p) in ctx.points.iter().enumerate() {
+        if g[2 * j] != 0.0 || g[2 * j + 1] != 0.0 {
+            let lam = ctx.dofs.multiplier(p.particle, p.k);
+            rhs.add_values(&lam, &[-g[2 * j], -g[2 * j + 1]])?;
+        }
     }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! Nodal output fields from the gathered Stokes solution (rank 0, natural node order):
-//! pressure at all nodes (Q1 interpolated, shifted to zero mean over the fluid) and the
+//! pressure at all nodes (Q1 interpolated; shifted to zero mean over the fluid where only
+//! its gradient is defined) and the
 //! generalised shear rate γ̇ = sqrt(2 D:D) of Fig. 9, recovered like nodal B.
 use super::gradient::velocity_gradient;
 use crate::fem::geometry::{for_each_point, map_point};
@@ -8,8 +9,9 @@ use crate::magnetics::permeability::Permeability;
 use crate::mesh::Mesh;
 
 /// Pressure at every node from the Q1 vertex values `pv` (indexed by node; non-vertex
-/// entries ignored), minus its mean over the fluid (points outside every particle).
-pub fn nodal_pressure(mesh: &Mesh, pv: &[f64], perm: &Permeability) -> Vec<f64> {
+/// entries ignored), minus its mean over the fluid (points outside every particle) if
+/// `zero_mean` (a pinned pressure; with an outflow the pressure is absolute).
+pub fn nodal_pressure(mesh: &Mesh, pv: &[f64], perm: &Permeability, zero_mean: bool) -> Vec<f64> {
     let mut p = pv.to_vec();
     let (mut integral, mut area) = (0.0, 0.0);
     for cell in &mesh.cells {
@@ -27,7 +29,11 @@ pub fn nodal_pressure(mesh: &Mesh, pv: &[f64], perm: &Permeability) -> Vec<f64> 
             p[cell[k]] = (0..4).map(|j| n[j] * corners[j]).sum();
         }
     }
-    let mean = if area > 0.0 { integral / area } else { 0.0 };
+    let mean = if area > 0.0 && zero_mean {
+        integral / area
+    } else {
+        0.0
+    };
     p.iter_mut().for_each(|v| *v -= mean);
     p
 }
@@ -74,7 +80,7 @@ mod tests {
             disks: &disks,
             bins: &bins,
         };
-        let p = nodal_pressure(&mesh, &pv, &perm);
+        let p = nodal_pressure(&mesh, &pv, &perm, true);
         for (x, v) in mesh.nodes.iter().zip(&p) {
             assert!((v - (x[0] - 1.0)).abs() < 1e-12);
         }

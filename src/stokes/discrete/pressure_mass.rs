@@ -85,7 +85,7 @@ pub fn pressure_mass<'p>(
         let cell = mesh.cells[c];
         let coords = cell.map(|n| mesh.nodes[n]);
         let mut e = StokesElement::zero();
-        for_each_point(&coords, 1, |p| e.add_point(p, eta));
+        for_each_point(&coords, 1, |p| e.add_point(p, eta, dofs.boundary.form));
         let ps = dofs.cell_pressure(c, &cell);
         let idx = ps.map(|g| layout.index(dofs, g));
         let mut block = [[0.0; NP]; NP];

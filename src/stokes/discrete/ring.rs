@@ -25,7 +25,7 @@ pub fn spread(
     let flo = dofs.my_fluid_range().0;
     for (j, p) in points.iter().enumerate().filter(|(_, p)| p.active) {
         for (a, &n) in cells[p.cell].iter().enumerate() {
-            if dofs.wall[n] || p.n[a] == 0.0 {
+            if dofs.boundary.prescribed[n] || p.n[a] == 0.0 {
                 continue;
             }
             for c in 0..2 {
@@ -50,7 +50,7 @@ pub fn sample(
     let mut out = vec![0.0; 2 * points.len()];
     for (j, p) in points.iter().enumerate().filter(|(_, p)| p.active) {
         for (a, &n) in cells[p.cell].iter().enumerate() {
-            if dofs.wall[n] {
+            if dofs.boundary.prescribed[n] {
                 continue;
             }
             for c in 0..2 {
@@ -58,6 +58,27 @@ pub fn sample(
                 if dofs.is_mine(row) {
                     out[2 * j + c] += p.n[a] * z[row - flo];
                 }
+            }
+        }
+    }
+    out
+}
+
+/// Per active point, the part of its velocity that the prescribed boundary velocity g gives:
+/// Σ N_a(x_k) g_a over the prescribed nodes of its cell, which C leaves out (zero unless a
+/// point's cell touches a moving wall or an inflow).
+pub fn prescribed_at_points(
+    dofs: &StokesDofs,
+    cells: &[[usize; 9]],
+    points: &[RingPoint],
+) -> Vec<f64> {
+    let b = &dofs.boundary;
+    let mut out = vec![0.0; 2 * points.len()];
+    for (j, p) in points.iter().enumerate().filter(|(_, p)| p.active) {
+        for (a, &n) in cells[p.cell].iter().enumerate() {
+            if b.prescribed[n] {
+                out[2 * j] += p.n[a] * b.value[n][0];
+                out[2 * j + 1] += p.n[a] * b.value[n][1];
             }
         }
     }

@@ -1,12 +1,14 @@
 //! Hydrodynamic force and torque on each particle from the weak residual of the momentum
 //! equation over the same cut-off ψ_i as the magnetic force (`magnetics::force`):
-//! F_h = -∫ (2η D(u) - p I) : ∇(ψ_i w), w = e_x, e_y, e_z × (x - X_i).
+//! F_h = -∫ (2η D(u) - p I) : ∇(ψ_i w), w = e_x, e_y, e_z × (x - X_i) (η∇u for 2ηD(u) in
+//! the gradient form, see `fem::stokes::ViscousForm`).
 //! Testing eq. (33) with v = ψ_i w shows F_h + F_mag + F_ext = 0 to solver tolerance (the ring
 //! term gives -Σλ = F_ext): the discrete statement that the drag balances the magnetic force.
 use super::dofs::StokesDofs;
 use super::gradient::velocity_gradient;
 use crate::fem::geometry::for_each_point;
 use crate::fem::q2::shape_q1;
+use crate::fem::stokes::ViscousForm;
 use crate::fem::NN;
 use crate::magnetics::field::all_sum;
 use crate::magnetics::force::{for_each_cutoff_cell, rigid_test_gradients};
@@ -39,6 +41,13 @@ impl<'p> PressureGhosts<'p> {
     }
 }
 
+impl PressureGhosts<'_> {
+    /// The corner pressures of the last update, four per local cell.
+    pub fn read<R>(&self, f: impl FnOnce(&[f64]) -> R) -> Result<R> {
+        self.gather.local.read(f)
+    }
+}
+
 /// (F_x, F_y, τ) of the fluid on every particle (collective). `u_local` holds (u_x, u_y) at
 /// `dist.local_nodes`.
 #[allow(clippy::too_many_arguments)]
@@ -49,7 +58,7 @@ pub fn hydrodynamic_forces<'p, C: mpi::topology::Communicator>(
     pressure: &mut PressureGhosts<'p>,
     solution: &Vector<'p>,
     perm: &Permeability,
-    eta: f64,
+    (eta, form): (f64, ViscousForm),
     comm: &C,
 ) -> Result<Vec<[f64; 3]>> {
     pressure.gather.update(solution)?;
@@ -65,10 +74,17 @@ pub fn hydrodynamic_forces<'p, C: mpi::topology::Communicator>(
             let xc = disks[i].center;
             for_each_point(coords, 1, |q| {
                 let g = velocity_gradient(q, &uc);
-                let d = [
-                    [g[0][0], 0.5 * (g[0][1] + g[1][0])],
-                    [0.5 * (g[0][1] + g[1][0]), g[1][1]],
-                ];
+                // The viscous stress of the fixed blocks' form: 2ηD(u), or η∇u.
+                let d = match form {
+                    ViscousForm::Symmetric => [
+                        [g[0][0], 0.5 * (g[0][1] + g[1][0])],
+                        [0.5 * (g[0][1] + g[1][0]), g[1][1]],
+                    ],
+                    ViscousForm::Gradient => [
+                        [0.5 * g[0][0], 0.5 * g[0][1]],
+                        [0.5 * g[1][0], 0.5 * g[1][1]],
+                    ],
+                };
                 let n1 = shape_q1(q.xi);
                 let p: f64 = (0..4).map(|k| n1[k] * p4[k]).sum();
                 for (slot, gv) in rigid_test_gradients(q, coords, psi, xc).iter().enumerate() {

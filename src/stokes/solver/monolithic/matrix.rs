@@ -125,7 +125,7 @@ impl<'p> StepMatrix<'p> {
         let reserved = Reservation::new(
             ctx.mesh,
             &self.blocks,
-            &dofs.wall,
+            &dofs.boundary.prescribed,
             points,
             contacts,
             dofs.contact_slots,

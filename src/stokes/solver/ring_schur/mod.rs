@@ -65,6 +65,9 @@ pub struct RingSchur<'p> {
     delta: Vector<'p>,
     /// Last step's multipliers (replicated), the warm start.
     lambda: Vec<f64>,
+    /// This step's λ-row right-hand side r (last rank): C_free u - G W = r, where r carries
+    /// the prescribed boundary velocity (`discrete::load::add_boundary_ring_load`).
+    ring_offset: Vec<f64>,
     /// This step's active hard contacts (slot c holds contact c) and their slots.
     contacts: Vec<ContactConstraint>,
     slots: Vec<usize>,
@@ -110,6 +113,7 @@ impl<'p> RingSchur<'p> {
             fluid_ksp,
             ring_ksp,
             lambda: vec![0.0; 2 * npts],
+            ring_offset: Vec::new(),
             contacts: Vec::new(),
             slots: Vec::new(),
             forces: HashMap::new(),
@@ -201,7 +205,7 @@ impl<'p> RingSchur<'p> {
         self.stats = RingStats::default();
         let n = ctx.disks.len();
         let nl = 2 * ctx.points.len();
-        let target = self.load_rhs(petsc.world(), ctx.dofs, n, rhs)?;
+        let target = self.load_rhs(petsc.world(), ctx, rhs)?;
         let space = ConstraintSpace::new(RigidProjector::new(n, ctx.points), nl, &self.contacts);
         let z0 = self.warm_start(&space, &target);
         self.initial_residual(petsc, ctx, &space, &z0)?;
@@ -225,7 +229,8 @@ impl<'p> RingSchur<'p> {
         z0
     }
 
-    /// C K⁻¹(f - Cᵀλ) on the last rank: the point velocities of the step's load and `lambda`.
+    /// C K⁻¹(f - Cᵀλ) - r on the last rank: the point velocities of the step's load and
+    /// `lambda`, with the prescribed boundary velocity's share.
     fn loaded_velocity(
         &mut self,
         petsc: &Petsc<'_>,
@@ -239,7 +244,11 @@ impl<'p> RingSchur<'p> {
             z: &mut self.z,
             stats: &mut self.stats,
         };
-        fluid.solve_and_sample(ctx, &self.f, lambda)
+        let mut s = fluid.solve_and_sample(ctx, &self.f, lambda)?;
+        s.iter_mut()
+            .zip(&self.ring_offset)
+            .for_each(|(v, r)| *v -= r);
+        Ok(s)
     }
 
     /// The CG right-hand side P_B (C K⁻¹(f - Cᵀλ₀), rate) into `rhs_ring` (made again with
@@ -320,23 +329,29 @@ impl<'p> RingSchur<'p> {
         self.lambda = z;
     }
 
-    /// Copy the fluid load into `f`; return the target Gᵀλ = -F_ext of every particle.
+    /// Copy the fluid load into `f` and the λ rows into `ring_offset`; return the target
+    /// Gᵀλ = -F_ext of every particle.
     fn load_rhs(
         &mut self,
         world: &mpi::topology::SimpleCommunicator,
-        dofs: &StokesDofs,
-        n: usize,
+        ctx: &StepContext,
         rhs: &Vector<'p>,
     ) -> Result<Vec<[f64; 3]>> {
+        let (dofs, n) = (ctx.dofs, ctx.disks.len());
         let lo = dofs.my_range().0;
         let nf = dofs.my_fluid_range().1 - lo;
         let mut fext = vec![0.0; 3 * n];
+        let offset = &mut self.ring_offset;
+        offset.clear();
         let fluid = rhs.read(|v| {
-            if dofs.rank + 1 == dofs.size {
+            if ctx.is_last_rank() {
                 for i in 0..n {
                     for (c, g) in dofs.rigid(i).iter().enumerate() {
                         fext[3 * i + c] = v[*g as usize - lo];
                     }
+                }
+                for p in ctx.points {
+                    offset.extend(dofs.multiplier(p.particle, p.k).map(|g| v[g as usize - lo]));
                 }
             }
             v[..nf].to_vec()

@@ -193,7 +193,7 @@ fn number_unknowns(
     let mut vel = HashMap::new();
     for &c in cells {
         for &n in &scene.mesh.cells[c] {
-            if scene.dofs.wall[n] || vel.contains_key(&n) {
+            if scene.dofs.boundary.prescribed[n] || vel.contains_key(&n) {
                 continue;
             }
             let inside = around[ptr[n]..ptr[n + 1]]
@@ -236,7 +236,9 @@ fn add_fluid(
         let cell = scene.mesh.cells[c];
         let coords = cell.map(|n| scene.mesh.nodes[n]);
         let mut e = StokesElement::zero();
-        for_each_point(&coords, 1, |p| e.add_point(p, eta));
+        for_each_point(&coords, 1, |p| {
+            e.add_point(p, eta, scene.dofs.boundary.form)
+        });
         let mut idx = [None; NU + NP];
         for (a, n) in cell.iter().enumerate() {
             if let Some(&l) = vel.get(n) {

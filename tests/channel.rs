@@ -1,0 +1,246 @@
+//! Open boundaries (`[flow]`): flows that Q2/Q1 holds exactly, so every check is to round-off.
+//! - Poiseuille channel (inflow, outflow, two walls): the parabola, the linear pressure that is
+//!   zero at the do-nothing outflow, flux in = flux out, on 1 and 2 ranks;
+//! - Couette cell (a moving wall over a wall, open ends): the linear profile, the wall force
+//!   η U L / H;
+//! - a disk in the channel: on the centreline it stays there and does not turn; next to the
+//!   moving wall it turns with the shear, and the two coupled solvers agree;
+//! - bad `[flow]` input: exit 2 with the key named.
+//!
+//! Run: `cargo test --release --test channel`.
+mod common;
+
+use std::path::Path;
+
+/// A rectangle [0, 3] x [-0.5, 0.5] on nx x ny cells (no field), `flow` and `extra` appended.
+fn channel(nx: usize, ny: usize, flow: &str, extra: &str) -> String {
+    format!(
+        r#"
+[domain]
+kind = "rectangle"
+x = [0.0, 3.0]
+y = [-0.5, 0.5]
+[mesh]
+nx = {nx}
+ny = {ny}
+[field]
+kind = "uniform"
+b0 = [0.0, 0.0]
+[fluid]
+viscosity = 0.7
+[flow]
+{flow}
+[time]
+t_end = 0.0
+{extra}
+"#
+    )
+}
+
+const POISEUILLE: &str = r#"left = { kind = "inflow", mean = 1.5 }
+right = { kind = "outflow" }"#;
+
+const COUETTE: &str = r#"top = { kind = "moving-wall", velocity = [2.0, 0.0] }
+left = { kind = "outflow" }
+right = { kind = "outflow" }"#;
+
+/// Run `text` on `ranks` ranks; (nodes, u, p at the nodes, run.json).
+fn solve(ranks: usize, text: &str) -> (Vec<[f64; 2]>, Vec<f64>, Vec<f64>, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "channel.toml", text);
+    let out = dir.path().join("out");
+    common::run_ok(ranks, &case, &out, &[]);
+    let xy = common::read_dataset(&out, "mesh/nodes");
+    let nodes = xy.chunks(2).map(|c| [c[0], c[1]]).collect();
+    let u = common::read_dataset(&out, "steps/0/u");
+    let p = common::read_dataset(&out, "steps/0/p");
+    (nodes, u, p, common::run_json(&out))
+}
+
+fn side<'a>(json: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    let sides = json["diagnostics"]["sides"].as_array().expect("sides");
+    sides.iter().find(|s| s["side"] == name).expect(name)
+}
+
+fn num(v: &serde_json::Value) -> f64 {
+    v.as_f64().expect("a number")
+}
+
+#[test]
+fn poiseuille_channel_is_exact_on_1_and_2_ranks() {
+    // Ū = 1.5, H = 1, η = 0.7: u = 6Ū (1/4 - y²), p = 12 η Ū (3 - x) (zero at the outflow).
+    for ranks in [1, 2] {
+        let (nodes, u, p, json) = solve(ranks, &channel(9, 6, POISEUILLE, ""));
+        let (mut du, mut dp) = (0.0f64, 0.0f64);
+        for (k, x) in nodes.iter().enumerate() {
+            let ue = 9.0 * (0.25 - x[1] * x[1]);
+            du = du.max((u[2 * k] - ue).abs()).max(u[2 * k + 1].abs());
+            dp = dp.max((p[k] - 12.0 * 0.7 * 1.5 * (3.0 - x[0])).abs());
+        }
+        assert!(du / 2.25 < 1e-10, "{ranks} ranks: velocity error {du:e}");
+        assert!(dp / 37.8 < 1e-10, "{ranks} ranks: pressure error {dp:e}");
+        let (q_in, q_out) = (
+            num(&side(&json, "left")["flux"]),
+            num(&side(&json, "right")["flux"]),
+        );
+        assert!((q_in + 1.5).abs() < 1e-12, "{ranks} ranks: inflow {q_in}");
+        assert!(
+            (q_in + q_out).abs() < 1e-12,
+            "{ranks} ranks: in {q_in}, out {q_out}"
+        );
+        assert_eq!(json["diagnostics"]["pressure_pinned"], false);
+        // The walls hold the pressure drop: Δp H = 37.8 against the wall shear.
+        let fx = num(&side(&json, "bottom")["force"][0]) + num(&side(&json, "top")["force"][0]);
+        let fl = num(&side(&json, "left")["force"][0]);
+        assert!(
+            (fx + fl).abs() < 1e-10 * 37.8,
+            "momentum: walls {fx}, inflow {fl}"
+        );
+    }
+}
+
+#[test]
+fn couette_cell_is_linear_and_drags_its_walls_with_eta_u_over_h() {
+    let (nodes, u, _, json) = solve(1, &channel(6, 4, COUETTE, ""));
+    let du = nodes
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            (u[2 * k] - 2.0 * (x[1] + 0.5))
+                .abs()
+                .max(u[2 * k + 1].abs())
+        })
+        .fold(0.0, f64::max);
+    assert!(du / 2.0 < 1e-10, "velocity error {du:e}");
+    // η U L / H = 0.7 · 2 · 3 / 1: the fluid holds the moving wall back and drags the other.
+    let want = 0.7 * 2.0 * 3.0;
+    let top = num(&side(&json, "top")["force"][0]);
+    let bottom = num(&side(&json, "bottom")["force"][0]);
+    assert!((top + want).abs() < 1e-10 * want, "top wall {top}");
+    assert!((bottom - want).abs() < 1e-10 * want, "bottom wall {bottom}");
+    // U H / 2 enters on the left and leaves on the right.
+    let (q_in, q_out) = (
+        num(&side(&json, "left")["flux"]),
+        num(&side(&json, "right")["flux"]),
+    );
+    assert!(
+        (q_in + 1.0).abs() < 1e-12 && (q_in + q_out).abs() < 1e-12,
+        "{q_in}, {q_out}"
+    );
+}
+
+const DISK: &str = r#"
+[[particles]]
+center = [CX, CY]
+radius = 0.15
+mu_r = 1.0
+[solver]
+stokes_method = "METHOD"
+"#;
+
+/// (U_x, U_y, ω) of the disk at (cx, cy) in `flow` with `method`.
+fn disk_velocity(flow: &str, center: [f64; 2], method: &str) -> [f64; 3] {
+    let disk = DISK
+        .replace("CX", &center[0].to_string())
+        .replace("CY", &center[1].to_string())
+        .replace("METHOD", method);
+    let (_, _, _, json) = solve(1, &channel(60, 20, flow, &disk));
+    let p = &json["particles"][0];
+    std::array::from_fn(|c| num(&p["velocity"][c]))
+}
+
+#[test]
+fn a_disk_on_the_centreline_stays_on_it_and_does_not_turn() {
+    let w = disk_velocity(POISEUILLE, [1.5, 0.0], "monolithic");
+    assert!(
+        w[0] > 1.0 && w[0] < 2.25,
+        "U_x = {} (mean 1.5, centre 2.25)",
+        w[0]
+    );
+    assert!(w[1].abs() < 1e-10 * w[0], "U_y = {}", w[1]);
+    assert!(w[2].abs() < 1e-10 * w[0] / 0.15, "ω = {}", w[2]);
+    // Off the centreline it turns with the local shear: above it du/dy = -18y < 0, so it turns
+    // anticlockwise, at most at half the vorticity there (1.8; the walls slow it).
+    let above = disk_velocity(POISEUILLE, [1.5, 0.2], "monolithic");
+    assert!(
+        above[2] > 0.5 && above[2] < 1.8,
+        "ω = {} above the centreline",
+        above[2]
+    );
+}
+
+#[test]
+fn a_disk_by_the_moving_wall_turns_with_the_shear_in_both_solvers() {
+    // The ring points' cells touch the moving wall's nodes: the prescribed velocity enters
+    // the λ rows (monolithic) and the point velocities (ring-schur).
+    let centre = [1.5, 0.5 - 0.15 - 0.05];
+    let m = disk_velocity(COUETTE, centre, "monolithic");
+    let r = disk_velocity(COUETTE, centre, "ring-schur");
+    // du/dy = 2 > 0: the disk turns clockwise, ω ≈ -1.
+    assert!(m[2] < -0.5 && m[0] > 1.0, "monolithic {m:?}");
+    for c in 0..3 {
+        assert!(
+            (m[c] - r[c]).abs() < 1e-8 * 2.0,
+            "component {c}: {m:?} vs {r:?}"
+        );
+    }
+}
+
+#[test]
+fn a_disk_by_the_walls_of_a_uniform_stream_moves_with_it() {
+    // Both walls slide at U with open ends: u = U everywhere, and so the disk, even where its
+    // ring points' cells hold the walls' prescribed nodes.
+    let stream = r#"top = { kind = "moving-wall", velocity = [2.0, 0.0] }
+bottom = { kind = "moving-wall", velocity = [2.0, 0.0] }
+left = { kind = "outflow" }
+right = { kind = "outflow" }"#;
+    for method in ["monolithic", "ring-schur"] {
+        let w = disk_velocity(stream, [1.5, 0.5 - 0.15 - 0.02], method);
+        let err = (w[0] - 2.0).abs().max(w[1].abs()).max(w[2].abs() * 0.15);
+        assert!(err < 1e-9, "{method}: {w:?}");
+    }
+}
+
+fn assert_rejected(text: &str, key: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "bad.toml", text);
+    let out = dir.path().join("out");
+    let o = common::run_case(1, &case, &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+    assert!(
+        err.contains(key) && err.contains("bad.toml"),
+        "{key}: {err}"
+    );
+    assert!(!Path::new(&out).exists(), "{key}: output left behind");
+}
+
+#[test]
+fn bad_flow_input_names_the_key() {
+    let both = r#"left = { kind = "inflow", mean = 1.0 }
+right = { kind = "inflow", mean = 1.0 }"#;
+    assert_rejected(&channel(9, 6, both, ""), "flow.left.kind");
+    let normal = r#"top = { kind = "moving-wall", velocity = [1.0, 0.5] }"#;
+    assert_rejected(&channel(9, 6, normal, ""), "flow.top.velocity");
+    let backwards = r#"left = { kind = "inflow", mean = -1.0 }
+right = { kind = "outflow" }"#;
+    assert_rejected(&channel(9, 6, backwards, ""), "flow.left.mean");
+    let foreign = r#"right = { kind = "outflow", mean = 1.0 }"#;
+    assert_rejected(&channel(9, 6, foreign, ""), "flow.right.mean");
+    let unknown = r#"front = { kind = "wall" }"#;
+    assert_rejected(&channel(9, 6, unknown, ""), "front");
+    let circle = r#"
+[domain]
+kind = "circle"
+center = [0.0, 0.0]
+radius = 1.0
+[mesh]
+n = 16
+[field]
+kind = "uniform"
+b0 = [1.0, 0.0]
+[flow]
+left = { kind = "outflow" }
+"#;
+    assert_rejected(circle, "flow.left");
+}
