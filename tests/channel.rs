@@ -201,6 +201,54 @@ right = { kind = "outflow" }"#;
     }
 }
 
+/// The square channel of `scripts/verify-channel` with a disk of radius 0.25 at its centre.
+fn square_channel(mesh: &str) -> f64 {
+    let text = format!(
+        r#"
+[domain]
+kind = "rectangle"
+x = [-1.0, 1.0]
+y = [-1.0, 1.0]
+[mesh]
+{mesh}
+[field]
+kind = "uniform"
+b0 = [0.0, 0.0]
+[flow]
+{POISEUILLE}
+[[particles]]
+center = [0.0, 0.0]
+radius = 0.25
+mu_r = 1.0
+"#
+    );
+    let (_, _, _, json) = solve(1, &text);
+    let w: [f64; 3] = std::array::from_fn(|c| num(&json["particles"][0]["velocity"][c]));
+    assert!(
+        w[1].abs() < 1e-12 && w[2].abs() < 1e-12,
+        "off the centreline: {w:?}"
+    );
+    w[0]
+}
+
+#[test]
+fn a_centreline_disk_converges_to_the_fitted_channel() {
+    // The fitted reference (n = 32 is within 3e-8 of n = 128), then 8 and 16 elements per
+    // diameter: verify/channel has -0.167 % and -0.087 %, first order.
+    let fitted = square_channel("kind = \"fitted\"\nn = 32");
+    let e8 = square_channel("nx = 32\nny = 32") / fitted - 1.0;
+    let e16 = square_channel("nx = 64\nny = 64") / fitted - 1.0;
+    assert!(
+        e16.abs() < 1e-2 && e8.abs() < 1e-2,
+        "errors {e8:e}, {e16:e}"
+    );
+    let order = (e8 / e16).log2();
+    assert!(
+        (0.8..1.5).contains(&order),
+        "order {order} ({e8:e}, {e16:e})"
+    );
+}
+
 fn assert_rejected(text: &str, key: &str) {
     let dir = tempfile::tempdir().unwrap();
     let case = common::write_case(dir.path(), "bad.toml", text);

@@ -1,8 +1,8 @@
-//! `[flow]`: open sides only on a regular rectangle mesh, tangential moving walls, a positive
+//! `[flow]`: open sides only on a rectangle (regular, or the fitted square's reference), tangential moving walls, a positive
 //! inflow, and a way out for every inflow (an incompressible fluid cannot be pushed into a
 //! domain whose every other side is a wall).
 use super::{finite_pair, issue, positive, Check};
-use crate::case::{Case, Domain, MeshKind, Side, SideName};
+use crate::case::{Case, Domain, Side, SideName};
 
 pub(super) fn check_flow(case: &Case) -> Check {
     let flow = &case.flow;
@@ -15,13 +15,6 @@ pub(super) fn check_flow(case: &Case) -> Check {
             key(first),
             "flow conditions other than a wall need a rectangular domain",
             "use `[domain]` with `kind = \"rectangle\"`, or remove `[flow]`",
-        ));
-    }
-    if case.mesh.kind != MeshKind::Regular {
-        return Err(issue(
-            key(first),
-            "flow conditions other than a wall need `mesh.kind = \"regular\"`",
-            "set `mesh.kind = \"regular\"`, or remove `[flow]`",
         ));
     }
     for (name, side) in flow.sides() {

@@ -27,7 +27,7 @@ pub struct FlowDiagnostics {
     pub interior_deviation: Vec<f64>,
     /// Per particle: (F_x, F_y, τ) of the fluid on it (weak residual over the cut-off).
     pub hydrodynamic_force: Vec<[f64; 3]>,
-    /// Whether a pressure was pinned (no outflow fixes its level).
+    /// Whether the fluid pressure was pinned (no outflow fixes its level).
     pub pressure_pinned: bool,
     /// Flux, mean pressure and force of each side of a rectangle (empty otherwise).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -162,7 +162,7 @@ pub fn diagnose<'p>(
         side_flows(s.mesh, s.dist, s.dofs, s.eta, state, petsc.world())
     })?;
     Ok(FlowDiagnostics {
-        pressure_pinned: !s.dofs.pinned.is_empty(),
+        pressure_pinned: s.dofs.boundary.pin_pressure,
         sides,
         hydrodynamic_force,
         dissipation: sums[0],

@@ -96,10 +96,7 @@ impl StokesDofs {
             }
         }
         let inside = split.map_or(vec![false; mesh.num_cells()], |sp| sp.inside.to_vec());
-        let pinned = match boundary.pin_pressure {
-            true => pinned_pressures(mesh, &vertex, &pres, &inside),
-            false => Vec::new(),
-        };
+        let pinned = pinned_pressures(mesh, &vertex, &pres, &inside, boundary.pin_pressure);
         let mut particle_offsets = vec![0usize];
         for &np in points {
             particle_offsets.push(particle_offsets.last().unwrap() + 2 * np + 3);
@@ -221,9 +218,16 @@ impl StokesDofs {
     }
 }
 
-/// One pressure per connected pressure region: the first vertex of an outside cell, and with
-/// a split, the first vertex of an inside cell that is not on the boundary.
-fn pinned_pressures(mesh: &Mesh, vertex: &[bool], pres: &[i32], inside: &[bool]) -> Vec<i32> {
+/// One pressure per connected pressure region: the first vertex of an outside cell (unless an
+/// outflow fixes the fluid's pressure, `outside` false), and with a split, the first vertex
+/// of an inside cell that is not on the boundary.
+fn pinned_pressures(
+    mesh: &Mesh,
+    vertex: &[bool],
+    pres: &[i32],
+    inside: &[bool],
+    outside: bool,
+) -> Vec<i32> {
     let first = |want_inside: bool| {
         mesh.cells
             .iter()
@@ -233,7 +237,7 @@ fn pinned_pressures(mesh: &Mesh, vertex: &[bool], pres: &[i32], inside: &[bool])
             .find(|&n| vertex[n])
             .map(|n| pres[n])
     };
-    let mut pinned: Vec<i32> = first(false).into_iter().collect();
+    let mut pinned: Vec<i32> = first(false).into_iter().filter(|_| outside).collect();
     if inside.iter().any(|&i| i) {
         // Core cells come first in a fitted mesh: their first corner is an interior vertex.
         pinned.extend(first(true));
