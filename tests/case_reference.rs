@@ -20,8 +20,8 @@ use std::fmt;
 use std::path::Path;
 
 use magsim::case::{
-    Case, ContactSpec, Domain, Field, FlowSpec, Fluid, MeshSpec, Output, ParticleSpec, Side,
-    Solver, Source, StokesSpec, Time,
+    Capture, Case, ContactSpec, Domain, Field, FlowSpec, Fluid, Injection, MeshSpec, Output,
+    ParticleSpec, Side, Solver, Source, StokesSpec, Time,
 };
 use serde::de::{self, DeserializeOwned, Deserializer, Visitor};
 use serde::Serialize;
@@ -150,6 +150,8 @@ fn struct_keys() -> BTreeSet<String> {
             "solver" => fields_of::<Solver>(),
             "stokes" => fields_of::<StokesSpec>(),
             "contact" => fields_of::<ContactSpec>(),
+            "injection" => fields_of::<Injection>(),
+            "capture" => fields_of::<Capture>(),
             "flow" => {
                 // One inline table per side, each with the keys of a side.
                 for &side in fields_of::<FlowSpec>() {
@@ -180,6 +182,9 @@ fn struct_keys() -> BTreeSet<String> {
 // ---------------------------------------------------------------------------------------
 // The parser: maximal cases
 // ---------------------------------------------------------------------------------------
+
+/// The tables only a case with an inflow has.
+const CHANNEL_TABLES: [&str; 2] = ["injection", "capture"];
 
 /// The tables written `[[name]]`, one per element.
 const ARRAYS: [&str; 2] = ["particles", "field.sources"];
@@ -418,6 +423,17 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
             "flow.top",
             &[("kind", "\"moving-wall\""), ("velocity", "[-0.5, 0.0]")],
         ),
+        table(
+            "injection",
+            &[
+                ("rate", "2.0"),
+                ("band", "[0.2, 0.8]"),
+                ("radius", "0.05"),
+                ("mu_r", "2.0"),
+                ("seed", "7"),
+            ],
+        ),
+        table("capture", &[("hold_time", "0.5"), ("remove", "true")]),
     ];
     let channel_y = vec![
         uniform.clone(),
@@ -437,6 +453,17 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
         side(
             "flow.right",
             &[("kind", "\"moving-wall\""), ("velocity", "[0.0, -0.5]")],
+        ),
+        table(
+            "injection",
+            &[
+                ("times", "[0.0, 0.5]"),
+                ("band", "[0.5, 1.5]"),
+                ("radius", "0.05"),
+                ("law", "\"langevin\""),
+                ("chi0", "1.0"),
+                ("ms", "0.5"),
+            ],
         ),
     ];
     let inflow = |name| {
@@ -645,9 +672,9 @@ fn unknown_keys_are_rejected_in_every_section() {
         assert!(e.message.contains("unknown field"), "{case}: {e}");
         for section in &sections {
             let Some(i) = tables.iter().position(|t| t.name == section) else {
-                // A sub-table only the list form has.
+                // A sub-table only the list form or a channel has, or a channel's table.
                 assert!(
-                    section.contains('.'),
+                    section.contains('.') || CHANNEL_TABLES.contains(&section.as_str()),
                     "{case}: maximal case lacks [{section}]"
                 );
                 continue;

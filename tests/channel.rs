@@ -275,6 +275,16 @@ right = { kind = "outflow" }"#;
     assert_rejected(&channel(9, 6, backwards, ""), "flow.left.mean");
     let foreign = r#"right = { kind = "outflow", mean = 1.0 }"#;
     assert_rejected(&channel(9, 6, foreign, ""), "flow.right.mean");
+    let injection = |keys: &str| format!("[injection]\nrate = 1.0\nmu_r = 2.0\n{keys}");
+    let band = injection("band = [-0.45, 0.0]\nradius = 0.1");
+    assert_rejected(&channel(60, 20, POISEUILLE, &band), "injection.band");
+    let wide = injection("band = [0.0, 0.0]\nradius = 0.6");
+    assert_rejected(&channel(9, 6, POISEUILLE, &wide), "injection.radius");
+    let closed = injection("band = [0.0, 0.0]\nradius = 0.1");
+    assert_rejected(&channel(60, 20, COUETTE, &closed), "injection");
+    // Periodic sides are not implemented: the kind is unknown.
+    let periodic = r#"left = { kind = "periodic" }"#;
+    assert_rejected(&channel(9, 6, periodic, ""), "`flow.left`: unknown variant `periodic`");
     let unknown = r#"front = { kind = "wall" }"#;
     assert_rejected(&channel(9, 6, unknown, ""), "front");
     let circle = r#"

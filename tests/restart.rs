@@ -394,3 +394,57 @@ fn saturating_run_restarts_and_matches_the_uninterrupted_run() {
     println!("saturating, killed after step {at}, restarted: max relative difference {d:.2e}");
     assert!(d <= tol("restart.one_rank"), "restart differs by {d:e}");
 }
+
+/// A channel that particles enter and leave: the checkpoint carries the changing list (ids,
+/// injections made, the AB2 history of the ones still present), so the restarted run has the
+/// same rows and the same events, nothing lost or doubled.
+#[test]
+fn channel_run_with_particles_coming_and_going_restarts_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = r#"
+[domain]
+kind = "rectangle"
+x = [0.0, 2.4]
+y = [-0.5, 0.5]
+[mesh]
+nx = 48
+ny = 20
+[field]
+kind = "uniform"
+b0 = [0.0, 0.0]
+[flow]
+left = { kind = "inflow", mean = 1.0 }
+right = { kind = "outflow" }
+[injection]
+rate = 4.0
+band = [-0.3, 0.3]
+radius = 0.1
+mu_r = 2.0
+seed = 3
+[time]
+dt = 0.025
+t_end = 2.5
+[output]
+every = 5
+checkpoint_every = 10
+"#;
+    let case = common::write_case(dir.path(), "channel.toml", text);
+    let full = dir.path().join("full");
+    common::run_ok(1, &case, &full, &[]);
+    let events = |out: &Path| std::fs::read_to_string(out.join("events.csv")).unwrap();
+    let all = events(&full);
+    let count = |kind: &str| all.lines().filter(|l| l.contains(kind)).count();
+    assert!(
+        count(",entered,") >= 6 && count(",left,") >= 3,
+        "events:\n{all}"
+    );
+    let killed = dir.path().join("killed");
+    // After the first two have left (steps 77 and 81) and before the third (86).
+    let at = run_and_kill(1, &case, &killed, 83);
+    assert!(at < 100, "the kill must come mid-way");
+    let o = restart(1, &case, &killed);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(events(&killed), all, "events after the restart");
+    let d = max_difference(&rows(&full), &rows(&killed));
+    assert!(d <= tol("restart.one_rank"), "restart differs by {d:e}");
+}

@@ -31,11 +31,13 @@
 
 mod field;
 mod flow;
+mod injection;
 mod parse;
 mod validate;
 
 pub use field::{Field, Source, SourceKind, TimeFactor, Waveform};
 pub use flow::{FlowSpec, Profile, Side, SideName};
+pub use injection::{Capture, Injection};
 
 use std::path::{Path, PathBuf};
 
@@ -73,6 +75,12 @@ pub struct Case {
     /// `[flow]`: the condition on each side of a rectangle (optional; walls by default).
     #[serde(default, skip_serializing_if = "FlowSpec::is_closed_cavity")]
     pub flow: FlowSpec,
+    /// `[injection]`: particles fed in through the inflow (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub injection: Option<Injection>,
+    /// `[capture]`: when a particle held by a wall counts as captured (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capture: Option<Capture>,
 }
 
 /// `[domain]`: the fluid domain, selected by `kind`. Lengths in domain units.

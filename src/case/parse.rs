@@ -17,8 +17,8 @@ use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 
 use super::{
-    Case, CaseError, ContactSpec, Domain, Field, FlowSpec, Fluid, MeshSpec, Output, ParticleSpec,
-    Solver, StokesSpec, Time,
+    Capture, Case, CaseError, ContactSpec, Domain, Field, FlowSpec, Fluid, Injection, MeshSpec,
+    Output, ParticleSpec, Solver, StokesSpec, Time,
 };
 
 /// The whole file as parsed, before the required sections are checked for presence.
@@ -44,6 +44,8 @@ struct RawCase {
     contact: ContactSpec,
     #[serde(default)]
     flow: FlowSpec,
+    injection: Option<Injection>,
+    capture: Option<Capture>,
 }
 
 /// Parse `text` (no validation beyond types and key names). `path` is used in messages.
@@ -87,6 +89,8 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<Case, CaseError> {
         stokes: raw.stokes,
         contact: raw.contact,
         flow: raw.flow,
+        injection: raw.injection,
+        capture: raw.capture,
     })
 }
 

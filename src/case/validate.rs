@@ -7,10 +7,12 @@ use std::path::Path;
 
 mod field;
 mod flow;
+mod injection;
 
 use super::{Case, CaseError, Domain, LawKind, MeshKind, ParticleSpec};
 use field::check_field;
 use flow::check_flow;
+use injection::check_injection;
 
 /// Relative tolerance for "touching" (particle–particle and particle–wall contact).
 const CONTACT_TOL: f64 = 1e-12;
@@ -58,6 +60,7 @@ fn check_all(case: &Case) -> Check {
     )?;
     check_field(case)?;
     check_flow(case)?;
+    check_injection(case)?;
     positive(case.time.dt, "time.dt", "the time step")?;
     non_negative(case.time.t_end, "time.t_end", "the end time")?;
     check_output(case)?;
@@ -440,21 +443,25 @@ fn check_resolution(case: &Case) -> Check {
     if case.mesh.kind == MeshKind::Fitted {
         return Ok(()); // mesh.n counts elements across the particle itself
     }
-    let Some((i, p)) = case
-        .particles
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.radius.total_cmp(&b.1.radius))
-    else {
+    let listed = case.particles.iter().enumerate();
+    let mut sizes: Vec<(String, f64)> = listed
+        .map(|(i, p)| (format!("particles[{i}]"), p.radius))
+        .collect();
+    sizes.extend(
+        case.injection
+            .iter()
+            .map(|j| ("injection".into(), j.radius)),
+    );
+    let Some((who, radius)) = sizes.into_iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
         return Ok(());
     };
     let h = case.element_size();
-    let spans = 2.0 * p.radius / h;
+    let spans = 2.0 * radius / h;
     if spans >= MIN_ELEMENTS_PER_DIAMETER * (1.0 - RESOLUTION_TOL) {
         return Ok(());
     }
     // Required element size: h <= 2 r / 4.
-    let h_max = 2.0 * p.radius / MIN_ELEMENTS_PER_DIAMETER;
+    let h_max = 2.0 * radius / MIN_ELEMENTS_PER_DIAMETER;
     let (key, fix) = match case.domain {
         Domain::Circle { radius, .. } => {
             let n = round_up_to_4(count_at_least(2.0 * radius / h_max).max(8));
@@ -468,9 +475,9 @@ fn check_resolution(case: &Case) -> Check {
     Err(issue(
         key,
         format!(
-            "particle diameter {} (particles[{i}]) spans {spans:.2} elements of size {} \
+            "particle diameter {} ({who}) spans {spans:.2} elements of size {} \
              (need at least 4)",
-            num(2.0 * p.radius),
+            num(2.0 * radius),
             num(h)
         ),
         format!("{fix}, or use larger particles"),

@@ -38,6 +38,8 @@ fn rect(w: f64, h: f64, nx: usize, ny: usize, particles: Vec<ParticleSpec>) -> C
         stokes: crate::case::StokesSpec::default(),
         contact: crate::case::ContactSpec::default(),
         flow: crate::case::FlowSpec::default(),
+        injection: None,
+        capture: None,
     }
 }
 

@@ -39,6 +39,19 @@ pub struct Checkpoint {
     pub earlier_potentials: Vec<Vec<f64>>,
     /// Rank count of the run that wrote it (a restart may use another).
     pub ranks: i32,
+    /// The particles' ids (`centers` in the same order), the injections made, and per
+    /// particle the time held against a wall, whether captured, and whether its next step
+    /// is an Euler step (it entered since the last); empty in runs without `[flow]`.
+    #[serde(default)]
+    pub ids: Vec<usize>,
+    #[serde(default)]
+    pub injected: usize,
+    #[serde(default)]
+    pub held: Vec<f64>,
+    #[serde(default)]
+    pub captured: Vec<bool>,
+    #[serde(default)]
+    pub fresh: Vec<bool>,
 }
 
 /// `dir/checkpoints`.
@@ -122,6 +135,11 @@ mod tests {
             potential: vec![1.0 / 7.0, -0.0, 123456.789e-10],
             earlier_potentials: vec![vec![2.0 / 3.0, 1e-300, -5.5]],
             ranks: 2,
+            ids: vec![4],
+            injected: 3,
+            held: vec![0.1 + 0.2],
+            captured: vec![true],
+            fresh: vec![false],
         }
     }
 

@@ -6,46 +6,14 @@
 //! external load in the force balance (eq. 29), keeps particles apart. A final projection after
 //! each step removes any overlap the explicit time integration could still produce, so the
 //! minimum gap never goes negative; the run counts how often it acted.
+use super::walls::Walls;
 use super::{Disk, DiskBins};
-use crate::case::Domain;
 
 /// Range ρ [length] and strength F0 [force per unit length] of the repulsion.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactModel {
     pub range: f64,
     pub strength: f64,
-}
-
-/// Distance from the boundary of `d` to the wall of `domain` (negative: crossing it), and the
-/// outward unit normal of the nearest wall.
-pub fn wall_gap(domain: &Domain, d: &Disk) -> (f64, [f64; 2]) {
-    match *domain {
-        Domain::Circle { center, radius } => {
-            let r = [d.center[0] - center[0], d.center[1] - center[1]];
-            let dist = r[0].hypot(r[1]);
-            let n = if dist > 0.0 {
-                [r[0] / dist, r[1] / dist]
-            } else {
-                [1.0, 0.0]
-            };
-            (radius - dist - d.radius, n)
-        }
-        Domain::Rectangle { x, y } => {
-            let c = d.center;
-            let sides = [
-                (c[0] - x[0], [-1.0, 0.0]),
-                (x[1] - c[0], [1.0, 0.0]),
-                (c[1] - y[0], [0.0, -1.0]),
-                (y[1] - c[1], [0.0, 1.0]),
-            ];
-            let (g, n) =
-                sides.into_iter().fold(
-                    (f64::INFINITY, [0.0; 2]),
-                    |a, s| if s.0 < a.0 { s } else { a },
-                );
-            (g - d.radius, n)
-        }
-    }
 }
 
 /// Visit every pair (i, j), i < j, whose gap is below `reach`, with the gap and the unit
@@ -74,7 +42,7 @@ pub fn for_each_close_pair(
 
 impl ContactModel {
     /// Repulsive force on every particle, (F_x, F_y, 0).
-    pub fn forces(&self, disks: &[Disk], bins: &DiskBins, domain: &Domain) -> Vec<[f64; 3]> {
+    pub fn forces(&self, disks: &[Disk], bins: &DiskBins, walls: &Walls) -> Vec<[f64; 3]> {
         let law = |g: f64| self.strength * ((self.range - g.max(0.0)) / self.range).powi(2);
         let mut f = vec![[0.0; 3]; disks.len()];
         for_each_close_pair(disks, bins, self.range, |i, j, gap, n| {
@@ -85,7 +53,7 @@ impl ContactModel {
             }
         });
         for (i, d) in disks.iter().enumerate() {
-            let (gap, n) = wall_gap(domain, d);
+            let (gap, n) = walls.gap(d);
             if gap < self.range {
                 let m = law(gap);
                 f[i][0] -= m * n[0];
@@ -97,10 +65,10 @@ impl ContactModel {
 }
 
 /// Smallest gap between two particles or a particle and the wall.
-pub fn min_gap(disks: &[Disk], bins: &DiskBins, domain: &Domain, reach: f64) -> f64 {
+pub fn min_gap(disks: &[Disk], bins: &DiskBins, walls: &Walls, reach: f64) -> f64 {
     let mut g = disks
         .iter()
-        .map(|d| wall_gap(domain, d).0)
+        .map(|d| walls.gap(d).0)
         .fold(f64::INFINITY, f64::min);
     for_each_close_pair(disks, bins, reach, |_, _, gap, _| g = g.min(gap));
     g
@@ -118,7 +86,7 @@ pub const PROJECTION_TOLERANCE: f64 = 1e-9;
 /// returns the number of corrections. Each pair is moved 1 % past `min_gap`, so sweeps
 /// terminate. Deficits below [`PROJECTION_TOLERANCE`] `min_gap` are not corrected, so a
 /// positive `min_gap` still keeps every gap positive.
-pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain, min_gap: f64) -> usize {
+pub fn remove_overlaps(disks: &mut [Disk], walls: &Walls, min_gap: f64) -> usize {
     let mut corrections = 0;
     let floor = min_gap * (1.0 - PROJECTION_TOLERANCE);
     for _ in 0..200 {
@@ -138,7 +106,7 @@ pub fn remove_overlaps(disks: &mut [Disk], domain: &Domain, min_gap: f64) -> usi
             corrections += 1;
         });
         for (i, d) in disks.iter().enumerate() {
-            let (gap, n) = wall_gap(domain, d);
+            let (gap, n) = walls.gap(d);
             if gap < floor {
                 moves[i][0] += 1.01 * (gap - min_gap) * n[0];
                 moves[i][1] += 1.01 * (gap - min_gap) * n[1];
@@ -184,10 +152,10 @@ pub(crate) mod tests {
             law: crate::particles::Law::Linear,
         }
     }
-    pub(crate) const DOMAIN: Domain = Domain::Rectangle {
+    pub(crate) const DOMAIN: Walls = Walls::closed(crate::case::Domain::Rectangle {
         x: [0.0, 2.0],
         y: [0.0, 1.0],
-    };
+    });
 
     #[test]
     fn repulsion_follows_the_glowinski_law_and_balances() {

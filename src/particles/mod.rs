@@ -7,9 +7,11 @@ pub mod motion;
 pub mod rigid_ring;
 pub mod stability;
 pub mod unilateral;
+pub mod walls;
 
 pub use crate::magnetics::law::Law;
 pub use bins::DiskBins;
+pub use walls::Walls;
 
 /// A rigid circular particle [length units of the case].
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -9,27 +9,50 @@ pub type RigidVelocity = [f64; 3];
 pub struct Kinematics {
     /// Velocities of the previous step, for AB2 (None before the first step).
     pub previous: Option<Vec<RigidVelocity>>,
+    /// Particles whose next step is an Euler step although others have a history: the ones
+    /// that entered since the last step (empty: none).
+    pub fresh: Vec<bool>,
 }
 
 impl Kinematics {
     /// Fresh state: the next step is an Euler step.
     pub fn new() -> Self {
-        Kinematics { previous: None }
+        Kinematics {
+            previous: None,
+            fresh: Vec::new(),
+        }
+    }
+
+    /// Follow a change of the particle list: `kept[i]` is the old index of new particle i,
+    /// or None for one that entered (it starts with an Euler step).
+    pub fn reindex(&mut self, kept: &[Option<usize>]) {
+        let Some(prev) = &self.previous else {
+            return;
+        };
+        self.previous = Some(
+            kept.iter()
+                .map(|k| k.map_or([0.0; 3], |i| prev[i]))
+                .collect(),
+        );
+        let was = |i: usize| self.fresh.get(i).copied().unwrap_or(false);
+        self.fresh = kept.iter().map(|k| k.is_none_or(was)).collect();
     }
 
     /// Advance positions `x` and angles `theta` over `dt` with the current velocities `v`:
     /// Euler first, then X += dt (3/2 U^n - 1/2 U^{n-1}).
     pub fn advance(&mut self, x: &mut [[f64; 2]], theta: &mut [f64], v: &[RigidVelocity], dt: f64) {
         for i in 0..x.len() {
+            let fresh = self.fresh.get(i).copied().unwrap_or(false);
             let rate = match &self.previous {
-                None => v[i],
-                Some(p) => std::array::from_fn(|c| 1.5 * v[i][c] - 0.5 * p[i][c]),
+                Some(p) if !fresh => std::array::from_fn(|c| 1.5 * v[i][c] - 0.5 * p[i][c]),
+                _ => v[i],
             };
             x[i][0] += dt * rate[0];
             x[i][1] += dt * rate[1];
             theta[i] += dt * rate[2];
         }
         self.previous = Some(v.to_vec());
+        self.fresh.clear();
     }
 }
 

@@ -52,13 +52,15 @@ pub struct RingLayout {
 /// particle i's boundary, at angles θ_i + (k + 1/2) 2π/N_cp, so the ring turns with the
 /// particle and two touching particles never put points at the same contact point (which would
 /// make two constraint rows equal). The ring lies `shift` element lengths inside the boundary
-/// (0: on it, as in the paper). Deterministic and identical on every rank.
+/// (0: on it, as in the paper). A point beyond an open side of `walls` (a particle leaving
+/// through an outflow) constrains nothing. Deterministic and identical on every rank.
 pub fn rigid_ring_constraints(
     mesh: &Mesh,
     locator: &CellLocator,
     disks: &[Disk],
     theta: &[f64],
     ring: &RingLayout,
+    walls: &super::Walls,
 ) -> Result<Vec<RingPoint>, OutsideMesh> {
     let counts = &ring.counts;
     let bins = super::DiskBins::new(disks);
@@ -71,12 +73,27 @@ pub fn rigid_ring_constraints(
             let radius = d.radius - ring.shift * mesh.h;
             let r = [radius * phi.cos(), radius * phi.sin()];
             let x = [d.center[0] + r[0], d.center[1] + r[1]];
-            let (cell, xi) = locator.locate(mesh, x).ok_or(OutsideMesh {
-                particle: i,
-                k,
-                x: x[0],
-                y: x[1],
-            })?;
+            let Some((cell, xi)) = locator.locate(mesh, x) else {
+                if walls.beyond_open_side(x).is_none() {
+                    return Err(OutsideMesh {
+                        particle: i,
+                        k,
+                        x: x[0],
+                        y: x[1],
+                    });
+                }
+                let n = [0.0; 9];
+                let (particle, active) = (i, false);
+                points.push(RingPoint {
+                    particle,
+                    k,
+                    cell: 0,
+                    n,
+                    r,
+                    active,
+                });
+                continue;
+            };
             let coords = mesh.cells[cell].map(|n| mesh.nodes[n]);
             let n = map_point(&coords, xi, 1.0).n;
             let mut active = true;
@@ -133,6 +150,11 @@ mod tests {
     fn points_interpolate_their_own_position() {
         let mesh = crate::mesh::rectangle([-1.0, 1.0], [-1.0, 1.0], 20, 20);
         let loc = CellLocator::new(&mesh);
+        let domain = crate::case::Domain::Rectangle {
+            x: [-1.0, 1.0],
+            y: [-1.0, 1.0],
+        };
+        let walls = crate::particles::Walls::closed(domain.clone());
         let disks = [Disk {
             center: [0.1, -0.2],
             radius: 0.3,
@@ -145,7 +167,8 @@ mod tests {
             counts: counts.to_vec(),
             shift,
         };
-        let pts = rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &layout(&[n], 0.0)).unwrap();
+        let pts = rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &layout(&[n], 0.0), &walls)
+            .unwrap();
         for p in &pts {
             // Σ N_a x_a reproduces x_k (affine cells).
             let cell = mesh.cells[p.cell];
@@ -161,10 +184,13 @@ mod tests {
             mu_r: 2.0,
             law: crate::particles::Law::Linear,
         }];
-        assert!(rigid_ring_constraints(&mesh, &loc, &far, &[0.0], &layout(&[8], 0.0)).is_err());
+        assert!(
+            rigid_ring_constraints(&mesh, &loc, &far, &[0.0], &layout(&[8], 0.0), &walls).is_err()
+        );
         // A shifted ring lies `shift` element lengths inside, at the same angles.
         let inner =
-            rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &layout(&[n], 0.25)).unwrap();
+            rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &layout(&[n], 0.25), &walls)
+                .unwrap();
         for (p, q) in pts.iter().zip(&inner) {
             assert!((q.r[0].hypot(q.r[1]) - (0.3 - 0.25 * mesh.h)).abs() < 1e-14);
             assert!((q.r[1].atan2(q.r[0]) - p.r[1].atan2(p.r[0])).abs() < 1e-12);
@@ -186,7 +212,8 @@ mod tests {
             },
         ];
         let pts =
-            rigid_ring_constraints(&mesh, &loc, &pair, &[0.0; 2], &layout(&[n, n], 0.0)).unwrap();
+            rigid_ring_constraints(&mesh, &loc, &pair, &[0.0; 2], &layout(&[n, n], 0.0), &walls)
+                .unwrap();
         let off: Vec<_> = pts.iter().filter(|p| !p.active).collect();
         assert!((2..=8).contains(&off.len()), "{} points off", off.len());
         assert!(

@@ -21,10 +21,10 @@
 //! below g* are added, and the step is solved again until neither happens. (Releasing a
 //! tensile contact only at the next step made the weakest contacts of a chain flip every
 //! step, and that period-2 motion grew until the blow-up monitor stopped the run.)
-use super::contact::{for_each_close_pair, wall_gap};
+use super::contact::for_each_close_pair;
 use super::motion::RigidVelocity;
+use super::walls::Walls;
 use super::{Disk, DiskBins};
-use crate::case::Domain;
 
 /// One active contact: particle `i` is pushed along `n` with force μ ≥ 0, particle `j` (None:
 /// the wall) along -n. `rate` [length/time] is the prescribed separation rate n·(U_i - U_j).
@@ -125,7 +125,7 @@ impl UnilateralContacts {
     pub fn start_step(
         &mut self,
         disks: &[Disk],
-        domain: &Domain,
+        walls: &Walls,
         previous: Option<&[RigidVelocity]>,
         dt: f64,
     ) {
@@ -144,7 +144,7 @@ impl UnilateralContacts {
             found.push((i, Some(j), gap, n));
         });
         for (i, d) in disks.iter().enumerate() {
-            let (gap, n) = wall_gap(domain, d);
+            let (gap, n) = walls.gap(d);
             if gap < reach {
                 found.push((i, None, gap, [-n[0], -n[1]]));
             }

@@ -88,15 +88,17 @@ pub fn build_mesh(case: &Case) -> BuiltMesh {
 
 /// The particles of a case as disks.
 pub fn disks(case: &Case) -> Vec<Disk> {
-    case.particles
-        .iter()
-        .map(|p| Disk {
-            center: p.center,
-            radius: p.radius,
-            mu_r: p.low_field_mu_r(),
-            law: law(p),
-        })
-        .collect()
+    case.particles.iter().map(disk).collect()
+}
+
+/// The disk of a particle table.
+pub(crate) fn disk(p: &ParticleSpec) -> Disk {
+    Disk {
+        center: p.center,
+        radius: p.radius,
+        mu_r: p.low_field_mu_r(),
+        law: law(p),
+    }
 }
 
 /// A particle's magnetisation law.
@@ -224,7 +226,9 @@ fn simulate(
     let mut writer = Writer::new(petsc, &sim)?;
     let mut first = 0;
     if let Some(cp) = resume {
-        restart::restore(&mut sim, cp)?;
+        if restart::restore(petsc, case, &mut sim, cp)? {
+            writer.follow_flow(petsc, &sim)?;
+        }
         if petsc.rank() == 0 {
             writer.resume(out_dir, &sim, cp.step)?;
             tracing::info!(
@@ -336,6 +340,13 @@ fn time_loop<'p>(
     for step in range {
         let step_start = Instant::now();
         let t = step as f64 * dt;
+        if case.flow.has_outflow() || case.capture.is_some() {
+            let update = sim.update_population(petsc, case, step, t)?;
+            if update.changed {
+                writer.follow_flow(petsc, sim)?;
+            }
+            writer.event_rows(petsc.rank(), out_dir, &update.events)?;
+        }
         // Particles move only when there is flow; a static field is then solved once.
         let moved = step > 0 && sim.flow.is_some();
         sim.magnetic_step(phases, step, t, moved)?;

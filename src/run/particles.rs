@@ -39,6 +39,15 @@ pub struct Particles {
     pub unilateral: Option<UnilateralContacts>,
     /// The mesh's magnetic forces of the last solve, before the near-contact replacement.
     pub resolved_magnetic: Option<Vec<[f64; 3]>>,
+    /// Each particle's id: its index in the case's `[[particles]]`, or, for injection k,
+    /// the case's particle count + k. Never reused.
+    pub ids: Vec<usize>,
+    /// Injections made so far.
+    pub injected: usize,
+    /// Per particle: how long it has been held against a wall, and whether it counts as
+    /// captured (`[capture]`).
+    pub held: Vec<f64>,
+    pub captured: Vec<bool>,
 }
 
 impl Particles {
@@ -69,7 +78,37 @@ impl Particles {
             projections,
             unilateral,
             resolved_magnetic: None,
+            ids: (0..n).collect(),
+            injected: 0,
+            held: vec![0.0; n],
+            captured: vec![false; n],
         }
+    }
+
+    /// Keep the particles with `keep[i]` and append `added` (disk, id): every per-particle
+    /// list follows; an added particle starts at rest with no history.
+    pub(super) fn change(&mut self, keep: &[bool], added: Vec<(Disk, usize)>) {
+        let mut kept: Vec<Option<usize>> = (0..keep.len()).filter(|&i| keep[i]).map(Some).collect();
+        kept.extend(added.iter().map(|_| None));
+        fn pick<T: Clone>(v: &[T], kept: &[Option<usize>], new: T) -> Vec<T> {
+            kept.iter()
+                .map(|k| k.map_or(new.clone(), |i| v[i].clone()))
+                .collect()
+        }
+        let old = |i: &Option<usize>| i.expect("the kept come first");
+        let n_kept = kept.len() - added.len();
+        let kept_disks = kept[..n_kept].iter().map(|i| self.disks[old(i)]);
+        self.disks = kept_disks.chain(added.iter().map(|a| a.0)).collect();
+        let kept_ids = kept[..n_kept].iter().map(|i| self.ids[old(i)]);
+        self.ids = kept_ids.chain(added.iter().map(|a| a.1)).collect();
+        self.theta = pick(&self.theta, &kept, 0.0);
+        self.velocity = pick(&self.velocity, &kept, [0.0; 3]);
+        self.magnetic = pick(&self.magnetic, &kept, [0.0; 3]);
+        self.external = pick(&self.external, &kept, [0.0; 3]);
+        self.held = pick(&self.held, &kept, 0.0);
+        self.captured = pick(&self.captured, &kept, false);
+        self.resolved_magnetic = None;
+        self.kinematics.reindex(&kept);
     }
 
     /// The prescribed external loads plus the soft repulsion's forces. The repulsion is
@@ -81,7 +120,7 @@ impl Particles {
         spec: &crate::case::ContactSpec,
         scales: &ContactScales,
         bins: &DiskBins,
-        domain: &crate::case::Domain,
+        walls: &crate::particles::Walls,
     ) -> Vec<[f64; 3]> {
         if self.contact.is_none() && !spec.disabled && self.unilateral.is_none() {
             let model = derive_contact(spec, &self.disks, &self.magnetic, scales);
@@ -90,10 +129,7 @@ impl Particles {
         }
         let mut loads = self.external.clone();
         if let Some(model) = &self.contact {
-            for (l, c) in loads
-                .iter_mut()
-                .zip(model.forces(&self.disks, bins, domain))
-            {
+            for (l, c) in loads.iter_mut().zip(model.forces(&self.disks, bins, walls)) {
                 l[0] += c[0];
                 l[1] += c[1];
             }

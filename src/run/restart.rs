@@ -4,6 +4,7 @@
 use super::simulation::Simulation;
 use super::writer::Writer;
 use super::RunError;
+use crate::case::Case;
 use crate::output::{Checkpoint, OutputDir};
 use crate::petsc::Petsc;
 
@@ -43,13 +44,34 @@ pub fn write_checkpoint<'p>(
         potential,
         earlier_potentials,
         ranks: petsc.size(),
+        ids: p.ids.clone(),
+        injected: p.injected,
+        held: p.held.clone(),
+        captured: p.captured.clone(),
+        fresh: p.kinematics.fresh.clone(),
     };
     Ok(cp.write(&out_dir.path)?)
 }
 
-/// Put the checkpoint's state into `sim` (every rank, same checkpoint).
-pub fn restore(sim: &mut Simulation, cp: &Checkpoint) -> Result<(), RunError> {
+/// Put the checkpoint's state into `sim` (every rank, same checkpoint); true if its particle
+/// list differs from the case's (particles came or went), so the coupled system was set up
+/// again. Collective then.
+pub fn restore<'p>(
+    petsc: &'p Petsc<'_>,
+    case: &Case,
+    sim: &mut Simulation<'p>,
+    cp: &Checkpoint,
+) -> Result<bool, RunError> {
+    let changed = !cp.ids.is_empty() && cp.ids != sim.particles.ids;
+    if changed {
+        sim.restore_population(petsc, case, &cp.ids, &cp.centers)?;
+    }
     let p = &mut sim.particles;
+    p.injected = cp.injected;
+    if !cp.ids.is_empty() {
+        (p.held, p.captured) = (cp.held.clone(), cp.captured.clone());
+        p.kinematics.fresh = cp.fresh.clone();
+    }
     if cp.centers.len() != p.disks.len() || cp.potential.len() != sim.mesh.num_nodes() {
         return Err(RunError::Input(format!(
             "the checkpoint of step {} holds {} particles and {} nodes, the case {} and {}: restart with the case file of that run",
@@ -83,5 +105,5 @@ pub fn restore(sim: &mut Simulation, cp: &Checkpoint) -> Result<(), RunError> {
         .iter()
         .filter(|a| a.len() == cp.potential.len());
     (sim.magnetics).restore_earlier_potentials(earlier.map(mine).collect())?;
-    Ok(())
+    Ok(changed)
 }

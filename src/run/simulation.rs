@@ -2,6 +2,10 @@
 //! magnetostatics → Maxwell-stress forces → coupled Stokes solve with rigid-ring multipliers
 //! → particle motion (Euler, then AB2). Particle state is replicated: the rigid velocities
 //! live on the last rank and are broadcast, so every rank integrates the same positions.
+mod population;
+
+pub use population::{Event, EventKind, PopulationUpdate};
+
 use super::particles::{contact_range, domain_extent, hard_gap, ContactScales, Particles};
 use super::RunError;
 use crate::case::{Case, ContactKind, StokesMethod};
@@ -16,7 +20,7 @@ use crate::particles::contact::{count_chains, min_gap, remove_overlaps};
 use crate::particles::rigid_ring::{collocation_count, RingLayout};
 use crate::particles::stability::{check_displacement, BlowUpMonitor};
 use crate::particles::unilateral::{contact_slots, UnilateralContacts};
-use crate::particles::{Disk, DiskBins};
+use crate::particles::{Disk, DiskBins, Walls};
 use crate::petsc::{Petsc, SolveStats};
 use crate::phases::Phases;
 use crate::stokes::discrete::boundary::FlowBoundary;
@@ -28,7 +32,7 @@ use crate::stokes::{StepContext, StokesDofs, StokesFlow};
 
 /// Everything a run holds between steps.
 pub struct Simulation<'p> {
-    pub domain: crate::case::Domain,
+    pub walls: Walls,
     contact_spec: crate::case::ContactSpec,
     pub mesh: Mesh,
     pub dist: Distribution,
@@ -76,9 +80,18 @@ impl<'p> Simulation<'p> {
             None => case.mesh.cut_subdivisions,
         };
         let mut disks = super::disks(case);
-        let hard_gap = hard_gap(&case.contact, mesh.h, &disks);
+        // The gap also holds for particles injected later.
+        let injected = case.injection.iter().map(|j| Disk {
+            center: [0.0; 2],
+            radius: j.radius,
+            mu_r: 1.0,
+            law: crate::particles::Law::Linear,
+        });
+        let sized: Vec<Disk> = disks.iter().copied().chain(injected).collect();
+        let hard_gap = hard_gap(&case.contact, mesh.h, &sized);
         // Touching particles (a chain) start `hard_gap` apart; round-off overlaps go too.
-        let initial_projections = remove_overlaps(&mut disks, &case.domain, hard_gap);
+        let walls = Walls::new(&case.domain, &case.flow);
+        let initial_projections = remove_overlaps(&mut disks, &walls, hard_gap);
         // No particles in a closed cavity (or flow switched off): nothing moves.
         let still = disks.is_empty() && case.flow.is_closed_cavity();
         let flow = match still || !case.stokes.enabled {
@@ -100,7 +113,7 @@ impl<'p> Simulation<'p> {
             .filter(|f| f.dofs.contact_slots > 0)
             .map(|_| UnilateralContacts::new(hard_gap));
         Ok(Simulation {
-            domain: case.domain.clone(),
+            walls,
             contact_spec: case.contact.clone(),
             locator: CellLocator::new(&mesh),
             contact_scales: ContactScales {
@@ -193,7 +206,7 @@ impl<'p> Simulation<'p> {
             tracing::debug!(?stats, "near-contact magnetic forces");
             p.resolved_magnetic = Some(resolved);
         }
-        Ok(p.loads(&self.contact_spec, &self.contact_scales, bins, &self.domain))
+        Ok(p.loads(&self.contact_spec, &self.contact_scales, bins, &self.walls))
     }
 
     /// The coupled Stokes solve for the particles' rigid velocities under `loads` (from
@@ -212,7 +225,7 @@ impl<'p> Simulation<'p> {
         };
         let p = &mut self.particles;
         let ring = flow
-            .constraint_points(&self.mesh, &self.locator, &p.disks, &p.theta)
+            .constraint_points(&self.mesh, &self.locator, &p.disks, &p.theta, &self.walls)
             .map_err(|e| RunError::ParticleLeft {
                 step,
                 time: t,
@@ -220,7 +233,7 @@ impl<'p> Simulation<'p> {
             })?;
         if let Some(u) = p.unilateral.as_mut() {
             let previous = p.kinematics.previous.as_deref();
-            u.start_step(&p.disks, &self.domain, previous, self.contact_scales.dt);
+            u.start_step(&p.disks, &self.walls, previous, self.contact_scales.dt);
         }
         let ctx = StepContext {
             mesh: &self.mesh,
@@ -290,7 +303,7 @@ impl<'p> Simulation<'p> {
         for (d, xi) in p.disks.iter_mut().zip(x) {
             d.center = xi;
         }
-        p.projections += remove_overlaps(&mut p.disks, &self.domain, self.hard_gap);
+        p.projections += remove_overlaps(&mut p.disks, &self.walls, self.hard_gap);
         self.record_gap();
         let p = &self.particles;
         let after: Vec<[f64; 2]> = p.disks.iter().map(|d| d.center).collect();
@@ -307,7 +320,7 @@ impl<'p> Simulation<'p> {
         let p = &mut self.particles;
         let bins = DiskBins::new(&p.disks);
         let reach = p.contact.map_or(self.mesh.h, |c| c.range.max(self.mesh.h));
-        p.gap = min_gap(&p.disks, &bins, &self.domain, reach);
+        p.gap = min_gap(&p.disks, &bins, &self.walls, reach);
         p.min_gap = p.min_gap.min(p.gap);
     }
 
@@ -338,7 +351,7 @@ fn near_contact(case: &Case, h: f64, wall: &WallPotential, fitted: bool) -> Opti
         .contact
         .magnetic_range
         .unwrap_or(DEFAULT_RANGE_IN_H * h);
-    if fitted || range <= 0.0 || case.particles.len() < 2 {
+    if fitted || range <= 0.0 || (case.particles.len() < 2 && case.injection.is_none()) {
         return None;
     }
     tracing::info!(

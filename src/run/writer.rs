@@ -26,39 +26,13 @@ pub struct Writer<'p> {
     /// Every particle row written so far (for `/particles`).
     pub rows: Vec<[f64; 12]>,
     contacts: Option<std::io::BufWriter<std::fs::File>>,
+    events: Option<std::io::BufWriter<std::fs::File>>,
 }
 
 impl<'p> Writer<'p> {
     /// Prepare the gathers (collective).
     pub fn new(petsc: &'p Petsc<'_>, sim: &Simulation<'p>) -> Result<Self, RunError> {
-        let root = petsc.rank() == 0;
-        let (u, p) = match &sim.flow {
-            Some(f) => {
-                let d = &f.dofs;
-                let nodes = sim.mesh.num_nodes();
-                let ui: Vec<i32> = if root {
-                    d.vel.iter().flatten().copied().collect()
-                } else {
-                    vec![]
-                };
-                let vertex = sim.mesh.vertex_mask();
-                let any = d.pres.iter().copied().find(|&g| g >= 0).unwrap_or(0);
-                // Non-vertex nodes read some pressure (overwritten by interpolation).
-                let pi: Vec<i32> = if root {
-                    (0..nodes)
-                        .map(|n| if vertex[n] { d.pres[n] } else { any })
-                        .collect()
-                } else {
-                    vec![]
-                };
-                let like = &f.system.solution;
-                (
-                    Some(RootGather::with_indices(petsc, like, &ui)?),
-                    Some(RootGather::with_indices(petsc, like, &pi)?),
-                )
-            }
-            None => (None, None),
-        };
+        let (u, p) = flow_gathers(petsc, sim)?;
         Ok(Writer {
             a: RootGather::new(petsc, &sim.dist, sim.magnetics.potential(), 1)?,
             b: None,
@@ -68,7 +42,20 @@ impl<'p> Writer<'p> {
             csv: None,
             rows: Vec::new(),
             contacts: None,
+            events: None,
         })
+    }
+
+    /// Gather the flow of a coupled system that was set up again (the particle list
+    /// changed, and with it the layout). Collective.
+    pub fn follow_flow(
+        &mut self,
+        petsc: &'p Petsc<'_>,
+        sim: &Simulation<'p>,
+    ) -> Result<(), RunError> {
+        (self.u, self.p) = (None, None);
+        (self.u, self.p) = flow_gathers(petsc, sim)?;
+        Ok(())
     }
 
     /// Record this step's particle rows (rank 0 appends them to `particles.csv`).
@@ -87,7 +74,7 @@ impl<'p> Writer<'p> {
             self.rows.push([
                 step as f64,
                 t,
-                i as f64,
+                p.ids[i] as f64,
                 d.center[0],
                 d.center[1],
                 p.theta[i],
@@ -125,6 +112,34 @@ impl<'p> Writer<'p> {
                     .join(",")
             );
             writeln!(w, "{line}").map_err(|e| io(&path, e))?;
+        }
+        w.flush().map_err(|e| io(&path, e))
+    }
+
+    /// Append this step's `events` to `events.csv` as `step,t,id,event,x,y` (rank 0; the file
+    /// is created with the first event).
+    pub fn event_rows(
+        &mut self,
+        rank: i32,
+        out_dir: &mut OutputDir,
+        events: &[super::simulation::Event],
+    ) -> Result<(), RunError> {
+        if rank != 0 || events.is_empty() {
+            return Ok(());
+        }
+        let path = out_dir.file("events.csv");
+        if self.events.is_none() {
+            out_dir.create()?;
+            let f = std::fs::File::create(&path).map_err(|e| io(&path, e))?;
+            let mut w = std::io::BufWriter::new(f);
+            writeln!(w, "step,t,id,event,x,y").map_err(|e| io(&path, e))?;
+            self.events = Some(w);
+        }
+        let w = self.events.as_mut().expect("set above");
+        for e in events {
+            let (s, t, id, kind) = (e.step, e.t, e.id, e.kind.name());
+            let [x, y] = e.at;
+            writeln!(w, "{s},{t:.17e},{id},{kind},{x:.17e},{y:.17e}").map_err(|e| io(&path, e))?;
         }
         w.flush().map_err(|e| io(&path, e))
     }
@@ -257,6 +272,7 @@ impl<'p> Writer<'p> {
         for (name, slot) in [
             ("particles.csv", &mut self.csv),
             ("contacts.csv", &mut self.contacts),
+            ("events.csv", &mut self.events),
         ] {
             let path = out_dir.file(name);
             let Ok(text) = std::fs::read_to_string(&path) else {
@@ -306,6 +322,42 @@ impl<'p> Writer<'p> {
 }
 
 /// The rows of a `particles.csv` text (header skipped).
+/// Gathers of the velocity and the vertex pressures to rank 0, in natural node order (none
+/// without flow). Collective.
+fn flow_gathers<'p>(
+    petsc: &'p Petsc<'_>,
+    sim: &Simulation<'p>,
+) -> Result<(Option<RootGather<'p>>, Option<RootGather<'p>>), RunError> {
+    let root = petsc.rank() == 0;
+    Ok(match &sim.flow {
+        Some(f) => {
+            let d = &f.dofs;
+            let nodes = sim.mesh.num_nodes();
+            let ui: Vec<i32> = if root {
+                d.vel.iter().flatten().copied().collect()
+            } else {
+                vec![]
+            };
+            let vertex = sim.mesh.vertex_mask();
+            let any = d.pres.iter().copied().find(|&g| g >= 0).unwrap_or(0);
+            // Non-vertex nodes read some pressure (overwritten by interpolation).
+            let pi: Vec<i32> = if root {
+                (0..nodes)
+                    .map(|n| if vertex[n] { d.pres[n] } else { any })
+                    .collect()
+            } else {
+                vec![]
+            };
+            let like = &f.system.solution;
+            (
+                Some(RootGather::with_indices(petsc, like, &ui)?),
+                Some(RootGather::with_indices(petsc, like, &pi)?),
+            )
+        }
+        None => (None, None),
+    })
+}
+
 fn parse_rows(text: &str) -> Vec<[f64; 12]> {
     text.lines()
         .skip(1)

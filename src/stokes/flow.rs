@@ -19,7 +19,7 @@ use crate::particles::rigid_ring::{
     boundary_node_constraints, rigid_ring_constraints, OutsideMesh, RingLayout, RingPoint,
 };
 use crate::particles::unilateral::UnilateralContacts;
-use crate::particles::Disk;
+use crate::particles::{Disk, Walls};
 use crate::petsc::{Petsc, Result, SolveStats, Vector};
 use crate::phases::Phases;
 
@@ -191,13 +191,14 @@ impl<'p> StokesFlow<'p> {
         locator: &CellLocator,
         disks: &[Disk],
         theta: &[f64],
+        walls: &Walls,
     ) -> std::result::Result<Vec<RingPoint>, OutsideMesh> {
         match &self.constraints {
             Constraints::Fitted(nodes) => {
                 Ok(boundary_node_constraints(mesh, nodes, disks[0].center))
             }
             Constraints::Rings(counts) => {
-                rigid_ring_constraints(mesh, locator, disks, theta, counts)
+                rigid_ring_constraints(mesh, locator, disks, theta, counts, walls)
             }
         }
     }
