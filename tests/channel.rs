@@ -249,6 +249,70 @@ fn a_centreline_disk_converges_to_the_fitted_channel() {
     );
 }
 
+#[test]
+fn a_bead_passing_close_to_the_wire_is_captured_and_a_far_one_leaves() {
+    // The capture scene of cases/capture-wire.toml, shortened: one listed bead low in the
+    // channel and one injected high (band of one height), at the same time.
+    let text = r#"
+[domain]
+kind = "rectangle"
+x = [0.0, 3.0]
+y = [0.0, 1.0]
+[mesh]
+nx = 75
+ny = 25
+[field]
+kind = "wire"
+position = [1.0, -0.2]
+current = 60.0
+[flow]
+left = { kind = "inflow", mean = 0.5 }
+right = { kind = "outflow" }
+[[particles]]
+center = [0.2, 0.2]
+radius = 0.08
+mu_r = 3.0
+[injection]
+times = [0.0]
+band = [0.85, 0.85]
+radius = 0.08
+mu_r = 3.0
+[capture]
+hold_time = 0.4
+[time]
+dt = 0.025
+t_end = 6.0
+[output]
+every = 1000
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "capture.toml", text);
+    let out = dir.path().join("out");
+    common::run_ok(2, &case, &out, &[]);
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    let of = |id: &str| -> Vec<String> {
+        let rows = events
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>());
+        rows.filter(|f| f[2] == id)
+            .map(|f| f[3].to_string())
+            .collect()
+    };
+    assert_eq!(of("0"), ["captured"], "the low bead:\n{events}");
+    assert_eq!(of("1"), ["entered", "left"], "the high bead:\n{events}");
+    let json = common::run_json(&out);
+    assert_eq!(json["population"]["captured"], 1);
+    // Captured by the wire: on the bottom wall within a few radii of x = 1.
+    let row = events.lines().find(|l| l.contains("captured")).unwrap();
+    let f: Vec<f64> = row.split(',').filter_map(|v| v.parse().ok()).collect();
+    let (x, y) = (f[f.len() - 2], f[f.len() - 1]);
+    assert!(
+        (x - 1.0).abs() < 0.5 && y < 0.08 + 0.05,
+        "captured at ({x}, {y})"
+    );
+}
+
 fn assert_rejected(text: &str, key: &str) {
     let dir = tempfile::tempdir().unwrap();
     let case = common::write_case(dir.path(), "bad.toml", text);
@@ -284,7 +348,10 @@ right = { kind = "outflow" }"#;
     assert_rejected(&channel(60, 20, COUETTE, &closed), "injection");
     // Periodic sides are not implemented: the kind is unknown.
     let periodic = r#"left = { kind = "periodic" }"#;
-    assert_rejected(&channel(9, 6, periodic, ""), "`flow.left`: unknown variant `periodic`");
+    assert_rejected(
+        &channel(9, 6, periodic, ""),
+        "`flow.left`: unknown variant `periodic`",
+    );
     let unknown = r#"front = { kind = "wall" }"#;
     assert_rejected(&channel(9, 6, unknown, ""), "front");
     let circle = r#"

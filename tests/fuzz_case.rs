@@ -136,8 +136,9 @@ fn byte_mutated_files_are_valid_or_name_the_key() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("mutated caf\u{e9} case.toml");
     // Cutting inside a multi-byte character (the shipped cases have "—", "≈", "°").
-    let (p0, text0) = &files[0];
-    let cut = split_chars(text0).next().expect("a multi-byte character");
+    let (p0, text0, cut) = (files.iter())
+        .find_map(|(p, text)| split_chars(text).next().map(|cut| (p, text, cut)))
+        .expect("a shipped case with a multi-byte character");
     std::fs::write(&path, &text0.as_bytes()[..cut]).expect("write");
     let e = Case::from_file(&path).expect_err(&format!("{p0:?} cut inside a character"));
     assert_eq!(e.key, "(file)", "{e}");

@@ -215,6 +215,16 @@ impl LawKind {
     }
 }
 
+impl Case {
+    /// The radius of particle `id`: a listed particle's, or past them an injected one's.
+    pub fn radius_of(&self, id: usize) -> Option<f64> {
+        match self.particles.get(id) {
+            Some(p) => Some(p.radius),
+            None => self.injection.as_ref().map(|j| j.radius),
+        }
+    }
+}
+
 impl ParticleSpec {
     /// The low-field relative permeability: `mu_r`, or 1 + chi0 for a saturating law (NaN
     /// before validation when neither is given).

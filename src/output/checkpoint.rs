@@ -52,6 +52,9 @@ pub struct Checkpoint {
     pub captured: Vec<bool>,
     #[serde(default)]
     pub fresh: Vec<bool>,
+    /// Particles that entered, left and were captured so far.
+    #[serde(default)]
+    pub tally: super::runinfo::EventTally,
 }
 
 /// `dir/checkpoints`.
@@ -140,6 +143,7 @@ mod tests {
             held: vec![0.1 + 0.2],
             captured: vec![true],
             fresh: vec![false],
+            tally: Default::default(),
         }
     }
 

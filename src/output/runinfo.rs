@@ -100,9 +100,20 @@ pub struct RunInfo {
     /// The magnetic Picard iteration of saturating particles, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub magnetic_picard: Option<PicardSummary>,
+    /// Particles that entered, left and were captured (runs with an outflow or `[capture]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub population: Option<EventTally>,
     /// Consistency checks of the last coupled solve.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diagnostics: Option<crate::stokes::discrete::diagnostics::FlowDiagnostics>,
+}
+
+/// How many particles entered, left and were captured over the run (run.json).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct EventTally {
+    pub entered: usize,
+    pub left: usize,
+    pub captured: usize,
 }
 
 /// Picard sweeps over the run: per nonlinear magnetic solve at most, in total, their Krylov

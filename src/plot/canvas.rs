@@ -17,6 +17,8 @@ use crate::case::Domain;
 
 /// Picture size in pixels.
 pub const SIZE: (u32, u32) = (800, 800);
+/// The shortest plotting area (for very wide domains) [px].
+const MIN_PLOT_H: u32 = 240;
 const TITLE_H: u32 = 44;
 const BAR_W: u32 = 120;
 const MARGIN: u32 = 16;
@@ -76,6 +78,8 @@ impl ViewBox {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Layout {
     pub colorbar: bool,
+    /// Picture size in pixels: 800 wide, and as tall as a wide domain needs (at most 800).
+    pub size: (u32, u32),
     /// Plotting-area size in pixels.
     pub plot_px: (u32, u32),
     /// The plane shown, with equal scales on x and y.
@@ -88,15 +92,19 @@ impl Layout {
     pub fn holding(domain: &Domain, points: &[[f64; 2]], colorbar: bool) -> Layout {
         let bar = if colorbar { BAR_W } else { 0 };
         let w = SIZE.0 - bar - 2 * MARGIN - Y_LABEL;
-        let h = SIZE.1 - TITLE_H - 2 * MARGIN - X_LABEL;
+        let frame = TITLE_H + 2 * MARGIN + X_LABEL;
         let mut view = ViewBox::of_domain(domain);
         let pad = 0.03 * (view.x[1] - view.x[0]).max(view.y[1] - view.y[0]);
         for p in points {
             view.x = [view.x[0].min(p[0] - pad), view.x[1].max(p[0] + pad)];
             view.y = [view.y[0].min(p[1] - pad), view.y[1].max(p[1] + pad)];
         }
+        // A wide domain (a channel) gets a shorter picture instead of empty space.
+        let aspect = (view.y[1] - view.y[0]) / (view.x[1] - view.x[0]);
+        let h = ((w as f64 * aspect).round() as u32).clamp(MIN_PLOT_H, SIZE.1 - frame);
         Layout {
             colorbar,
+            size: (SIZE.0, h + frame),
             plot_px: (w, h),
             view: view.fit(w, h),
         }
@@ -132,7 +140,7 @@ pub fn render(
     body: impl FnOnce(&mut Chart, Option<&Area>) -> DrawResult,
 ) -> Result<(), PlotError> {
     let run = || -> DrawResult {
-        let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+        let root = BitMapBackend::new(path, layout.size).into_drawing_area();
         root.fill(&WHITE)?;
         let (top, rest) = root.split_vertically(TITLE_H);
         let centred = ("sans-serif", 22).into_font().into_text_style(&top);

@@ -20,7 +20,7 @@ pub enum PlotError {
         message: &'static str,
         source: std::io::Error,
     },
-    /// `particles.csv` is malformed.
+    /// `particles.csv` or `events.csv` is malformed.
     #[error("{}: line {line}: {message}. Fix: {fix}", file.display())]
     Csv {
         file: PathBuf,

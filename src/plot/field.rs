@@ -66,8 +66,8 @@ impl Scene<'_> {
     /// Outline every particle in `color` (thin, no fill).
     pub fn draw_outlines(&self, chart: &mut Chart, color: RGBColor) -> DrawResult {
         for p in self.particles.iter().flat_map(|s| &s.particles) {
-            if let Some(spec) = self.case.particles.get(p.id) {
-                let rim = canvas::circle_points([p.x, p.y], spec.radius, 72);
+            if let Some(radius) = self.case.radius_of(p.id) {
+                let rim = canvas::circle_points([p.x, p.y], radius, 72);
                 chart.draw_series(std::iter::once(PathElement::new(
                     rim,
                     color.stroke_width(1),

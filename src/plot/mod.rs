@@ -179,7 +179,8 @@ pub fn plot_run(
         source,
     })?;
     let trajectories = plotdir.join("trajectories.png");
-    tracks::draw(&trajectories, &run.case, &run.particles)?;
+    let events = read::read_events(outdir)?;
+    tracks::draw(&trajectories, &run.case, &run.particles, &events)?;
     let mut written = vec![trajectories];
     let near = sources::near_points(&run.case);
     let with_bar = Layout::holding(&run.case.domain, &near, true);

@@ -137,6 +137,34 @@ impl ParticleTable {
     }
 }
 
+/// One row of `events.csv`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ParticleEvent {
+    pub step: usize,
+    pub t: f64,
+    pub id: usize,
+    pub event: String,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// `events.csv` of the run in `outdir`, if it has one.
+pub fn read_events(outdir: &Path) -> Result<Vec<ParticleEvent>, PlotError> {
+    let path = outdir.join("events.csv");
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let error = |e: csv::Error| PlotError::Csv {
+        file: path.clone(),
+        line: e.position().map_or(0, |p| p.line()),
+        message: e.to_string(),
+        fix: "events.csv is written by the solver as step,t,id,event,x,y: rerun the case",
+    };
+    let mut reader = csv::Reader::from_path(&path).map_err(error)?;
+    let rows: Result<Vec<ParticleEvent>, _> = reader.deserialize().collect();
+    rows.map_err(error)
+}
+
 /// The case of the run in `outdir`: `case.toml` (the solver's copy), else a `case` table in
 /// `run.json`.
 pub fn read_case(outdir: &Path) -> Result<Case, PlotError> {

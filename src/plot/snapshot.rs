@@ -94,10 +94,8 @@ fn draw_particles(chart: &mut Chart, scene: &Scene, over_field: bool) -> DrawRes
         (RGBColor(200, 200, 200).mix(1.0), BLACK)
     };
     for p in scene.particles.iter().flat_map(|s| &s.particles) {
-        match scene.case.particles.get(p.id) {
-            Some(spec) => {
-                canvas::draw_particle(chart, [p.x, p.y], spec.radius, p.theta, fill, line)?
-            }
+        match scene.case.radius_of(p.id) {
+            Some(radius) => canvas::draw_particle(chart, [p.x, p.y], radius, p.theta, fill, line)?,
             None => {
                 chart.draw_series(std::iter::once(Circle::new((p.x, p.y), 3, line.filled())))?;
             }

@@ -257,11 +257,8 @@ fn simulate(
     looped?;
     let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
     info.output = out_dir.path.display().to_string();
-    let solver = sim
-        .flow
-        .as_ref()
-        .map(|f| f.system.stats())
-        .unwrap_or_default();
+    let solver = sim.solver_stats();
+    info.population = (case.flow.has_outflow() || case.capture.is_some()).then_some(sim.tally);
     info.factorisations = solver.factorisations;
     info.patterns = solver.patterns;
     info.factor_flops = solver.factor_flops;

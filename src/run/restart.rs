@@ -49,6 +49,7 @@ pub fn write_checkpoint<'p>(
         held: p.held.clone(),
         captured: p.captured.clone(),
         fresh: p.kinematics.fresh.clone(),
+        tally: sim.tally,
     };
     Ok(cp.write(&out_dir.path)?)
 }
@@ -66,6 +67,7 @@ pub fn restore<'p>(
     if changed {
         sim.restore_population(petsc, case, &cp.ids, &cp.centers)?;
     }
+    sim.tally = cp.tally;
     let p = &mut sim.particles;
     p.injected = cp.injected;
     if !cp.ids.is_empty() {

@@ -15,7 +15,7 @@ use crate::magnetics::permeability::Permeability;
 use crate::magnetics::picard::MagneticScene;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
-use crate::output::runinfo::PicardSummary;
+use crate::output::runinfo::{EventTally, PicardSummary};
 use crate::particles::contact::{count_chains, min_gap, remove_overlaps};
 use crate::particles::rigid_ring::{collocation_count, RingLayout};
 use crate::particles::stability::{check_displacement, BlowUpMonitor};
@@ -27,7 +27,7 @@ use crate::stokes::discrete::boundary::FlowBoundary;
 use crate::stokes::discrete::diagnostics::FlowDiagnostics;
 use crate::stokes::discrete::dofs::PressureSplit;
 use crate::stokes::flow::Constraints;
-use crate::stokes::solver::{Method, SolverOptions, SolverSetup};
+use crate::stokes::solver::{Method, SolverOptions, SolverSetup, SolverStats};
 use crate::stokes::{StepContext, StokesDofs, StokesFlow};
 
 /// Everything a run holds between steps.
@@ -55,6 +55,10 @@ pub struct Simulation<'p> {
     near_contact: Option<NearContact>,
     /// The most particles in near-contact clusters at one solve.
     pub most_clustered: usize,
+    /// The work of the coupled systems set up before the current one (the particle list
+    /// changed), and what the particles did (`events.csv` totals).
+    retired: SolverStats,
+    pub tally: EventTally,
 }
 
 impl<'p> Simulation<'p> {
@@ -135,6 +139,8 @@ impl<'p> Simulation<'p> {
             hard_gap,
             near_contact,
             most_clustered: 0,
+            retired: SolverStats::default(),
+            tally: EventTally::default(),
         })
     }
 
@@ -313,6 +319,12 @@ impl<'p> Simulation<'p> {
             time: t,
             message,
         })
+    }
+
+    /// The coupled solver's work over the run (every layout it had).
+    pub fn solver_stats(&self) -> SolverStats {
+        let current = self.flow.as_ref().map(|f| f.system.stats());
+        self.retired.plus(current.unwrap_or_default())
     }
 
     /// Update the smallest gap seen (call after every change of positions).

@@ -58,6 +58,14 @@ impl<'p> Simulation<'p> {
         let mut events = Vec::new();
         let keep = self.departures(case, step, t, &mut events);
         let added = self.arrivals(case, &keep, step, t, &mut events);
+        for e in &events {
+            let count = match e.kind {
+                EventKind::Entered => &mut self.tally.entered,
+                EventKind::Left => &mut self.tally.left,
+                EventKind::Captured => &mut self.tally.captured,
+            };
+            *count += 1;
+        }
         let changed = !(keep.iter().all(|&k| k) && added.is_empty());
         if changed {
             self.particles.change(&keep, added);
@@ -189,7 +197,10 @@ impl<'p> Simulation<'p> {
 
     /// Set the coupled system up again for the changed particle list (collective).
     fn rebuild_flow(&mut self, petsc: &'p Petsc<'_>, case: &Case) -> Result<(), RunError> {
-        self.flow = None; // free the old system first
+        if let Some(old) = self.flow.take() {
+            // Free the old system first, keeping its work counts.
+            self.retired = self.retired.plus(old.system.stats());
+        }
         let disks = &self.particles.disks;
         let flow = new_flow(petsc, case, &self.mesh, &self.dist, None, disks, false)?;
         self.particles.unilateral =

@@ -36,6 +36,20 @@ pub struct SolverStats {
     pub fluid_solves: usize,
 }
 
+impl SolverStats {
+    /// The counts of two solvers that served one run in turn (the particle list changed).
+    pub fn plus(self, later: SolverStats) -> SolverStats {
+        SolverStats {
+            factorisations: self.factorisations + later.factorisations,
+            patterns: self.patterns + later.patterns,
+            factor_flops: later.factor_flops.or(self.factor_flops),
+            solves: self.solves + later.solves,
+            iterations: self.iterations + later.iterations,
+            fluid_solves: self.fluid_solves + later.fluid_solves,
+        }
+    }
+}
+
 /// A strategy for the coupled solve. Per step the time loop calls `assemble`, then `solve`;
 /// with hard contacts it assembles and solves again while the active set changes.
 pub trait CoupledSolver<'p> {

@@ -1,0 +1,121 @@
+"""Capture efficiency against the flow speed (scripts/capture-sweep): the scene of
+cases/capture-wire.toml, with eight beads injected at the same heights (same seed) at every
+speed, spaced by the same distance in flow-through units, and the run long enough for each
+bead to be captured or to leave. Efficiency = captured / injected. The slowest run is also
+cut half-way and continued with --restart: its events and particle rows must be those of the
+uninterrupted run. Writes bench/capture/{results.md,efficiency.csv,efficiency.png}."""
+import csv
+import os
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+from common import (BINARY, ENV, MPIRUN, ROOT, ensure_python_packages, load_average,
+                    markdown_table, run_case, write_csv)
+
+ensure_python_packages("matplotlib")
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+OUT = os.path.join(ROOT, "bench", "capture")
+BASE = open(os.path.join(ROOT, "cases", "capture-wire.toml")).read()
+SPEEDS = [0.25, 0.5, 1.0, 2.0, 4.0]
+BEADS = 8
+LENGTH = 4.0
+
+
+def case(mean):
+    """The capture scene at mean speed `mean`: beads every 0.6 flow-through lengths' worth
+    of time, a step that keeps the fastest bead under a quarter radius per step."""
+    spacing = 0.6 / mean
+    times = ", ".join(f"{k * spacing:.6g}" for k in range(BEADS))
+    dt = min(0.02, 0.01 / mean)
+    t_end = (BEADS - 1) * spacing + 2.0 * LENGTH / mean
+    steps = int(round(t_end / dt))
+    text = (BASE.replace("mean = 0.5", f"mean = {mean}")
+            .replace("rate = 1.0", f"times = [{times}]")
+            .replace("dt = 0.02", f"dt = {dt}")
+            .replace("t_end = 12.0", f"t_end = {steps * dt}")
+            .replace("every = 50", f"every = {steps}\ncheckpoint_every = {steps // 4}"))
+    return text, steps
+
+
+def events(out):
+    with open(os.path.join(out, "events.csv")) as f:
+        return list(csv.reader(f))[1:]
+
+
+def restart_check(text, steps, workdir):
+    """Run `steps // 2` steps, continue with --restart, compare with the full run."""
+    _, full = run_case(text, workdir=workdir, name="full")
+    case_path = os.path.join(workdir, "full.toml")
+    cut = os.path.join(workdir, "cut")
+    base = MPIRUN + ["-n", "2", BINARY, case_path, "--output", cut, "--force"]
+    subprocess.run(base + ["--steps", str(steps // 2)], env=ENV, check=True, capture_output=True)
+    subprocess.run(MPIRUN + ["-n", "2", BINARY, case_path, "--output", cut, "--restart"],
+                   env=ENV, check=True, capture_output=True)
+    same_events = events(full) == events(cut)
+    rows = [open(os.path.join(d, "particles.csv")).read().splitlines() for d in (full, cut)]
+    keys = [[",".join(r.split(",")[:3]) for r in rs] for rs in rows]
+    return same_events, keys[0] == keys[1], len(events(full))
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    load = load_average()
+    table, csv_rows = [], []
+    for mean in SPEEDS:
+        text, steps = case(mean)
+        info, out = run_case(text, name=f"capture-{mean}")
+        pop = info["population"]
+        unresolved = pop["entered"] - pop["captured"] - pop["left"]
+        eff = pop["captured"] / pop["entered"]
+        table.append([mean, steps, pop["entered"], pop["captured"], pop["left"], unresolved,
+                      f"{eff:.3f}", f"{info['wall_s']:.1f}"])
+        csv_rows.append([mean, steps, pop["entered"], pop["captured"], pop["left"],
+                         unresolved, eff, info["wall_s"]])
+    write_csv(os.path.join(OUT, "efficiency.csv"),
+              ["mean_speed", "steps", "injected", "captured", "left", "unresolved",
+               "efficiency", "wall_s"], csv_rows)
+    text, steps = case(SPEEDS[0])
+    same_events, same_rows, n_events = restart_check(text, steps, os.path.join(OUT, "tmp"))
+    subprocess.run(["rm", "-rf", os.path.join(OUT, "tmp")], check=True)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot([r[0] for r in csv_rows], [r[6] for r in csv_rows], "o-")
+    ax.set_xscale("log")
+    ax.set_xlabel("mean flow speed")
+    ax.set_ylabel("capture efficiency (captured / injected)")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title("cases/capture-wire.toml, 8 beads per speed")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "efficiency.png"), dpi=120)
+    monotone = all(a[6] >= b[6] for a, b in zip(csv_rows, csv_rows[1:]))
+    report = [
+        "# Capture efficiency against the flow speed",
+        "",
+        f"`scripts/capture-sweep`; 2 ranks, load average at start {load}.",
+        "",
+        "The scene of `cases/capture-wire.toml`; eight beads at the same heights at every speed.",
+        "",
+        markdown_table(["mean speed", "steps", "injected", "captured", "left", "unresolved",
+                        "efficiency", "wall [s]"], table),
+        "",
+        f"Efficiency falls monotonically with the speed: {'yes' if monotone else 'NO'}.",
+        "",
+        f"Restart check (slowest run cut after {steps // 2} of {steps} steps, continued with "
+        f"`--restart`): events identical: {'yes' if same_events else 'NO'} ({n_events} events); "
+        f"particle rows (step, t, id) identical: {'yes' if same_rows else 'NO'}.",
+        "",
+        "![capture efficiency](efficiency.png)",
+    ]
+    with open(os.path.join(OUT, "results.md"), "w") as f:
+        f.write("\n".join(report) + "\n")
+    print("\n".join(report))
+    if not (monotone and same_events and same_rows):
+        sys.exit("capture-sweep: a check failed (see above)")
+
+
+if __name__ == "__main__":
+    main()
