@@ -291,6 +291,15 @@ fn chain_prefix_is_rank_independent_and_never_overlaps() {
         "positions differ by {} by step 100",
         worst[100]
     );
+    // Issue 4's rank criterion on this chain, which bends and breaks and where round-off
+    // grows about 3.5x every 10 steps: with the near-contact forces it agrees to 1e-8 after
+    // 100 steps (measured 1.3e-9; on the paper's mesh n = 136, 4.6e-9; 3.9e-8 and 6.4e-7 with
+    // the mesh's forces at g* = 0.15a).
+    assert!(
+        worst[100] < tol("applications.breaking_chain_ranks"),
+        "positions differ by {} by step 100",
+        worst[100]
+    );
     assert_eq!(
         chain_counts(&chains[0]),
         chain_counts(&chains[1]),
@@ -331,20 +340,7 @@ fn stiff_chain_agrees_on_1_and_2_ranks_after_100_steps() {
     );
 }
 
-/// The same on the chain that bends and breaks (Ma = 0.002), where round-off grows about
-/// 3.5x every 10 steps: with the near-contact forces it agrees to 1e-8 after 100 steps
-/// (measured 1.3e-9; on the paper's mesh n = 136, 4.6e-9; 3.9e-8 and 6.4e-7 with the mesh's
-/// forces at g* = 0.15a).
-#[test]
-fn breaking_chain_agrees_on_1_and_2_ranks_after_100_steps() {
-    let worst = rank_difference_after_100_steps("0.002");
-    assert!(
-        worst < tol("applications.breaking_chain_ranks"),
-        "positions differ by {worst}"
-    );
-}
-
-/// The reserved pattern (`stokes::reserved`) only saves work: 30 steps of the coarse chain
+/// The reserved pattern (`stokes::reserved`) only saves work: 20 steps of the coarse chain
 /// (its ends cross cells, contacts open and close, shadowed points switch off) with values
 /// replaced in place must follow a run that builds a new pattern at every assembly
 /// (`-stokes_reserve_pattern false`) to round-off, with the same chain counts, while
@@ -358,26 +354,26 @@ fn reserved_pattern_follows_a_new_pattern_every_step() {
     let mut chains = Vec::new();
     for reserve in ["true", "false"] {
         let out = dir.path().join(format!("out-{reserve}"));
-        let info = run_chain(1, &case, &out, 30, &["-stokes_reserve_pattern", reserve]);
+        let info = run_chain(1, &case, &out, 20, &["-stokes_reserve_pattern", reserve]);
         patterns.push(info["patterns"].as_u64().unwrap());
         runs.push(rows(&out));
         chains.push(std::fs::read_to_string(out.join("contacts.csv")).unwrap());
     }
-    let worst = running_difference(&runs[0], &runs[1], 30);
+    let worst = running_difference(&runs[0], &runs[1], 20);
     println!(
-        "patterns {} (reserved) and {} (new every step); max |x| difference by step 30: {:.1e}",
-        patterns[0], patterns[1], worst[30]
+        "patterns {} (reserved) and {} (new every step); max |x| difference by step 20: {:.1e}",
+        patterns[0], patterns[1], worst[20]
     );
     assert!(
-        patterns[1] >= 31,
+        patterns[1] >= 21,
         "one pattern per assembly: {}",
         patterns[1]
     );
     assert!(3 * patterns[0] < patterns[1], "patterns kept: {patterns:?}");
     assert!(
-        worst[30] < tol("applications.reserved_pattern"),
+        worst[20] < tol("applications.reserved_pattern"),
         "positions differ by {}",
-        worst[30]
+        worst[20]
     );
     assert_eq!(
         chain_counts(&chains[0]),

@@ -313,6 +313,85 @@ every = 1000
     );
 }
 
+#[test]
+fn particles_coming_and_going_agree_on_1_2_and_3_ranks() {
+    // Entries every 0.125, exits after about 1: the layout changes at most steps.
+    let text = r#"
+[domain]
+kind = "rectangle"
+x = [0.0, 1.2]
+y = [-0.5, 0.5]
+[mesh]
+nx = 24
+ny = 20
+[field]
+kind = "uniform"
+b0 = [0.3, 0.0]
+[flow]
+left = { kind = "inflow", mean = 1.0 }
+right = { kind = "outflow" }
+[injection]
+rate = 8.0
+band = [-0.3, 0.3]
+radius = 0.1
+mu_r = 2.0
+seed = 11
+[time]
+dt = 0.025
+t_end = 1.5
+[output]
+every = 100
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let case = common::write_case(dir.path(), "ranks.toml", text);
+    let run = |ranks: usize| {
+        let out = dir.path().join(format!("out{ranks}"));
+        common::run_ok(ranks, &case, &out, &[]);
+        let read = |f: &str| std::fs::read_to_string(out.join(f)).unwrap();
+        (read("events.csv"), read("particles.csv"))
+    };
+    let fields = |l: &str| l.split(',').map(String::from).collect::<Vec<_>>();
+    let (events1, rows1) = run(1);
+    let left = events1.lines().filter(|l| l.contains(",left,")).count();
+    assert!(left >= 3, "exits: {left}\n{events1}");
+    for ranks in [2, 3] {
+        let (events, rows) = run(ranks);
+        // Same events (step, id, kind) and positions to round-off.
+        for (a, b) in events1.lines().zip(events.lines()).skip(1) {
+            let (a, b) = (fields(a), fields(b));
+            assert_eq!(a[..4], b[..4], "{ranks} ranks: event");
+            for c in 4..6 {
+                let (x, y): (f64, f64) = (a[c].parse().unwrap(), b[c].parse().unwrap());
+                assert!(
+                    (x - y).abs() < 1e-9,
+                    "{ranks} ranks: event position {x} vs {y}"
+                );
+            }
+        }
+        assert_eq!(
+            events1.lines().count(),
+            events.lines().count(),
+            "{ranks} ranks"
+        );
+        assert_eq!(
+            rows1.lines().count(),
+            rows.lines().count(),
+            "{ranks} ranks: rows"
+        );
+        for (a, b) in rows1.lines().zip(rows.lines()).skip(1) {
+            let (a, b) = (fields(a), fields(b));
+            assert_eq!(a[..3], b[..3], "{ranks} ranks: row keys");
+            for c in 3..9 {
+                let (x, y): (f64, f64) = (a[c].parse().unwrap(), b[c].parse().unwrap());
+                assert!(
+                    (x - y).abs() < 1e-8,
+                    "{ranks} ranks: column {c}: {x} vs {y}"
+                );
+            }
+        }
+    }
+}
+
 fn assert_rejected(text: &str, key: &str) {
     let dir = tempfile::tempdir().unwrap();
     let case = common::write_case(dir.path(), "bad.toml", text);
