@@ -1,11 +1,13 @@
 """Capture efficiency against the flow speed (scripts/capture-sweep): the scene of
 cases/capture-wire.toml, with eight beads injected at the same heights (same seed) at every
 speed, spaced by the same distance in flow-through units, and the run long enough for each
-bead to be captured or to leave. Efficiency = captured / injected. The slowest run is also
-cut half-way and continued with --restart: its events and particle rows must be those of the
-uninterrupted run. Writes bench/capture/{results.md,efficiency.csv,efficiency.png}."""
+bead to be captured or to leave. Efficiency = captured / injected. The first 800 steps of the
+slowest run are also cut half-way and continued with --restart, on 1 rank, where every solve
+is deterministic: its events and particle rows must be those of the uninterrupted run, bit
+for bit. Writes bench/capture/{results.md,efficiency.csv,efficiency.png}."""
 import csv
 import os
+import re
 import subprocess
 import sys
 
@@ -48,18 +50,19 @@ def events(out):
 
 
 def restart_check(text, steps, workdir):
-    """Run `steps // 2` steps, continue with --restart, compare with the full run."""
-    _, full = run_case(text, workdir=workdir, name="full")
+    """Run `steps` steps on 1 rank; again, cut after `steps // 2` and continued with
+    --restart from the checkpoint before the cut; (same events, same rows, event count)."""
+    text = re.sub(r"checkpoint_every = \d+", "checkpoint_every = 100", text)
+    _, full = run_case(text, ranks=1, workdir=workdir, name="full", flags=["--steps", str(steps)])
     case_path = os.path.join(workdir, "full.toml")
     cut = os.path.join(workdir, "cut")
-    base = MPIRUN + ["-n", "2", BINARY, case_path, "--output", cut, "--force"]
-    subprocess.run(base + ["--steps", str(steps // 2)], env=ENV, check=True, capture_output=True)
-    subprocess.run(MPIRUN + ["-n", "2", BINARY, case_path, "--output", cut, "--restart"],
-                   env=ENV, check=True, capture_output=True)
-    same_events = events(full) == events(cut)
-    rows = [open(os.path.join(d, "particles.csv")).read().splitlines() for d in (full, cut)]
-    keys = [[",".join(r.split(",")[:3]) for r in rs] for rs in rows]
-    return same_events, keys[0] == keys[1], len(events(full))
+    base = MPIRUN + ["-n", "1", BINARY, case_path, "--output", cut]
+    subprocess.run(base + ["--force", "--steps", str(steps // 2)], env=ENV, check=True,
+                   capture_output=True)
+    subprocess.run(base + ["--restart", "--steps", str(steps)], env=ENV, check=True,
+                   capture_output=True)
+    read = [open(os.path.join(d, "particles.csv")).read() for d in (full, cut)]
+    return events(full) == events(cut), read[0] == read[1], len(events(full))
 
 
 def main():
@@ -80,6 +83,7 @@ def main():
               ["mean_speed", "steps", "injected", "captured", "left", "unresolved",
                "efficiency", "wall_s"], csv_rows)
     text, steps = case(SPEEDS[0])
+    steps = min(steps, 800)
     same_events, same_rows, n_events = restart_check(text, steps, os.path.join(OUT, "tmp"))
     subprocess.run(["rm", "-rf", os.path.join(OUT, "tmp")], check=True)
     fig, ax = plt.subplots(figsize=(5, 3.5))
@@ -104,9 +108,12 @@ def main():
         "",
         f"Efficiency falls monotonically with the speed: {'yes' if monotone else 'NO'}.",
         "",
-        f"Restart check (slowest run cut after {steps // 2} of {steps} steps, continued with "
-        f"`--restart`): events identical: {'yes' if same_events else 'NO'} ({n_events} events); "
-        f"particle rows (step, t, id) identical: {'yes' if same_rows else 'NO'}.",
+        f"Restart check (the slowest run's first {steps} steps on 1 rank, cut after {steps // 2} "
+        f"and continued with `--restart`): events identical: {'yes' if same_events else 'NO'} "
+        f"({n_events} events); `particles.csv` identical: {'yes' if same_rows else 'NO'}. On 2 "
+        "ranks MUMPS's parallel factorisation is not bitwise reproducible and the beads' "
+        "contacts amplify round-off over hundreds of steps, so only 1 rank can be compared "
+        "exactly.",
         "",
         "![capture efficiency](efficiency.png)",
     ]
