@@ -89,16 +89,8 @@ impl<'p> Writer<'p> {
         if rank != 0 || p.disks.is_empty() {
             return Ok(());
         }
-        if self.csv.is_none() {
-            out_dir.create()?;
-            let path = out_dir.file("particles.csv");
-            let f = std::fs::File::create(&path).map_err(|e| io(&path, e))?;
-            let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "{PARTICLE_COLUMNS}").map_err(|e| io(&path, e))?;
-            self.csv = Some(w);
-        }
-        let w = self.csv.as_mut().expect("set above");
         let path = out_dir.file("particles.csv");
+        let w = open_csv(&mut self.csv, out_dir, "particles.csv", PARTICLE_COLUMNS)?;
         for r in &self.rows[start..] {
             let line = format!(
                 "{},{:.17e},{},{}",
@@ -128,14 +120,12 @@ impl<'p> Writer<'p> {
             return Ok(());
         }
         let path = out_dir.file("events.csv");
-        if self.events.is_none() {
-            out_dir.create()?;
-            let f = std::fs::File::create(&path).map_err(|e| io(&path, e))?;
-            let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "step,t,id,event,x,y").map_err(|e| io(&path, e))?;
-            self.events = Some(w);
-        }
-        let w = self.events.as_mut().expect("set above");
+        let w = open_csv(
+            &mut self.events,
+            out_dir,
+            "events.csv",
+            "step,t,id,event,x,y",
+        )?;
         for e in events {
             let (s, t, id, kind) = (e.step, e.t, e.id, e.kind.name());
             let [x, y] = e.at;
@@ -157,14 +147,12 @@ impl<'p> Writer<'p> {
             return Ok(());
         }
         let path = out_dir.file("contacts.csv");
-        if self.contacts.is_none() {
-            out_dir.create()?;
-            let f = std::fs::File::create(&path).map_err(|e| io(&path, e))?;
-            let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "step,t,gap,chains").map_err(|e| io(&path, e))?;
-            self.contacts = Some(w);
-        }
-        let w = self.contacts.as_mut().expect("set above");
+        let w = open_csv(
+            &mut self.contacts,
+            out_dir,
+            "contacts.csv",
+            "step,t,gap,chains",
+        )?;
         writeln!(
             w,
             "{step},{t:.17e},{:.17e},{}",
@@ -356,6 +344,26 @@ fn flow_gathers<'p>(
         }
         None => (None, None),
     })
+}
+
+type CsvFile = std::io::BufWriter<std::fs::File>;
+
+/// The open CSV file of `slot`, created with its `header` in `out_dir` on first use.
+fn open_csv<'a>(
+    slot: &'a mut Option<CsvFile>,
+    out_dir: &mut OutputDir,
+    name: &str,
+    header: &str,
+) -> Result<&'a mut CsvFile, RunError> {
+    if slot.is_none() {
+        out_dir.create()?;
+        let path = out_dir.file(name);
+        let f = std::fs::File::create(&path).map_err(|e| io(&path, e))?;
+        let mut w = std::io::BufWriter::new(f);
+        writeln!(w, "{header}").map_err(|e| io(&path, e))?;
+        *slot = Some(w);
+    }
+    Ok(slot.as_mut().expect("set above"))
 }
 
 fn parse_rows(text: &str) -> Vec<[f64; 12]> {
