@@ -65,6 +65,22 @@ def restart_check(text, steps, workdir):
     return events(full) == events(cut), read[0] == read[1], len(events(full))
 
 
+def plot(csv_rows):
+    """efficiency.png from the rows of efficiency.csv."""
+    speeds = [float(r[0]) for r in csv_rows]
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(speeds, [float(r[6]) for r in csv_rows], "o-")
+    ax.set_xscale("log")
+    ax.set_xticks(speeds, [f"{s:g}" for s in speeds])
+    ax.minorticks_off()
+    ax.set_xlabel("mean flow speed")
+    ax.set_ylabel("captured / injected")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title(f"cases/capture-wire.toml, {BEADS} beads per speed")
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "efficiency.png"), dpi=120)
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     load = load_average()
@@ -86,15 +102,7 @@ def main():
     steps = min(steps, 800)
     same_events, same_rows, n_events = restart_check(text, steps, os.path.join(OUT, "tmp"))
     subprocess.run(["rm", "-rf", os.path.join(OUT, "tmp")], check=True)
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.plot([r[0] for r in csv_rows], [r[6] for r in csv_rows], "o-")
-    ax.set_xscale("log")
-    ax.set_xlabel("mean flow speed")
-    ax.set_ylabel("capture efficiency (captured / injected)")
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_title("cases/capture-wire.toml, 8 beads per speed")
-    fig.tight_layout()
-    fig.savefig(os.path.join(OUT, "efficiency.png"), dpi=120)
+    plot(csv_rows)
     monotone = all(a[6] >= b[6] for a, b in zip(csv_rows, csv_rows[1:]))
     report = [
         "# Capture efficiency against the flow speed",
@@ -125,4 +133,8 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["--plot-only"]:  # redraw from bench/capture/efficiency.csv
+        with open(os.path.join(OUT, "efficiency.csv")) as f:
+            plot(list(csv.reader(f))[1:])
+    else:
+        main()
