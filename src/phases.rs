@@ -8,9 +8,10 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// Phase names, in the order of a time step.
-pub const PHASES: [&str; 8] = [
+pub const PHASES: [&str; 9] = [
     "mesh",
     "partition",
+    "population",
     "magnetic_assembly",
     "magnetic_solve",
     "stokes_assembly",

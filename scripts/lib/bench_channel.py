@@ -1,8 +1,10 @@
 """What a changing population costs (scripts/bench-scaling --channel): the capture scene of
-cases/capture-wire.toml with beads injected until 200 have entered, against a closed box of
-the same mesh and field holding the same number of beads (the channel run's mean), moved for
-the same kind of steps. Each entry or exit sets the coupled system up again; the question is
-whether that shows in the time per step. Writes bench/channel.{md,csv}."""
+cases/capture-wire.toml with beads injected until 200 have entered, against closed boxes of
+the same mesh and field holding the same number of beads (the channel run's mean): one where
+only the wire moves them, and one whose lid slides at the channel's peak speed, so that they
+move about as fast as in the channel. Each entry or exit sets the coupled system up again; the
+question is whether that shows in the time per step, and in which phase. Writes
+bench/channel.{md,csv}."""
 import csv
 import json
 import os
@@ -37,14 +39,25 @@ def channel_text():
             .replace("every = 50", "every = 100000"))
 
 
-def closed_text(beads):
-    """The same mesh and wire, walls all round, `beads` at the channel run's positions."""
+def closed_text(beads, lid=0.0):
+    """The same mesh and wire, walls all round (the top one sliding at `lid`), `beads` at the
+    channel run's positions."""
     text = channel_text()
     head = text[:text.index("[flow]")]
     tail = text[text.index("[time]"):]
+    flow = f"[flow]\ntop = {{ kind = \"moving-wall\", velocity = [{lid}, 0.0] }}\n" if lid else ""
     tables = "".join(f"[[particles]]\ncenter = [{x}, {y}]\nradius = 0.08\nmu_r = 3.0\n"
                      for x, y in beads)
-    return head + tables + tail
+    return head + flow + tables + tail
+
+
+PHASES = ("population", "stokes_assembly", "stokes_solve")
+
+
+def per_step(one, full, steps):
+    """Seconds per step in all, and in each of PHASES, without the first step."""
+    d = lambda k: (full["phases"].get(k, 0.0) - one["phases"].get(k, 0.0)) / (steps - 1)
+    return (full["wall_s"] - one["wall_s"]) / (steps - 1), [d(k) for k in PHASES]
 
 
 def main():
@@ -59,24 +72,24 @@ def main():
     step = min(range(steps + 1), key=lambda s: abs(present[s] - mean_present))
     beads = [(float(r["x"]), float(r["y"])) for r in rows if int(r["step"]) == step]
     closed_steps = 200
-    c_one, _ = run(closed_text(beads), "closed", 1)
-    c_full, _ = run(closed_text(beads), "closed", closed_steps)
-    per = (full["wall_s"] - one["wall_s"]) / (steps - 1)
-    c_per = (c_full["wall_s"] - c_one["wall_s"]) / (closed_steps - 1)
-    pop = full["population"]
-    table = [
-        ["channel, beads entering and leaving", steps, f"{mean_present:.1f}",
-         f"{pop['entered']} / {pop['left']} / {pop['captured']}", full["patterns"],
-         f"{per:.4f}"],
-        [f"closed box, {len(beads)} beads", closed_steps, len(beads), "-", c_full["patterns"],
-         f"{c_per:.4f}"],
-    ]
+    scenes = [("channel, beads entering and leaving", steps, f"{mean_present:.1f}",
+               f"{full['population']['entered']} / {full['population']['left']} / "
+               f"{full['population']['captured']}", full, per_step(one, full, steps))]
+    for name, lid in ((f"closed box, {len(beads)} beads, wire only", 0.0),
+                      (f"closed box, {len(beads)} beads, lid at {1.5 * MEAN:g}", 1.5 * MEAN)):
+        c_one, _ = run(closed_text(beads, lid), "closed", 1)
+        c_full, _ = run(closed_text(beads, lid), "closed", closed_steps)
+        scenes.append((name, closed_steps, len(beads), "-", c_full,
+                       per_step(c_one, c_full, closed_steps)))
+    table, csv_rows = [], []
+    for name, n, present, events, info, (per, phases) in scenes:
+        table.append([name, n, present, events, info["patterns"], f"{per:.4f}"]
+                     + [f"{v:.4f}" for v in phases])
+        csv_rows.append([name, n, present, info["patterns"], per] + phases)
     write_csv(os.path.join(ROOT, "bench", "channel.csv"),
-              ["scene", "steps", "beads_present", "entered", "left", "captured", "patterns",
-               "s_per_step"],
-              [["channel", steps, mean_present, pop["entered"], pop["left"], pop["captured"],
-                full["patterns"], per],
-               ["closed", closed_steps, len(beads), 0, 0, 0, c_full["patterns"], c_per]])
+              ["scene", "steps", "beads_present", "patterns", "s_per_step"]
+              + [f"{k}_s_per_step" for k in PHASES], csv_rows)
+    per, c_per, l_per = (scenes[0][5][0], scenes[1][5][0], scenes[2][5][0])
     report = [
         "# A changing population against a closed box",
         "",
@@ -87,9 +100,10 @@ def main():
         f"(step {step} of the channel run). Time per step excludes the first step.",
         "",
         markdown_table(["scene", "steps", "beads present (mean)", "entered / left / captured",
-                        "matrix patterns", "s per step"], table),
+                        "matrix patterns", "s per step"] + [f"{k} [s/step]" for k in PHASES],
+                       table),
         "",
-        f"Ratio channel / closed: {per / c_per:.2f}.",
+        f"Ratio channel / closed: {per / c_per:.2f} (wire only), {per / l_per:.2f} (sliding lid).",
     ]
     with open(os.path.join(ROOT, "bench", "channel.md"), "w") as f:
         f.write("\n".join(report) + "\n")

@@ -216,6 +216,12 @@ impl LawKind {
 }
 
 impl Case {
+    /// True if particles may leave (an outflow) or be captured: the run then updates its
+    /// particle list every step and writes `events.csv`.
+    pub fn population_changes(&self) -> bool {
+        self.flow.has_outflow() || self.capture.is_some()
+    }
+
     /// The radius of particle `id`: a listed particle's, or past them an injected one's.
     pub fn radius_of(&self, id: usize) -> Option<f64> {
         match self.particles.get(id) {

@@ -258,7 +258,7 @@ fn simulate(
     let mut info = summary(petsc, opts, &sim, &phases, steps, start)?;
     info.output = out_dir.path.display().to_string();
     let solver = sim.solver_stats();
-    info.population = (case.flow.has_outflow() || case.capture.is_some()).then_some(sim.tally);
+    info.population = case.population_changes().then_some(sim.tally);
     info.factorisations = solver.factorisations;
     info.patterns = solver.patterns;
     info.factor_flops = solver.factor_flops;
@@ -337,12 +337,11 @@ fn time_loop<'p>(
     for step in range {
         let step_start = Instant::now();
         let t = step as f64 * dt;
-        if case.flow.has_outflow() || case.capture.is_some() {
-            let update = sim.update_population(petsc, case, step, t)?;
-            if update.changed {
-                writer.follow_flow(petsc, sim)?;
-            }
-            writer.event_rows(petsc.rank(), out_dir, &update.events)?;
+        if case.population_changes() {
+            phases.time("population", || -> Result<(), RunError> {
+                let update = sim.update_population(petsc, case, step, t)?;
+                writer.population(petsc, out_dir, sim, &update)
+            })?;
         }
         // Particles move only when there is flow; a static field is then solved once.
         let moved = step > 0 && sim.flow.is_some();

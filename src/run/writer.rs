@@ -108,15 +108,21 @@ impl<'p> Writer<'p> {
         w.flush().map_err(|e| io(&path, e))
     }
 
-    /// Append this step's `events` to `events.csv` as `step,t,id,event,x,y` (rank 0; the file
-    /// is created with the first event).
-    pub fn event_rows(
+    /// Follow a population update: the new layout's gathers if the particle list changed
+    /// (collective), and its events appended to `events.csv` as `step,t,id,event,x,y` (rank 0;
+    /// the file is created with the first event).
+    pub fn population(
         &mut self,
-        rank: i32,
+        petsc: &'p Petsc<'_>,
         out_dir: &mut OutputDir,
-        events: &[super::simulation::Event],
+        sim: &Simulation<'p>,
+        update: &super::simulation::PopulationUpdate,
     ) -> Result<(), RunError> {
-        if rank != 0 || events.is_empty() {
+        if update.changed {
+            self.follow_flow(petsc, sim)?;
+        }
+        let events = &update.events;
+        if petsc.rank() != 0 || events.is_empty() {
             return Ok(());
         }
         let path = out_dir.file("events.csv");
