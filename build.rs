@@ -39,7 +39,7 @@ fn main() {
         .allowlist_function("Petsc(PushErrorHandler|PopErrorHandler|ReturnErrorHandler)")
         .allowlist_function("Petsc(ErrorMessage|GetVersion|GetVersionNumber)")
         .allowlist_function(
-            "PetscOptions(InsertString|SetValue|ClearValue|HasName|GetReal|GetBool|Left|Clear)",
+            "PetscOptions(InsertString|SetValue|ClearValue|HasName|GetReal|GetInt|GetBool|Left|Clear)",
         )
         .allowlist_function("PetscLogStage(Register|Push|Pop)|PetscLogDefaultBegin")
         .allowlist_var("PETSC_COMM_WORLD")

@@ -303,6 +303,9 @@ every = 1000
     assert_eq!(of("1"), ["entered", "left"], "the high bead:\n{events}");
     let json = common::run_json(&out);
     assert_eq!(json["population"]["captured"], 1);
+    // The list changed twice (an entry, an exit) and the system was set up again each time,
+    // but the fluid's pivot order was computed once.
+    assert_eq!(json["fluid_orderings"], 1, "{json}");
     // Captured by the wire: on the bottom wall within a few radii of x = 1.
     let row = events.lines().find(|l| l.contains("captured")).unwrap();
     let f: Vec<f64> = row.split(',').filter_map(|v| v.parse().ok()).collect();

@@ -67,8 +67,12 @@ pub struct RunInfo {
     pub output: String,
     /// Stokes factorisations over the run (the lagged LU refreshes, see `stokes::coupled`).
     pub factorisations: usize,
-    /// Sparsity patterns of the coupled matrix (each one analysis, see `stokes::reserved`).
+    /// Sparsity patterns of the coupled matrix (each one analysis, see
+    /// `stokes::solver::monolithic::reservation`).
     pub patterns: usize,
+    /// Nested dissections of the fluid for the coupled LDLᵀ: 1 per run, also when the
+    /// particle list changes (`stokes::solver::monolithic::ordering`).
+    pub fluid_orderings: usize,
     /// Flops of the last numeric factorisation of the coupled matrix (MUMPS's RINFOG(3), all
     /// ranks), when magsim drives MUMPS itself (`stokes::direct`).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -118,6 +118,21 @@ impl<'u> Petsc<'u> {
         Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value))
     }
 
+    /// The value of an integer option (e.g. "-stokes_reserve_steps 10"), if set.
+    pub fn option_int(&self, name: &str) -> Result<Option<i64>> {
+        let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
+        let mut set = sys::PetscBool_PETSC_FALSE;
+        let mut value: sys::PetscInt = 0;
+        petsc_call!(PetscOptionsGetInt(
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            n.as_ptr(),
+            &mut value,
+            &mut set
+        ))?;
+        Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value as i64))
+    }
+
     /// The value of a boolean option (e.g. "-stokes_reserve_pattern false"), if set.
     pub fn option_bool(&self, name: &str) -> Result<Option<bool>> {
         let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;

@@ -261,6 +261,7 @@ fn simulate(
     info.population = case.population_changes().then_some(sim.tally);
     info.factorisations = solver.factorisations;
     info.patterns = solver.patterns;
+    info.fluid_orderings = solver.fluid_orderings;
     info.factor_flops = solver.factor_flops;
     info.stokes_solves = solver.solves;
     info.stokes_iterations = solver.iterations;

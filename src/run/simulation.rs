@@ -27,7 +27,7 @@ use crate::stokes::discrete::boundary::FlowBoundary;
 use crate::stokes::discrete::diagnostics::FlowDiagnostics;
 use crate::stokes::discrete::dofs::PressureSplit;
 use crate::stokes::flow::Constraints;
-use crate::stokes::solver::{Method, SolverOptions, SolverSetup, SolverStats};
+use crate::stokes::solver::{FluidOrder, Method, SolverOptions, SolverSetup, SolverStats};
 use crate::stokes::{StepContext, StokesDofs, StokesFlow};
 
 /// Everything a run holds between steps.
@@ -59,6 +59,15 @@ pub struct Simulation<'p> {
     /// changed), and what the particles did (`events.csv` totals).
     retired: SolverStats,
     pub tally: EventTally,
+    /// What the coupled systems set up during the run share.
+    shared: FlowShared,
+}
+
+/// What every coupled system of a run shares: whether the run solves once, and the fluid's
+/// pivot order (a changing particle list sets the system up again; the fluid stays).
+struct FlowShared {
+    single_solve: bool,
+    fluid_order: FluidOrder,
 }
 
 impl<'p> Simulation<'p> {
@@ -98,18 +107,14 @@ impl<'p> Simulation<'p> {
         let initial_projections = remove_overlaps(&mut disks, &walls, hard_gap);
         // No particles in a closed cavity (or flow switched off): nothing moves.
         let still = disks.is_empty() && case.flow.is_closed_cavity();
+        let shared = FlowShared {
+            single_solve,
+            fluid_order: Default::default(),
+        };
         let flow = match still || !case.stokes.enabled {
             true => None,
             false => Some(phases.time("stokes_assembly", || {
-                new_flow(
-                    petsc,
-                    case,
-                    &mesh,
-                    &dist,
-                    built.fitted,
-                    &disks,
-                    single_solve,
-                )
+                new_flow(petsc, case, &mesh, &dist, built.fitted, &disks, &shared)
             })?),
         };
         let unilateral = flow
@@ -141,6 +146,7 @@ impl<'p> Simulation<'p> {
             most_clustered: 0,
             retired: SolverStats::default(),
             tally: EventTally::default(),
+            shared,
         })
     }
 
@@ -393,7 +399,7 @@ fn new_flow<'p>(
     dist: &Distribution,
     fitted: Option<super::FittedParts>,
     disks: &[Disk],
-    single_solve: bool,
+    shared: &FlowShared,
 ) -> Result<StokesFlow<'p>, RunError> {
     let constraints = match &fitted {
         Some(f) => Constraints::Fitted(f.boundary_nodes.clone()),
@@ -426,8 +432,9 @@ fn new_flow<'p>(
     let setup = SolverSetup {
         method,
         options: SolverOptions::read(petsc)?,
-        single_solve,
+        single_solve: shared.single_solve,
         eta: case.fluid.viscosity,
+        fluid_order: shared.fluid_order.clone(),
     };
     Ok(StokesFlow::new(
         petsc,

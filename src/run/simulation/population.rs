@@ -202,7 +202,15 @@ impl<'p> Simulation<'p> {
             self.retired = self.retired.plus(old.system.stats());
         }
         let disks = &self.particles.disks;
-        let flow = new_flow(petsc, case, &self.mesh, &self.dist, None, disks, false)?;
+        let flow = new_flow(
+            petsc,
+            case,
+            &self.mesh,
+            &self.dist,
+            None,
+            disks,
+            &self.shared,
+        )?;
         self.particles.unilateral =
             (flow.dofs.contact_slots > 0).then(|| UnilateralContacts::new(self.hard_gap));
         self.flow = Some(flow);

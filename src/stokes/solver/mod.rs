@@ -8,6 +8,7 @@
 //!   solves.
 //!
 //! Both hold hard contacts.
+pub mod fluid_order;
 pub mod monolithic;
 pub mod options;
 pub mod ring_schur;
@@ -16,6 +17,7 @@ pub mod select;
 use super::discrete::context::StepContext;
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::{Petsc, Result, SolveStats, Vector};
+pub use fluid_order::FluidOrder;
 pub use options::SolverOptions;
 
 /// Work counts of a solver over the run (for run.json).
@@ -25,6 +27,8 @@ pub struct SolverStats {
     pub factorisations: usize,
     /// Sparsity patterns built (each one analysed once).
     pub patterns: usize,
+    /// Nested dissections of the fluid (one per run, however often the set-up is redone).
+    pub fluid_orderings: usize,
     /// Flops of the last numeric factorisation, when known.
     pub factor_flops: Option<f64>,
     /// Coupled solves (a step, and each re-solve of its contact set).
@@ -42,6 +46,7 @@ impl SolverStats {
         SolverStats {
             factorisations: self.factorisations + later.factorisations,
             patterns: self.patterns + later.patterns,
+            fluid_orderings: self.fluid_orderings + later.fluid_orderings,
             factor_flops: later.factor_flops.or(self.factor_flops),
             solves: self.solves + later.solves,
             iterations: self.iterations + later.iterations,
@@ -91,6 +96,8 @@ pub struct SolverSetup {
     /// The run solves once (`t_end = 0`): set-up that pays off over many steps is skipped.
     pub single_solve: bool,
     pub eta: f64,
+    /// The fluid's pivot order, shared by every coupled system of the run.
+    pub fluid_order: FluidOrder,
 }
 
 /// The coupled-solve strategies.

@@ -3,6 +3,7 @@
 //! PETSc objects' own options (`-stokes_ksp_type`, `-stokes_ring_ksp_rtol`, …) are read by
 //! PETSc under each problem's prefix; [`explain`] lists both.
 use super::monolithic::lag::MAX_LAG_DRIFT;
+use super::monolithic::reservation::RESERVE_STEPS;
 use super::ring_schur::patch::DEFAULT_MARGIN;
 use crate::petsc::{KspDefaults, Petsc, PetscError, Result};
 
@@ -11,6 +12,8 @@ use crate::petsc::{KspDefaults, Petsc, PetscError, Result};
 pub struct SolverOptions {
     /// `-stokes_reserve_pattern`: keep the coupled matrix's pattern across steps.
     pub reserve_pattern: bool,
+    /// `-stokes_reserve_steps`: steps of motion ahead a moving ring point reserves.
+    pub reserve_steps: usize,
     /// `-stokes_lag_max_drift`: largest drift of the collocation points since the last
     /// factorisation, in element lengths, at which a lagged solve is tried.
     pub lag_max_drift: f64,
@@ -26,6 +29,7 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             reserve_pattern: true,
+            reserve_steps: RESERVE_STEPS,
             lag_max_drift: MAX_LAG_DRIFT,
             fixed_ordering: None,
             patch_margin: DEFAULT_MARGIN,
@@ -48,6 +52,15 @@ impl SolverOptions {
         let o = SolverOptions {
             reserve_pattern: (petsc.option_bool("-stokes_reserve_pattern")?)
                 .unwrap_or(d.reserve_pattern),
+            reserve_steps: (petsc.option_int("-stokes_reserve_steps")?).map_or(
+                Ok(d.reserve_steps),
+                |n| {
+                    usize::try_from(n).map_err(|_| PetscError::InvalidOption {
+                        name: "-stokes_reserve_steps",
+                        message: format!("{n} is not a number of steps ≥ 0"),
+                    })
+                },
+            )?,
             lag_max_drift: (petsc.option_real("-stokes_lag_max_drift")?).unwrap_or(d.lag_max_drift),
             fixed_ordering: petsc.option_bool("-stokes_fixed_ordering")?,
             patch_margin: (petsc.option_real("-stokes_ring_patch_margin")?)
@@ -78,6 +91,13 @@ impl SolverOptions {
                 default: d.reserve_pattern.to_string(),
                 help: "monolithic: keep one matrix pattern while the ring points stay in their \
                        reserved cells, so a step refactorises numerically only",
+            },
+            OptionHelp {
+                name: "-stokes_reserve_steps",
+                value: "integer ≥ 0",
+                default: d.reserve_steps.to_string(),
+                help: "monolithic: a moving ring point also reserves the cells along its way in \
+                       this many steps (at its last speed), so fast particles keep a pattern",
             },
             OptionHelp {
                 name: "-stokes_lag_max_drift",

@@ -9,6 +9,7 @@ use super::ordering::{nested_dissection, with_extras};
 use crate::petsc::mumps::{Ldlt, Triples};
 use crate::petsc::shell::LinearMap;
 use crate::petsc::{Matrix, Petsc, PetscError, Result};
+use crate::stokes::solver::FluidOrder;
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -24,8 +25,8 @@ pub struct FixedOrderLdlt<'p> {
     counts: Vec<i32>,
     displs: Vec<i32>,
     /// Rank 0: the place of each fluid unknown in the nested-dissection order (computed at
-    /// the first analysis).
-    fluid_position: Option<Vec<usize>>,
+    /// the run's first analysis).
+    fluid_order: FluidOrder,
     /// The pattern (`StepMatrix::patterns`) the analysis is for.
     pattern: Option<usize>,
     /// How many of this rank's triples (the leading ones) come from fluid rows, once known.
@@ -37,6 +38,8 @@ pub struct FixedOrderLdlt<'p> {
     host: Vec<f64>,
     /// Flops of the last numeric factorisation (RINFOG(3)).
     pub flops: f64,
+    /// Nested dissections of the fluid this solver computed (0 when the run had one).
+    pub fluid_orderings: usize,
 }
 
 /// This rank's `local` entries gathered on rank 0 in rank order (empty elsewhere).
@@ -71,13 +74,13 @@ fn offsets(counts: &[i32]) -> Vec<i32> {
 
 impl<'p> FixedOrderLdlt<'p> {
     /// A solver for an `n`-row system whose first `fluid` rows are the fluid, with this
-    /// rank owning `local` rows; MUMPS controls from the options under `prefix`.
+    /// rank owning `local` rows; MUMPS controls from the options under `prefix`; the fluid's
+    /// order from `fluid_order` once the run has one.
     pub fn new(
         petsc: &'p Petsc<'_>,
         prefix: &str,
-        n: usize,
-        fluid: usize,
-        local: usize,
+        (n, fluid, local): (usize, usize, usize),
+        fluid_order: FluidOrder,
     ) -> Result<Self> {
         let world = petsc.world();
         let mut counts = vec![0i32; world.size() as usize];
@@ -89,11 +92,12 @@ impl<'p> FixedOrderLdlt<'p> {
             fluid,
             displs: offsets(&counts),
             counts,
-            fluid_position: None,
+            fluid_order,
             pattern: None,
             fluid_triples: None,
             host: Vec::new(),
             flops: 0.0,
+            fluid_orderings: 0,
         })
     }
 
@@ -122,18 +126,19 @@ impl<'p> FixedOrderLdlt<'p> {
     /// inserted (`ordering::with_extras`).
     fn analyse(&mut self, m: &Matrix, pattern: usize) -> Result<()> {
         self.pattern = None;
-        let want_fluid = self.fluid_position.is_none();
+        let want_fluid = self.fluid_order.get().is_none();
         let rows = self.read_triples(m, want_fluid)?;
         if let Some((deg, adj)) = rows.fluid_graph {
             let start = std::time::Instant::now();
-            self.fluid_position = Some(self.order_fluid(&deg, &adj)?);
+            self.fluid_order.set(self.order_fluid(&deg, &adj)?);
+            self.fluid_orderings += 1;
             let unknowns = self.fluid;
             let ordering_s = start.elapsed().as_secs_f64();
             tracing::debug!(unknowns, ordering_s, "nested dissection of the fluid");
         }
         let deg = gather_to_root(self.world, &rows.extra_deg);
         let adj = gather_to_root(self.world, &rows.extra_adj);
-        let position = match (self.world.rank(), &self.fluid_position) {
+        let position = match (self.world.rank(), self.fluid_order.get()) {
             (0, Some(fluid)) => {
                 let mut neighbours = Vec::with_capacity(deg.len());
                 let mut at = 0;

@@ -12,6 +12,7 @@ use crate::stokes::discrete::contact_rows::{
     add_contact_sparsity, set_contact_rows, SlottedContacts,
 };
 use crate::stokes::discrete::fluid::FluidBlocks;
+use crate::stokes::solver::options::SolverOptions;
 use crate::stokes::{StepContext, StokesDofs};
 
 /// Stored non-zeros of each owned row, in the diagonal and off-diagonal blocks.
@@ -30,6 +31,8 @@ pub struct StepMatrix<'p> {
     blocks: CellBlocks,
     /// Keep patterns across steps (`-stokes_reserve_pattern`); false builds one per assembly.
     reserve: bool,
+    /// Steps of motion ahead a moving point reserves (`-stokes_reserve_steps`).
+    reserve_steps: usize,
     /// Patterns built so far (the current pattern's id).
     pub patterns: usize,
     /// The slot of each active contact of this step's matrix.
@@ -37,13 +40,19 @@ pub struct StepMatrix<'p> {
 }
 
 impl<'p> StepMatrix<'p> {
-    pub fn new(fluid: &FluidBlocks, mesh: &Mesh, dofs: &StokesDofs, reserve: bool) -> Result<Self> {
+    pub fn new(
+        fluid: &FluidBlocks,
+        mesh: &Mesh,
+        dofs: &StokesDofs,
+        options: &SolverOptions,
+    ) -> Result<Self> {
         Ok(StepMatrix {
             fluid_nnz: fluid_row_counts(&fluid.operator, dofs)?,
             matrix: None,
             reservation: None,
             blocks: CellBlocks::new(mesh),
-            reserve,
+            reserve: options.reserve_pattern,
+            reserve_steps: options.reserve_steps,
             patterns: 0,
             contact_slots: Vec::new(),
         })
@@ -62,6 +71,9 @@ impl<'p> StepMatrix<'p> {
         let fresh = match held.and_then(|r| r.slots_of(contacts)) {
             Some(slots) if self.matrix.is_some() => {
                 self.contact_slots = slots;
+                if let Some(r) = self.reservation.as_mut() {
+                    r.note_update(mesh, points);
+                }
                 false
             }
             _ => {
@@ -129,6 +141,7 @@ impl<'p> StepMatrix<'p> {
             points,
             contacts,
             dofs.contact_slots,
+            self.reserve_steps,
             previous.as_ref(),
         );
         self.contact_slots = reserved

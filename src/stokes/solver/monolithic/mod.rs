@@ -30,6 +30,7 @@ use crate::mesh::Mesh;
 use crate::particles::unilateral::ContactConstraint;
 use crate::petsc::{Ksp, KspDefaults, Matrix, Petsc, PetscError, Result, SolveStats, Vector};
 use crate::stokes::discrete::fluid::FluidBlocks;
+use crate::stokes::solver::FluidOrder;
 use crate::stokes::{StepContext, StokesDofs};
 use direct::FixedOrderLdlt;
 use lag::{ContactRow, LagPolicy, Outcome, RingState, MAX_LAGGED_ITERATIONS};
@@ -77,6 +78,8 @@ pub struct Monolithic<'p> {
     /// MUMPS's ordering (ICNTL(7)) when PETSc drives it: AMF, or METIS on fitted meshes.
     petsc_ordering: &'static str,
     fixed_ordering: bool,
+    /// The run's fluid order (kept across the set-ups of a changing particle list).
+    fluid_order: FluidOrder,
     lag: LagPolicy,
     factorisations: usize,
     ksp: Ksp<'p>,
@@ -96,7 +99,7 @@ impl<'p> Monolithic<'p> {
         // order, the regular mesh in AMF's.
         let fitted = dofs.inside.iter().any(|&c| c);
         Ok(Monolithic {
-            step: StepMatrix::new(&fluid, mesh, dofs, options.reserve_pattern)?,
+            step: StepMatrix::new(&fluid, mesh, dofs, options)?,
             fluid,
             factored: None,
             factored_pattern: 0,
@@ -106,6 +109,7 @@ impl<'p> Monolithic<'p> {
             direct: None,
             petsc_ordering: if fitted { "5" } else { "2" },
             fixed_ordering: options.fixed_ordering.unwrap_or(!setup.single_solve),
+            fluid_order: setup.fluid_order.clone(),
             lag: LagPolicy::with_max_drift(options.lag_max_drift),
             factorisations: 0,
             ksp: Ksp::new(petsc, PREFIX, &defaults())?,
@@ -118,7 +122,7 @@ impl<'p> Monolithic<'p> {
         self.ksp.set_right_preconditioning()?;
         self.ksp.configure()?;
         self.direct = match self.fixed_ordering {
-            true => fixed_order_factorisation(&self.ksp, petsc, dofs)?,
+            true => fixed_order_factorisation(&self.ksp, petsc, dofs, &self.fluid_order)?,
             false => None,
         };
         if self.direct.is_none() {
@@ -314,6 +318,7 @@ impl<'p> CoupledSolver<'p> for Monolithic<'p> {
         SolverStats {
             factorisations: self.factorisations,
             patterns: self.step.patterns,
+            fluid_orderings: self.direct.as_ref().map_or(0, |d| d.fluid_orderings),
             factor_flops: self.factor_flops(),
             ..SolverStats::default()
         }
@@ -326,13 +331,15 @@ fn fixed_order_factorisation<'p>(
     ksp: &Ksp<'p>,
     petsc: &'p Petsc<'_>,
     dofs: &StokesDofs,
+    fluid_order: &FluidOrder,
 ) -> Result<Option<FixedOrderLdlt<'p>>> {
     if ksp.pc_type()? != "cholesky" {
         return Ok(None);
     }
     let (lo, hi) = dofs.my_range();
     let n = dofs.fluid_len() + dofs.particle_len();
-    let direct = FixedOrderLdlt::new(petsc, PREFIX, n, dofs.fluid_len(), hi - lo)?;
+    let rows = (n, dofs.fluid_len(), hi - lo);
+    let direct = FixedOrderLdlt::new(petsc, PREFIX, rows, fluid_order.clone())?;
     ksp.use_shell_pc()?;
     Ok(Some(direct))
 }

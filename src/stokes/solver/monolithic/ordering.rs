@@ -12,7 +12,6 @@
 //! Appending them all after the fluid instead makes one dense block of them.
 
 pub use crate::ffi::metis::{nested_dissection, OrderingError};
-
 /// The place of every unknown in the pivot order: the first `fluid_position.len()` unknowns
 /// at their fluid places; each later unknown v (in index order; `extra_neighbours[v - nf]`
 /// its columns) anchored at the latest fluid place among its lower-indexed neighbours (their

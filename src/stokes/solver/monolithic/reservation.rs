@@ -1,18 +1,20 @@
 //! The reserved pattern of the coupled matrix: where the rigid-ring and contact couplings may
-//! lie while the particles move a little, so that the matrix keeps one sparsity pattern over
-//! many steps and each step only refactorises it numerically.
+//! lie while the particles move, so that the matrix keeps one sparsity pattern over many steps
+//! and each step only refactorises it numerically.
 //!
 //! A collocation point x_k couples its multipliers to the velocity nodes of the cell holding
 //! it (eq. 35), and that cell changes as the ring moves. The reservation gives each point the
-//! nodes of a block of cells around one corner of its cell (2 × 2 cells), so the point may
-//! move between those cells without a new pattern. A point that left its block (it moved at
-//! least half a cell) gets 2 × 3 cells, placed towards where it is heading. Larger blocks hold
-//! a pattern longer but make every numeric factorisation dearer.
+//! nodes of the cells around one corner of its cell (2 × 2 cells), and, for a point that
+//! moves, the cells along the way it is expected to go in the next `steps` steps (its
+//! displacement per step since the previous reservation), up to `MAX_PATH` element lengths.
+//! A fast point then holds its block about as many steps as a slow one. Larger blocks make
+//! every numeric factorisation dearer; a new pattern costs an analysis and a copy of the
+//! fluid rows.
 //!
 //! A contact slot is reserved for one pair (or particle and wall); the pairs stay reserved
 //! after their contact opens, since a pair that touched tends to touch again. When a point
 //! leaves its block or a new pair touches, the caller builds a new reservation.
-use crate::mesh::Mesh;
+use crate::mesh::{locate::CellLocator, Mesh};
 use crate::particles::rigid_ring::RingPoint;
 use crate::particles::unilateral::ContactConstraint;
 use std::collections::HashMap;
@@ -24,6 +26,10 @@ pub use crate::stokes::discrete::contact_rows::Pair;
 pub struct Reservation {
     /// Per ring point (in the order of the points): its position when reserved.
     positions: Vec<[f64; 2]>,
+    /// The points' positions at the last update that moved them, and how many updates moved
+    /// them since the reservation (the steps it held).
+    last: Vec<[f64; 2]>,
+    moves: usize,
     /// Per ring point: the cells it may lie in.
     cells: Vec<Vec<usize>>,
     /// Per ring point: the velocity nodes its multipliers may couple to (sorted, no wall
@@ -39,33 +45,62 @@ pub struct Reservation {
 pub struct CellBlocks {
     offsets: Vec<usize>,
     list: Vec<usize>,
+    locator: CellLocator,
 }
 
 impl CellBlocks {
     pub fn new(mesh: &Mesh) -> Self {
         let (offsets, list) = mesh.node_cells();
-        CellBlocks { offsets, list }
+        let locator = CellLocator::new(mesh);
+        CellBlocks {
+            offsets,
+            list,
+            locator,
+        }
     }
 
-    /// The cells around the `corners` corners of the point's cell nearest to `target`,
-    /// sorted: 2 × 2 cells for one corner on a regular mesh, 2 × 3 for two.
-    fn around(&self, mesh: &Mesh, p: &RingPoint, target: [f64; 2], corners: usize) -> Vec<usize> {
-        let d2 = |v: &usize| {
-            let x = mesh.nodes[*v];
+    /// The cells around the corner of `cell` nearest to `target`.
+    fn around(&self, mesh: &Mesh, cell: usize, target: [f64; 2], out: &mut Vec<usize>) {
+        let d2 = |v: usize| {
+            let x = mesh.nodes[v];
             (x[0] - target[0]).powi(2) + (x[1] - target[1]).powi(2)
         };
-        let mut near: [usize; 4] = mesh.cells[p.cell][..4].try_into().expect("four corners");
-        near.sort_by(|a, b| d2(a).total_cmp(&d2(b)));
-        let mut cells: Vec<usize> = near[..corners]
+        let corners = &mesh.cells[cell][..4];
+        let v = *corners
             .iter()
-            .flat_map(|&v| &self.list[self.offsets[v]..self.offsets[v + 1]])
-            .copied()
-            .collect();
+            .min_by(|a, b| d2(**a).total_cmp(&d2(**b)))
+            .expect("four corners");
+        out.extend_from_slice(&self.list[self.offsets[v]..self.offsets[v + 1]]);
+    }
+
+    /// The cells a point at `x` in `cell` may reach when it moves by `path`: around the corner
+    /// nearest to `x`, and around the nearest corner at every half element length along the
+    /// way (sorted). A sample outside the mesh ends the way.
+    fn along(&self, mesh: &Mesh, cell: usize, x: [f64; 2], path: [f64; 2]) -> Vec<usize> {
+        let mut cells = Vec::new();
+        self.around(mesh, cell, x, &mut cells);
+        let samples = (2.0 * path[0].hypot(path[1]) / mesh.h).ceil() as usize;
+        for i in 1..=samples {
+            let t = i as f64 / samples as f64;
+            let y = [x[0] + t * path[0], x[1] + t * path[1]];
+            match self.locator.locate(mesh, y) {
+                Some((c, _)) => self.around(mesh, c, y, &mut cells),
+                None => break,
+            }
+        }
         cells.sort_unstable();
         cells.dedup();
         cells
     }
 }
+
+/// The default of `-stokes_reserve_steps`.
+pub const RESERVE_STEPS: usize = 10;
+
+/// The longest way ahead a point reserves, in element lengths: the last speed is only an
+/// estimate (a point turns, a contact stops it), and every reserved cell makes each numeric
+/// factorisation dearer.
+pub const MAX_PATH: f64 = 3.0;
 
 /// The position Σ N_a x_a of a ring point (the element map at its reference coordinates).
 fn position(mesh: &Mesh, p: &RingPoint) -> [f64; 2] {
@@ -78,15 +113,16 @@ fn position(mesh: &Mesh, p: &RingPoint) -> [f64; 2] {
 }
 
 impl Reservation {
-    /// Reserve for each of the `points` the cells around a corner of its cell, and `slots`
-    /// contact slots: first for the pairs of `contacts`, then for the pairs of the `previous`
-    /// reservation not among them, as long as slots remain.
+    /// Reserve for each of the `points` the cells around a corner of its cell and along its
+    /// way in the next `steps` steps, and `slots` contact slots: first for the pairs of
+    /// `contacts`, then for the pairs of the `previous` reservation not among them, as long
+    /// as slots remain.
     ///
-    /// The corner is the one nearest to where the point is heading: its position plus half
-    /// its displacement since the `previous` reservation (the point left that block, and is
-    /// expected to move as far again), so the block covers the way ahead. Without a previous
-    /// reservation, the nearest corner: the point then moves at least half a cell before it
-    /// leaves.
+    /// A point's way is its displacement since the `previous` reservation per step that
+    /// reservation held, times `steps`, at most [`MAX_PATH`] element lengths. Without a
+    /// previous reservation (or with other points), only the cells around the nearest corner:
+    /// the point then moves at least half a cell before it leaves them.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         mesh: &Mesh,
         blocks: &CellBlocks,
@@ -94,22 +130,26 @@ impl Reservation {
         points: &[RingPoint],
         contacts: &[ContactConstraint],
         slots: usize,
+        steps: usize,
         previous: Option<&Reservation>,
     ) -> Self {
         let positions: Vec<[f64; 2]> = points.iter().map(|p| position(mesh, p)).collect();
-        let before = previous
-            .map(|r| &r.positions[..])
-            .filter(|b| b.len() == positions.len());
+        let before = previous.filter(|r| r.positions.len() == positions.len());
+        let longest = MAX_PATH * mesh.h;
         let cells: Vec<Vec<usize>> = points
             .iter()
             .zip(&positions)
             .enumerate()
             .map(|(k, (p, x))| {
-                let ahead = before.map_or([0.0; 2], |b| [x[0] - b[k][0], x[1] - b[k][1]]);
-                let target = [x[0] + 0.5 * ahead[0], x[1] + 0.5 * ahead[1]];
-                // A point that left its block (moved over half a cell) gets the wider one.
-                let fast = ahead[0].hypot(ahead[1]) > 0.5 * mesh.h;
-                blocks.around(mesh, p, target, if fast { 2 } else { 1 })
+                let way = before.map_or([0.0; 2], |r| {
+                    let per = steps as f64 / r.moves.max(1) as f64;
+                    [
+                        (x[0] - r.positions[k][0]) * per,
+                        (x[1] - r.positions[k][1]) * per,
+                    ]
+                });
+                let scale = (longest / way[0].hypot(way[1])).min(1.0);
+                blocks.along(mesh, p.cell, *x, [way[0] * scale, way[1] * scale])
             })
             .collect();
         let nodes = cells
@@ -137,6 +177,8 @@ impl Reservation {
         }
         pairs.resize(slots, None);
         Reservation {
+            last: positions.clone(),
+            moves: 0,
             positions,
             cells,
             nodes,
@@ -152,6 +194,16 @@ impl Reservation {
                 .iter()
                 .zip(&self.cells)
                 .all(|(p, block)| block.binary_search(&p.cell).is_ok())
+    }
+
+    /// Count an update of the held reservation whose points moved since the last one (a new
+    /// step; a re-solve within a step does not move them).
+    pub fn note_update(&mut self, mesh: &Mesh, points: &[RingPoint]) {
+        let now: Vec<[f64; 2]> = points.iter().map(|p| position(mesh, p)).collect();
+        if now != self.last {
+            self.last = now;
+            self.moves += 1;
+        }
     }
 
     /// Per contact slot: the pair it is reserved for, if any.
@@ -195,6 +247,16 @@ mod tests {
         }
     }
 
+    /// The ring point at `x` (its cell and shape values, as the ring builds them).
+    fn point_at(mesh: &Mesh, x: [f64; 2]) -> RingPoint {
+        let (cell, xi) = CellLocator::new(mesh).locate(mesh, x).expect("inside");
+        let coords = mesh.cells[cell].map(|n| mesh.nodes[n]);
+        RingPoint {
+            n: crate::fem::geometry::map_point(&coords, xi, 1.0).n,
+            ..point(cell, 0)
+        }
+    }
+
     /// On a 4 × 4 lattice (cells numbered row by row) a point reserves the 2 × 2 cells around
     /// the corner of its cell nearest to it, without wall nodes; it may then move within them.
     #[test]
@@ -203,7 +265,7 @@ mod tests {
         let blocks = CellBlocks::new(&mesh);
         let none = vec![false; mesh.num_nodes()];
         let reserve = |p: RingPoint, wall: &[bool]| {
-            Reservation::new(&mesh, &blocks, wall, &[p], &[], 0, None)
+            Reservation::new(&mesh, &blocks, wall, &[p], &[], 0, 10, None)
         };
         // Cell (1, 1) at its corners (0.25, 0.25) and (0.5, 0.5).
         let r = reserve(point(5, 0), &none);
@@ -216,17 +278,36 @@ mod tests {
         assert_eq!((r.cells[0].clone(), r.nodes[0].len()), (vec![0], 4));
     }
 
-    /// A point that moved a cell to the right since the previous reservation gets the 2 × 3
-    /// cells ahead of it: around the two right-hand corners of its new cell.
+    /// A point that moved 0.1 to the right in the 2 steps the previous reservation held
+    /// reserves its way in the next `steps` steps: 0.2 for 4 steps (around the corners
+    /// nearest to x, x + 0.1 and x + 0.2), capped at 3 element lengths for 100 steps.
     #[test]
-    fn moving_points_reserve_ahead() {
-        let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 4, 4);
+    fn moving_points_reserve_their_way() {
+        let mesh = crate::mesh::rectangle([0.0, 2.0], [0.0, 1.0], 8, 4);
         let blocks = CellBlocks::new(&mesh);
         let none = vec![false; mesh.num_nodes()];
-        let before = Reservation::new(&mesh, &blocks, &none, &[point(5, 8)], &[], 0, None);
-        let now = [point(6, 8)];
-        let r = Reservation::new(&mesh, &blocks, &none, &now, &[], 0, Some(&before));
-        assert_eq!(r.cells[0], vec![2, 3, 6, 7, 10, 11]);
+        let new = |p: &[RingPoint], steps, before: Option<&Reservation>| {
+            Reservation::new(&mesh, &blocks, &none, p, &[], 0, steps, before)
+        };
+        let mut before = new(&[point_at(&mesh, [0.2, 0.3])], 4, None);
+        before.note_update(&mesh, &[point_at(&mesh, [0.25, 0.3])]);
+        before.note_update(&mesh, &[point_at(&mesh, [0.25, 0.3])]); // a re-solve: not a step
+        let now = [point_at(&mesh, [0.3, 0.3])];
+        before.note_update(&mesh, &now);
+        assert_eq!(before.moves, 2);
+        // Corners (0.25, 0.25), (0.5, 0.25) twice: cells 0, 1, 8, 9 and 1, 2, 9, 10.
+        assert_eq!(
+            new(&now, 4, Some(&before)).cells[0],
+            vec![0, 1, 2, 8, 9, 10]
+        );
+        // At most 0.75 ahead: corners up to (1.0, 0.25), cells 0 to 4 in both rows.
+        let far = new(&now, 100, Some(&before)).cells[0].clone();
+        assert_eq!(far, vec![0, 1, 2, 3, 4, 8, 9, 10, 11, 12]);
+        // A point that did not move keeps the 2 × 2 block.
+        assert_eq!(
+            new(&now, 4, Some(&new(&now, 4, None))).cells[0],
+            vec![0, 1, 8, 9]
+        );
     }
 
     /// Slots go to the current contacts first, then to the kept pairs, without repeats; a
@@ -236,9 +317,18 @@ mod tests {
         let mesh = crate::mesh::rectangle([0.0, 1.0], [0.0, 1.0], 2, 2);
         let blocks = CellBlocks::new(&mesh);
         let before = [contact(0, Some(1)), contact(2, None), contact(3, Some(4))];
-        let earlier = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], &before, 3, None);
+        let earlier = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], &before, 3, 0, None);
         let now = [contact(1, Some(2)), contact(0, Some(1))];
-        let r = Reservation::new(&mesh, &blocks, &mesh.on_wall, &[], &now, 3, Some(&earlier));
+        let r = Reservation::new(
+            &mesh,
+            &blocks,
+            &mesh.on_wall,
+            &[],
+            &now,
+            3,
+            0,
+            Some(&earlier),
+        );
         let expect = [Some((1, Some(2))), Some((0, Some(1))), Some((2, None))];
         assert_eq!(r.pairs, expect);
         assert_eq!(
