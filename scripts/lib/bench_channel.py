@@ -18,6 +18,9 @@ from common import BINARY, ENV, MPIRUN, ROOT, load_average, markdown_table, writ
 WORK = tempfile.mkdtemp(prefix="magsim-channel-")
 BASE = open(os.path.join(ROOT, "cases", "capture-wire.toml")).read()
 RATE, MEAN, DT, BEADS = 4.0, 1.0, 0.01, 200
+# The channel step whose beads fill the closed boxes: about the run's mean count (17.7), and
+# a pile on the wire that the boxes' 200 steps integrate stably at this dt.
+PROBE = 800
 
 
 def run(text, name, steps, ranks=2):
@@ -60,27 +63,46 @@ def per_step(one, full, steps):
     return (full["wall_s"] - one["wall_s"]) / (steps - 1), [d(k) for k in PHASES]
 
 
+def closed_runs(beads, closed_steps):
+    """Time per step (and per phase) of the two closed boxes holding `beads`."""
+    runs = []
+    for lid in (0.0, 1.5 * MEAN):
+        c_one, _ = run(closed_text(beads, lid), "closed", 1)
+        c_full, _ = run(closed_text(beads, lid), "closed", closed_steps)
+        runs.append((c_full, per_step(c_one, c_full, closed_steps)))
+    return runs
+
+
+def mean_of(a, b):
+    """The mean of two (s/step, [phase s/step]) timings."""
+    return (0.5 * (a[0] + b[0]), [0.5 * (x + y) for x, y in zip(a[1], b[1])])
+
+
 def main():
     load = load_average()
     steps = int(round(BEADS / RATE / DT))
+    closed_steps = 200
+    # The closed boxes run before and after the channel (the host's speed drifts over the
+    # channel's run), at the beads of a short channel run; their mean is compared.
+    last = PROBE
+    _, probe_out = run(channel_text(), "channel", last)
+    rows = list(csv.DictReader(open(os.path.join(probe_out, "particles.csv"))))
+    beads = [(float(r["x"]), float(r["y"])) for r in rows if int(r["step"]) == last]
+    before = closed_runs(beads, closed_steps)
     one, _ = run(channel_text(), "channel", 1)
     full, out = run(channel_text(), "channel", steps)
+    after = closed_runs(beads, closed_steps)
     rows = list(csv.DictReader(open(os.path.join(out, "particles.csv"))))
     present = [sum(1 for r in rows if int(r["step"]) == s) for s in range(steps + 1)]
     mean_present = sum(present) / len(present)
-    # The closed box: the beads of the step whose count is nearest the mean.
-    step = min(range(steps + 1), key=lambda s: abs(present[s] - mean_present))
-    beads = [(float(r["x"]), float(r["y"])) for r in rows if int(r["step"]) == step]
-    closed_steps = 200
     scenes = [("channel, beads entering and leaving", steps, f"{mean_present:.1f}",
                f"{full['population']['entered']} / {full['population']['left']} / "
                f"{full['population']['captured']}", full, per_step(one, full, steps))]
-    for name, lid in ((f"closed box, {len(beads)} beads, wire only", 0.0),
-                      (f"closed box, {len(beads)} beads, lid at {1.5 * MEAN:g}", 1.5 * MEAN)):
-        c_one, _ = run(closed_text(beads, lid), "closed", 1)
-        c_full, _ = run(closed_text(beads, lid), "closed", closed_steps)
-        scenes.append((name, closed_steps, len(beads), "-", c_full,
-                       per_step(c_one, c_full, closed_steps)))
+    names = (f"closed box, {len(beads)} beads, wire only",
+             f"closed box, {len(beads)} beads, lid at {1.5 * MEAN:g}")
+    for name, (info, b), (_, a) in zip(names, before, after):
+        scenes.append((name, closed_steps, len(beads), "-", info, mean_of(b, a)))
+    spread = [f"{b[1][0]:.4f} / {a[1][0]:.4f}" for b, a in zip(before, after)]
     table, csv_rows = [], []
     for name, n, present, events, info, (per, phases) in scenes:
         table.append([name, n, present, events, info["patterns"], f"{per:.4f}"]
@@ -96,8 +118,10 @@ def main():
         f"`scripts/bench-scaling --channel`; 2 ranks, load average at start {load}.",
         "",
         f"`cases/capture-wire.toml` at mean speed {MEAN}, {RATE:g} beads per unit time until "
-        f"{BEADS} have entered, dt = {DT}; the closed box has the same mesh, wire and bead count "
-        f"(step {step} of the channel run). Time per step excludes the first step.",
+        f"{BEADS} have entered, dt = {DT}; the closed boxes have the same mesh and wire and the "
+        f"beads of the channel's step {last}, and run before and after it: their time per step "
+        f"is the mean of the two runs (wire only {spread[0]} s, lid {spread[1]} s). Time per "
+        f"step excludes the first step.",
         "",
         markdown_table(["scene", "steps", "beads present (mean)", "entered / left / captured",
                         "matrix patterns", "s per step"] + [f"{k} [s/step]" for k in PHASES],
