@@ -458,8 +458,9 @@ fn iterative_fluid_solve_matches_the_direct_one_and_stays_bounded() {
 }
 
 /// magsim's own solver options are checked where they are read (`stokes::solver::options`):
-/// a patch width that is not positive stops the run before any solve with exit code 2, the
-/// option's name and the fix, and leaves no output directory.
+/// a patch width that is not positive, or a negative number of steps to reserve, stops the run
+/// before any solve with exit code 2, the option's name and the fix, and leaves no output
+/// directory.
 #[test]
 fn an_out_of_range_solver_option_exits_2_naming_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -469,13 +470,27 @@ fn an_out_of_range_solver_option_exits_2_naming_it() {
     );
     let case = common::write_case(dir.path(), "w.toml", &text);
     let out = dir.path().join("out");
-    let o = common::run_case(2, &case, &out, &["-stokes_ring_patch_margin", "0"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("invalid solver option -stokes_ring_patch_margin: 0 is not a positive width")
-            && err.contains("check --explain"),
-        "{err}"
-    );
-    assert!(!out.exists(), "no half-written output");
+    let bad = [
+        (
+            "-stokes_ring_patch_margin",
+            "0",
+            "0 is not a positive width",
+        ),
+        (
+            "-stokes_reserve_steps",
+            "-1",
+            "-1 is not a number of steps ≥ 0",
+        ),
+    ];
+    for (name, value, why) in bad {
+        let o = common::run_case(2, &case, &out, &[name, value]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("invalid solver option {name}: {why}"))
+                && err.contains("check --explain"),
+            "{err}"
+        );
+        assert!(!out.exists(), "no half-written output");
+    }
 }

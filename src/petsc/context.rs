@@ -105,47 +105,19 @@ impl<'u> Petsc<'u> {
     /// The value of a real option (e.g. "-stokes_ring_patch_margin"), if the case file or the
     /// command line set it.
     pub fn option_real(&self, name: &str) -> Result<Option<f64>> {
-        let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
-        let mut set = sys::PetscBool_PETSC_FALSE;
-        let mut value = 0.0;
-        petsc_call!(PetscOptionsGetReal(
-            std::ptr::null_mut(),
-            std::ptr::null(),
-            n.as_ptr(),
-            &mut value,
-            &mut set
-        ))?;
-        Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value))
+        option_value(name, sys::PetscOptionsGetReal, "PetscOptionsGetReal")
     }
 
     /// The value of an integer option (e.g. "-stokes_reserve_steps 10"), if set.
     pub fn option_int(&self, name: &str) -> Result<Option<i64>> {
-        let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
-        let mut set = sys::PetscBool_PETSC_FALSE;
-        let mut value: sys::PetscInt = 0;
-        petsc_call!(PetscOptionsGetInt(
-            std::ptr::null_mut(),
-            std::ptr::null(),
-            n.as_ptr(),
-            &mut value,
-            &mut set
-        ))?;
-        Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value as i64))
+        let v = option_value(name, sys::PetscOptionsGetInt, "PetscOptionsGetInt")?;
+        Ok(v.map(i64::from))
     }
 
     /// The value of a boolean option (e.g. "-stokes_reserve_pattern false"), if set.
     pub fn option_bool(&self, name: &str) -> Result<Option<bool>> {
-        let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
-        let mut set = sys::PetscBool_PETSC_FALSE;
-        let mut value = sys::PetscBool_PETSC_FALSE;
-        petsc_call!(PetscOptionsGetBool(
-            std::ptr::null_mut(),
-            std::ptr::null(),
-            n.as_ptr(),
-            &mut value,
-            &mut set
-        ))?;
-        Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value == sys::PetscBool_PETSC_TRUE))
+        let v = option_value(name, sys::PetscOptionsGetBool, "PetscOptionsGetBool")?;
+        Ok(v.map(|b| b == sys::PetscBool_PETSC_TRUE))
     }
 
     /// PETSc's version string, e.g. "PETSc Release Version 3.18.5, ...".
@@ -208,6 +180,39 @@ fn option_tokens(options: &str) -> Vec<&str> {
         tokens.push(&options[s..]);
     }
     tokens
+}
+
+/// PETSc's `PetscOptionsGet*` for one value type.
+type OptionGetter<T> = unsafe extern "C" fn(
+    sys::PetscOptions,
+    *const std::os::raw::c_char,
+    *const std::os::raw::c_char,
+    *mut T,
+    *mut sys::PetscBool,
+) -> sys::PetscErrorCode;
+
+/// Look `name` up in the global options database with `get` (`call` names it in errors).
+fn option_value<T: Default>(
+    name: &str,
+    get: OptionGetter<T>,
+    call: &'static str,
+) -> Result<Option<T>> {
+    let n = CString::new(name).map_err(|_| super::PetscError::Nul("option name"))?;
+    let mut set = sys::PetscBool_PETSC_FALSE;
+    let mut value = T::default();
+    // SAFETY: the global database (null), no prefix, a NUL-terminated name and two live
+    // out-pointers, as every PetscOptionsGet* takes them.
+    let code = unsafe {
+        get(
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            n.as_ptr(),
+            &mut value,
+            &mut set,
+        )
+    };
+    super::error::check(code, call)?;
+    Ok((set == sys::PetscBool_PETSC_TRUE).then_some(value))
 }
 
 #[cfg(test)]
