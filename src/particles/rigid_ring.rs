@@ -82,15 +82,13 @@ pub fn rigid_ring_constraints(
                         y: x[1],
                     });
                 }
-                let n = [0.0; 9];
-                let (particle, active) = (i, false);
                 points.push(RingPoint {
-                    particle,
+                    particle: i,
                     k,
                     cell: 0,
-                    n,
+                    n: [0.0; 9],
                     r,
-                    active,
+                    active: false,
                 });
                 continue;
             };

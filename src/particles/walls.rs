@@ -52,16 +52,9 @@ impl Walls {
                 ];
                 let (g, n) = (sides.into_iter().zip(self.open))
                     .filter(|(_, open)| !open)
-                    .fold(
-                        (f64::INFINITY, [0.0; 2]),
-                        |a, (s, _)| {
-                            if s.0 < a.0 {
-                                s
-                            } else {
-                                a
-                            }
-                        },
-                    );
+                    .map(|(s, _)| s)
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .unwrap_or((f64::INFINITY, [0.0; 2]));
                 (g - d.radius, n)
             }
         }

@@ -315,7 +315,6 @@ impl<'p> Writer<'p> {
     }
 }
 
-/// The rows of a `particles.csv` text (header skipped).
 /// Gathers of the velocity and the vertex pressures to rank 0, in natural node order (none
 /// without flow). Collective.
 fn flow_gathers<'p>(
@@ -372,6 +371,7 @@ fn open_csv<'a>(
     Ok(slot.as_mut().expect("set above"))
 }
 
+/// The rows of a `particles.csv` text (header skipped).
 fn parse_rows(text: &str) -> Vec<[f64; 12]> {
     text.lines()
         .skip(1)

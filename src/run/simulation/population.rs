@@ -181,16 +181,16 @@ impl<'p> Simulation<'p> {
             (false, Some(inj)) => inj.particle(c),
             (false, None) => unreachable!("an id past the case's particles is an injection"),
         };
-        let added: Vec<(Disk, usize)> = (ids.iter().zip(centers))
-            .map(|(&id, &c)| (crate::run::disk(&spec(id, c)), id))
+        let specs: Vec<crate::case::ParticleSpec> = (ids.iter().zip(centers))
+            .map(|(&id, &c)| spec(id, c))
+            .collect();
+        let added = (specs.iter().zip(ids))
+            .map(|(s, &id)| (crate::run::disk(s), id))
             .collect();
         let p = &mut self.particles;
         p.change(&vec![false; p.disks.len()], added);
-        p.external = (ids.iter().zip(centers))
-            .map(|(&id, &c)| {
-                let s = spec(id, c);
-                [s.force[0], s.force[1], s.torque]
-            })
+        p.external = (specs.iter())
+            .map(|s| [s.force[0], s.force[1], s.torque])
             .collect();
         self.rebuild_flow(petsc, case)
     }
