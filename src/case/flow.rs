@@ -68,6 +68,15 @@ impl SideName {
         }
     }
 
+    /// The coordinate that runs along the side: y (1) for left and right, x (0) for bottom
+    /// and top.
+    pub fn along_axis(self) -> usize {
+        match self {
+            SideName::Left | SideName::Right => 1,
+            SideName::Bottom | SideName::Top => 0,
+        }
+    }
+
     /// The side across the domain.
     pub fn opposite(self) -> SideName {
         match self {
@@ -97,6 +106,13 @@ impl FlowSpec {
     /// True if every side is a no-slip wall (the closed cavity).
     pub fn is_closed_cavity(&self) -> bool {
         self.sides().all(|(_, s)| s.is_wall())
+    }
+
+    /// The inflow sides, in the order left, right, bottom, top.
+    pub fn inflows(&self) -> impl Iterator<Item = SideName> + '_ {
+        (self.sides())
+            .filter(|(_, s)| matches!(s, Side::Inflow { .. }))
+            .map(|(n, _)| n)
     }
 
     /// True if some side is an outflow: the pressure is then fixed by the do-nothing

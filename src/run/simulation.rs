@@ -94,12 +94,7 @@ impl<'p> Simulation<'p> {
         };
         let mut disks = super::disks(case);
         // The gap also holds for particles injected later.
-        let injected = case.injection.iter().map(|j| Disk {
-            center: [0.0; 2],
-            radius: j.radius,
-            mu_r: 1.0,
-            law: crate::particles::Law::Linear,
-        });
+        let injected = (case.injection.iter()).map(|j| super::disk(&j.particle([0.0; 2])));
         let sized: Vec<Disk> = disks.iter().copied().chain(injected).collect();
         let hard_gap = hard_gap(&case.contact, mesh.h, &sized);
         // Touching particles (a chain) start `hard_gap` apart; round-off overlaps go too.

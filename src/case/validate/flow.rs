@@ -20,8 +20,7 @@ pub(super) fn check_flow(case: &Case) -> Check {
     for (name, side) in flow.sides() {
         check_side(name, side, &key(name))?;
     }
-    let inflow = flow.sides().find(|(_, s)| matches!(s, Side::Inflow { .. }));
-    if let (Some((name, _)), false) = (inflow, flow.has_outflow()) {
+    if let (Some(name), false) = (flow.inflows().next(), flow.has_outflow()) {
         return Err(issue(
             format!("{}.kind", key(name)),
             "an inflow needs an outflow side: the fluid is incompressible and every other \

@@ -1,7 +1,7 @@
 //! `[injection]` and `[capture]`: one inflow to feed, a schedule that is a rate or ascending
 //! times, a band of centres that keeps the particles off the side walls, and a material.
 use super::{check_law, finite, issue, non_negative, positive, Check};
-use crate::case::{Case, Domain, Side, SideName};
+use crate::case::{Case, Domain, SideName};
 
 pub(super) fn check_injection(case: &Case) -> Check {
     if let Some(c) = &case.capture {
@@ -10,10 +10,7 @@ pub(super) fn check_injection(case: &Case) -> Check {
     let Some(inj) = &case.injection else {
         return Ok(());
     };
-    let inflows: Vec<SideName> = (case.flow.sides())
-        .filter(|(_, s)| matches!(s, Side::Inflow { .. }))
-        .map(|(n, _)| n)
-        .collect();
+    let inflows: Vec<SideName> = case.flow.inflows().collect();
     let Some(&side) = inflows.first().filter(|_| inflows.len() == 1) else {
         return Err(issue(
             "injection",
@@ -30,11 +27,7 @@ pub(super) fn check_injection(case: &Case) -> Check {
     let Domain::Rectangle { x, y } = case.domain else {
         unreachable!("an inflow is only accepted on a rectangle (check_flow)");
     };
-    let span = match side {
-        SideName::Left | SideName::Right => y,
-        SideName::Bottom | SideName::Top => x,
-    };
-    check_band(inj.band, inj.radius, span)
+    check_band(inj.band, inj.radius, [x, y][side.along_axis()])
 }
 
 fn check_schedule(rate: Option<f64>, times: Option<&[f64]>) -> Check {

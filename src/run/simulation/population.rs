@@ -4,7 +4,7 @@
 //! inflow. A changed list rebuilds the coupled system's layout (its rigid-ring block), which
 //! costs one set-up, not a refactorisation per step.
 use super::{new_flow, Simulation};
-use crate::case::{Case, Injection, Side, SideName};
+use crate::case::{Case, Injection, SideName};
 use crate::particles::unilateral::UnilateralContacts;
 use crate::particles::Disk;
 use crate::petsc::Petsc;
@@ -225,10 +225,7 @@ fn injected_disk(case: &Case, inj: &Injection, k: usize, gap: f64, h: f64) -> Di
     let crate::case::Domain::Rectangle { x, y } = case.domain else {
         unreachable!("injection needs a rectangle (validated)");
     };
-    let side = (case.flow.sides())
-        .find(|(_, s)| matches!(s, Side::Inflow { .. }))
-        .map(|(n, _)| n)
-        .expect("injection needs an inflow (validated)");
+    let side = (case.flow.inflows().next()).expect("injection needs an inflow (validated)");
     let s = inj.band[0] + inj.fraction(k) * (inj.band[1] - inj.band[0]);
     let inset = inj.radius + (2.0 * gap).max(h);
     let center = match side {

@@ -137,10 +137,8 @@ impl Bounds {
             Side::MovingWall { velocity } => velocity,
             Side::Inflow { mean, profile } => {
                 // Along the side: t in [0, 1]; into the domain: -n.
-                let (range, along) = match s {
-                    SideName::Left | SideName::Right => (self.y, p[1]),
-                    SideName::Bottom | SideName::Top => (self.x, p[0]),
-                };
+                let axis = s.along_axis();
+                let (range, along) = ([self.x, self.y][axis], p[axis]);
                 let t = (along - range[0]) / (range[1] - range[0]);
                 let speed = match profile {
                     Profile::Parabolic => 6.0 * mean * t * (1.0 - t),
