@@ -127,7 +127,7 @@ impl<'p> FluidBlocks<'p> {
 }
 
 /// The element blocks of cell `c` in the boundary's viscous form.
-fn element(mesh: &Mesh, dofs: &StokesDofs, c: usize, eta: f64) -> StokesElement {
+pub(super) fn element(mesh: &Mesh, dofs: &StokesDofs, c: usize, eta: f64) -> StokesElement {
     let coords = mesh.cells[c].map(|n| mesh.nodes[n]);
     let mut e = StokesElement::zero();
     for_each_point(&coords, 1, |p| e.add_point(p, eta, dofs.boundary.form));

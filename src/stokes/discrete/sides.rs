@@ -3,10 +3,10 @@
 //! residual of the side's prescribed velocity rows, -(A u + Bᵀ p), the traction the discrete
 //! solution actually exerts (consistent, unlike a traction sampled at the wall).
 use super::dofs::StokesDofs;
+use super::fluid::element;
 use crate::case::SideName;
-use crate::fem::geometry::for_each_point;
 use crate::fem::q2::NN;
-use crate::fem::stokes::{StokesElement, NP};
+use crate::fem::stokes::NP;
 use crate::magnetics::field::all_sum;
 use crate::mesh::topology::EDGES;
 use crate::mesh::{numbering::Distribution, Mesh};
@@ -54,7 +54,7 @@ pub fn side_flows<C: mpi::topology::Communicator>(
         }
         let s = state(lc);
         add_edges(mesh, dofs, &cell, &s, &mut sums);
-        add_reaction(mesh, dofs, &cell, &s, eta, &mut sums);
+        add_reaction(mesh, dofs, c, &s, eta, &mut sums);
     }
     let mut flat: Vec<f64> = sums.iter().flatten().copied().collect();
     all_sum(comm, &mut flat);
@@ -97,16 +97,14 @@ fn add_edges(mesh: &Mesh, dofs: &StokesDofs, cell: &[usize; 9], s: &CellState, s
 fn add_reaction(
     mesh: &Mesh,
     dofs: &StokesDofs,
-    cell: &[usize; 9],
+    c: usize,
     s: &CellState,
     eta: f64,
     sums: &mut Sums,
 ) {
-    let coords = cell.map(|n| mesh.nodes[n]);
-    let mut e = StokesElement::zero();
-    for_each_point(&coords, 1, |p| e.add_point(p, eta, dofs.boundary.form));
+    let e = element(mesh, dofs, c, eta);
     let b = &dofs.boundary;
-    for (a, &n) in cell.iter().enumerate() {
+    for (a, &n) in mesh.cells[c].iter().enumerate() {
         let (Some(side), true) = (b.side[n], b.prescribed[n]) else {
             continue;
         };
