@@ -236,6 +236,7 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
                 ("nx", "80"),
                 ("ny", "40"),
                 ("cut_subdivisions", "2"),
+                ("permeability", "\"sampled\""),
             ],
         ),
     ];
@@ -254,6 +255,7 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
                 ("kind", "\"regular\""),
                 ("n", "80"),
                 ("cut_subdivisions", "8"),
+                ("permeability", "\"smoothed\""),
             ],
         ),
     ];
@@ -307,6 +309,8 @@ fn maximal_cases() -> Vec<(&'static str, Vec<Table>)> {
                 ("collocation_density", "3.0"),
                 ("collocation_points", "12"),
                 ("ring_shift", "0.1"),
+                ("constraint", "\"ring\""),
+                ("magnetic_load", "\"volume\""),
             ],
         ),
         table(

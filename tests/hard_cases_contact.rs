@@ -180,17 +180,12 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
     );
 }
 
-/// The near-contact replacement's load on a particle (run.json): magnetic_force minus the
-/// mesh's resolved force, zero when the particle was not in a cluster.
+/// The magnetic load on a particle's rigid-body rows (run.json `magnetic_load`): the
+/// near-contact replacement's difference with the paper's body force (zero outside a
+/// cluster), the whole magnetic force with `stokes.magnetic_load = "rigid"`.
 fn near_contact_load(p: &serde_json::Value) -> [f64; 3] {
-    let fm = f64s(&p["magnetic_force"]);
-    match p.get("resolved_magnetic_force") {
-        Some(r) => {
-            let r = f64s(r);
-            [fm[0] - r[0], fm[1] - r[1], fm[2] - r[2]]
-        }
-        None => [0.0; 3],
-    }
+    let m = f64s(&p["magnetic_load"]);
+    [m[0], m[1], m[2]]
 }
 
 #[test]

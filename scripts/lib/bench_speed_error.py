@@ -2,10 +2,10 @@
 
 For regular meshes M1–M4 and finer (up to > 1M Stokes DOFs) and for the boundary-fitted
 reference: the wall time of the coupled solve (magnetics + Stokes, the first solve and a later
-time step) against the relative error of U versus the finest fitted mesh, for the two Stokes
-strategies side by side: monolithic (FGMRES + lagged MUMPS LDLᵀ; the first solve is a fresh
-factorisation) and ring-schur (fluid LDLᵀ once, then CG on the multipliers). Writes
-bench/speed-error.csv, bench/speed-error.png (log–log) and prints a Markdown table."""
+time step, the monolithic LDLᵀ) against the relative error of U versus the finest fitted mesh,
+for the paper's fixed-mesh scheme (the default) and the new one side by side (docs/method.md, "Fixed-mesh
+accuracy"). Writes bench/speed-error.csv, bench/speed-error.png (log–log) and prints a
+Markdown table."""
 import os
 import sys
 
@@ -22,6 +22,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M6": 204, "M10": 340}
+# The paper's scheme (the default) and the new: the filled particle, the rigid magnetic load,
+# mu_r smoothed.
+SCHEMES = {
+    "paper": lambda t: t,
+    "new": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
+                      .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n')),
+}
 PHASES = ("magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes_solve")
 
 
@@ -29,9 +36,8 @@ def solve_time(info):
     return sum(info["phases"].get(k, 0.0) for k in PHASES)
 
 
-def timed(text, method, name):
-    """(U, DOFs, first solve [s], later step [s]) of a case under a Stokes strategy."""
-    text = text.rstrip() + f'\n[solver]\nstokes_method = "{method}"\n'
+def timed(text, name):
+    """(U, DOFs, first solve [s], later step [s]) of a case."""
     first, _ = run_case(replace_keys(text, t_end="0.0"), name=name + "-0")
     # Later steps from two time-stepping runs: a run of 0 steps is a single solve (PETSc's own
     # MUMPS ordering), while a time-stepping run pays the fixed pivot order's nested dissection
@@ -52,29 +58,30 @@ def main():
     for n in (16, 32, 64):
         info, _ = run_case(replace_keys(FITTED, n=n), name=f"fitted{n}")
         u = info["particles"][0]["velocity"][0]
-        rows.append(("fitted", f"n={n}", "monolithic", info["dofs"]["stokes"], u,
+        rows.append(("fitted", f"n={n}", "fitted", info["dofs"]["stokes"], u,
                      abs(u - u_ref) / u_ref, solve_time(info), float("nan")))
     for name, m in MESHES.items():
-        for method in ("monolithic", "ring-schur"):
-            u, dofs, first, later = timed(replace_keys(REGULAR, nx=m, ny=m), method, f"{name}-{method}")
-            rows.append(("regular", name, method, dofs, u, abs(u - u_ref) / u_ref, first, later))
-            print(f"{name} {method}: DOFs {dofs}, U {u:.6e}, error {abs(u - u_ref) / u_ref:.2e}, "
+        for scheme, keys in SCHEMES.items():
+            u, dofs, first, later = timed(keys(replace_keys(REGULAR, nx=m, ny=m)), f"{name}-{scheme}")
+            rows.append(("regular", name, scheme, dofs, u, abs(u - u_ref) / u_ref, first, later))
+            print(f"{name} {scheme}: DOFs {dofs}, U {u:.6e}, error {abs(u - u_ref) / u_ref:.2e}, "
                   f"first {first:.2f} s, later step {later:.2f} s", flush=True)
-    header = ["mesh", "name", "stokes_method", "dofs", "U", "rel_error", "first_solve_s", "later_step_s"]
+    header = ["mesh", "name", "scheme", "dofs", "U", "rel_error", "first_solve_s", "later_step_s"]
     write_csv(os.path.join(ROOT, "bench", "speed-error.csv"), header, rows)
     print(f"\nSpeed against error, wire case, 2 ranks, reference U = {u_ref:.9e} (fitted n = 128), "
           f"load average {load}\n")
-    print(markdown_table(["mesh", "", "method", "DOFs", "error of U", "first solve [s]", "later step [s]"],
+    print(markdown_table(["mesh", "", "scheme", "DOFs", "error of U", "first solve [s]", "later step [s]"],
                          [(r[0], r[1], r[2], f"{r[3]:,}", f"{r[5]:.2e}", f"{r[6]:.2f}",
                            "—" if r[7] != r[7] else f"{r[7]:.2f}") for r in rows]))
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for (mesh, method), style in {("regular", "monolithic"): "o-", ("regular", "ring-schur"): "s--",
-                                  ("fitted", "monolithic"): "^-"}.items():
-        sel = [r for r in rows if r[0] == mesh and r[2] == method]
-        ax.loglog([r[6] for r in sel], [r[5] for r in sel], style, label=f"{mesh}, {method}, first solve")
+    for (mesh, scheme), style in {("regular", "paper"): "o-", ("regular", "new"): "s-",
+                                  ("fitted", "fitted"): "^-"}.items():
+        sel = [r for r in rows if r[0] == mesh and r[2] == scheme]
+        label = "boundary-fitted" if mesh == "fitted" else f"regular, {scheme} scheme"
+        ax.loglog([r[6] for r in sel], [r[5] for r in sel], style, label=f"{label}, first solve")
         if mesh == "regular":
             ax.loglog([r[7] for r in sel], [r[5] for r in sel], style, alpha=0.5,
-                      label=f"{mesh}, {method}, later step")
+                      label=f"{label}, later step")
     ax.set_xlabel("wall time per coupled solve on 2 ranks [s]")
     ax.set_ylabel("relative error of U")
     ax.legend(fontsize=7)

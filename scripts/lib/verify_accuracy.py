@@ -1,13 +1,17 @@
-"""Where the fixed-mesh particle velocity loses its accuracy (scripts/verify-accuracy): the
-error of U split into the error of the magnetic force F and the error of the mobility M (the
-drag of a disk driven by a prescribed force, no field), since U = M F for one particle.
+"""Where the fixed-mesh particle velocity loses its accuracy, and what the new scheme
+recovers (scripts/verify-accuracy): the error of U split into the error of the magnetic force F
+and the error of the mobility M (the drag of a disk driven by a prescribed force, no field),
+since U = M F for one particle.
 
 (a) The exact coupled benchmark (circular cavity R = 4, disk a = 1, mu_r = 2, a wire with its
-    images at d = 6: F and M in closed form) at 8, 16, 32 elements per diameter; then, at 16,
-    the collocation density, the cut-cell quadrature and the ring's placement.
+    images at d = 6: F and M in closed form) at 8, 16, 32 elements per diameter, for the
+    paper's scheme (the default) and the new one; at 16, the paper scheme's collocation
+    density, cut-cell quadrature and ring placement, each part of the new scheme alone, and the
+    filled particle's
+    retraction.
 (b) The wire case (cases/wire-single.toml) on M1-M6 against the boundary-fitted reference
-    (n = 128), whose F and M come from the same two runs there.
-Writes verify/accuracy/{results.md,*.csv}."""
+    (n = 128), whose F and M come from the same two runs there, for both schemes.
+Writes verify/accuracy/{results.md,errors.csv}."""
 import math
 import os
 import re
@@ -20,19 +24,42 @@ OUT = os.path.join(ROOT, "verify", "accuracy")
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M5": 170, "M6": 204}
-# The radius shift the exact benchmark's translational mobility asks for (about 0.03 h), tried
-# on the wire case, which it was not read from.
-WIRE_SHIFT = 0.03
+
+# A scheme: ([stokes] keys, [mesh] keys). The paper's is the default and sets none.
+PAPER = ("", "")
+NEW = ('constraint = "area"\nmagnetic_load = "rigid"\n', 'permeability = "smoothed"\n')
+SCHEMES = {"paper": PAPER, "new": NEW}
+# Each part of the new scheme on its own, on top of the paper's.
+PARTS = {
+    "paper": PAPER,
+    "+ filled particle, retracted 0.07 h": ('constraint = "area"\n', ""),
+    "+ rigid magnetic load": ('magnetic_load = "rigid"\n', ""),
+    "+ smoothed permeability": ("", NEW[1]),
+    "new (all three)": NEW,
+}
 
 
-def benchmark(n, extra="", driven=False):
+def with_scheme(text, scheme, stokes_extra=""):
+    """`text` with the scheme's [stokes] and [mesh] keys (sections added if missing)."""
+    stokes, mesh = scheme
+    stokes += stokes_extra
+    for section, keys in (("stokes", stokes), ("mesh", mesh)):
+        if not keys:
+            continue
+        head = f"[{section}]\n"
+        text = text.replace(head, head + keys, 1) if head in text else text + head + keys
+    return text
+
+
+def benchmark(n, scheme=PAPER, driven=False, mesh_extra="", stokes_extra=""):
     """The exact benchmark's case text on an n-cell O-grid; `driven`: no field, unit force and
     torque on a non-magnetic disk (the mobility problem)."""
     field = ('kind = "uniform"\nb0 = [0.0, 0.0]' if driven else
              'kind = "wire"\nposition = [6.0, 0.0]\ncurrent = 1.0\nimages = true')
     load = 'mu_r = 1.0\nforce = [1.0, 0.0]\ntorque = 1.0' if driven else "mu_r = 2.0"
-    return (f'[domain]\nkind = "circle"\ncenter = [0.0, 0.0]\nradius = 4.0\n[mesh]\nn = {n}\n'
-            f'[field]\n{field}\n[[particles]]\ncenter = [0.0, 0.0]\nradius = 1.0\n{load}\n{extra}')
+    text = (f'[domain]\nkind = "circle"\ncenter = [0.0, 0.0]\nradius = 4.0\n[mesh]\nn = {n}\n'
+            f'{mesh_extra}[field]\n{field}\n[[particles]]\ncenter = [0.0, 0.0]\nradius = 1.0\n{load}\n')
+    return with_scheme(text, scheme, stokes_extra)
 
 
 def exact():
@@ -66,47 +93,68 @@ def split(coupled, driven, ref):
 def particle(info, force=1.0, torque=1.0):
     p = info["particles"][0]
     return {"magnetic_force": p["magnetic_force"], "velocity": p["velocity"], "force": force,
-            "torque": torque}
+            "torque": torque, "deviation": info["diagnostics"]["interior_deviation"][0]}
 
 
 def fmt(e):
     return f"{100 * e:+.3f} %"
 
 
-def exact_part(report, csv_rows):
+def pair(text, dtext, name):
+    """The coupled and the driven run of one configuration."""
+    return particle(run_case(text, name=name)[0]), particle(run_case(dtext, name=name + "d")[0])
+
+
+def exact_ref():
     force, mobility, rotation = exact()
-    ref = {"F": force, "M": mobility, "W": rotation, "U": force * mobility}
-    head = ["elements per diameter", "F error", "M error", "rotation error", "U error",
-            "U error from F and M", "radius shift from M / from rotation [h]"]
+    return {"F": force, "M": mobility, "W": rotation, "U": force * mobility}
+
+
+def exact_levels(report, csv_rows):
+    ref = exact_ref()
+    head = ["scheme", "elements per diameter", "F error", "M error", "rotation error", "U error",
+            "U error from F and M", "interior deviation", "radius shift from M / from rotation [h]"]
     rows = []
-    for n in (32, 64, 128):
-        c = particle(run_case(benchmark(n), name=f"ex{n}")[0])
-        d = particle(run_case(benchmark(n, driven=True), name=f"exd{n}")[0])
-        ef, em, ew, eu, pred = split(c, d, ref)
-        sm, sw = radius_shift(em, ew, 8.0 / n)
-        rows.append([n // 4, fmt(ef), fmt(em), fmt(ew), fmt(eu), fmt(pred), f"{sm:+.3f} / {sw:+.3f}"])
-        csv_rows.append(["exact", n // 4, "", "", ef, em, ew, eu])
+    for scheme, keys in SCHEMES.items():
+        for n in (32, 64, 128):
+            c, d = pair(benchmark(n, keys), benchmark(n, keys, True), f"ex{n}")
+            ef, em, ew, eu, pred = split(c, d, ref)
+            sm, sw = radius_shift(em, ew, 8.0 / n)
+            rows.append([scheme, n // 4, fmt(ef), fmt(em), fmt(ew), fmt(eu), fmt(pred),
+                         f"{100 * c['deviation']:.2f} %", f"{sm:+.3f} / {sw:+.3f}"])
+            csv_rows.append(["exact", n // 4, "scheme", scheme, ef, em, ew, eu])
     report += ["## Exact coupled benchmark\n",
                "Errors against the closed forms (F from the wire's images, M and the rotation "
-               "rate of a disk in a concentric cavity).\n", markdown_table(head, rows), ""]
-    sweeps = [("stokes.collocation_density", [1.0, 2.0, 3.0, 4.0], "[stokes]\ncollocation_density = {}\n"),
-              ("mesh.cut_subdivisions", [1, 2, 4, 8], ""),
-              ("stokes.ring_shift", [0.0, 0.025, 0.05, 0.1], "[stokes]\nring_shift = {}\n")]
-    for key, values, extra in sweeps:
+               "rate of a disk in a concentric cavity). The interior deviation is the largest "
+               "relative deviation from rigid motion at the nodes within a/2 of the centre.\n",
+               markdown_table(head, rows), ""]
+
+
+def exact_sweeps(report, csv_rows):
+    """At 16 elements per diameter: the paper scheme's knobs, the new scheme's parts, and the
+    filled particle's retraction."""
+    ref = exact_ref()
+    sweeps = [
+        ("stokes.collocation_density", [1.0, 2.0, 3.0, 4.0],
+         lambda v: dict(scheme=PAPER, stokes_extra=f"collocation_density = {v}\n")),
+        ("mesh.cut_subdivisions", [1, 2, 4, 8],
+         lambda v: dict(scheme=PAPER, mesh_extra=f"cut_subdivisions = {v}\n")),
+        ("stokes.ring_shift", [0.0, 0.025, 0.05, 0.1],
+         lambda v: dict(scheme=PAPER, stokes_extra=f"ring_shift = {v}\n")),
+        ("scheme", list(PARTS), lambda v: dict(scheme=PARTS[v])),
+        ("stokes.ring_shift (filled particle)", [0.0, 0.05, 0.07, 0.1],
+         lambda v: dict(scheme=NEW, stokes_extra=f"ring_shift = {v}\n")),
+    ]
+    for key, values, keys in sweeps:
         rows = []
         for v in values:
-            if key.startswith("mesh"):
-                text = benchmark(64).replace("n = 64\n", f"n = 64\ncut_subdivisions = {v}\n")
-                dtext = benchmark(64, driven=True).replace("n = 64\n", f"n = 64\ncut_subdivisions = {v}\n")
-            else:
-                text, dtext = benchmark(64, extra.format(v)), benchmark(64, extra.format(v), True)
-            c = particle(run_case(text, name=f"sw{v}")[0])
-            d = particle(run_case(dtext, name=f"swd{v}")[0])
+            c, d = pair(benchmark(64, **keys(v)), benchmark(64, driven=True, **keys(v)), "sw")
             ef, em, ew, eu, _ = split(c, d, ref)
-            rows.append([v, fmt(ef), fmt(em), fmt(ew), fmt(eu)])
+            rows.append([v, fmt(ef), fmt(em), fmt(ew), fmt(eu), f"{100 * c['deviation']:.2f} %"])
             csv_rows.append(["exact", 16, key, v, ef, em, ew, eu])
         report += [f"### `{key}` at 16 elements per diameter\n",
-                   markdown_table([key, "F error", "M error", "rotation error", "U error"], rows), ""]
+                   markdown_table([key, "F error", "M error", "rotation error", "U error",
+                                   "interior deviation"], rows), ""]
 
 
 def driven_wire(text):
@@ -115,36 +163,51 @@ def driven_wire(text):
     return text.replace("mu_r = 2.0", "mu_r = 1.0\nforce = [1.0, 0.0]\ntorque = 1.0")
 
 
+def slope(hs, errors):
+    """Least-squares slope of log|e| against log h."""
+    xs, ys = [math.log(h) for h in hs], [math.log(abs(e)) for e in errors]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+
 def wire_part(report, csv_rows):
-    fit = particle(run_case(replace_keys(FITTED, n=128), name="fit")[0])
-    fitd = particle(run_case(replace_keys(driven_wire(FITTED), n=128), name="fitd")[0])
+    fit, fitd = pair(replace_keys(FITTED, n=128), replace_keys(driven_wire(FITTED), n=128), "fit")
     ref = {"F": fit["magnetic_force"][0], "M": fitd["velocity"][0], "W": fitd["velocity"][2],
            "U": fit["velocity"][0]}
     head = ["mesh", "elements per diameter", "F error", "M error", "rotation error", "U error",
-            "U error from F and M"]
+            "U error from F and M", "interior deviation"]
     report += ["## Wire case (paper §4) against the fitted reference (n = 128)\n",
                f"Fitted reference: F = {ref['F']:.9e}, M = {ref['M']:.9e}, U = {ref['U']:.9e}.\n"]
-    for shift in (0.0, WIRE_SHIFT):
-        rows = []
+    for scheme, keys in SCHEMES.items():
+        rows, hs, errs = [], [], {"F": [], "M": [], "U": []}
         for name, m in MESHES.items():
-            text = REGULAR.replace("[stokes]\n", f"[stokes]\nring_shift = {shift}\n")
-            dtext = driven_wire(text)
-            c = particle(run_case(replace_keys(text, nx=m, ny=m), name=name)[0])
-            d = particle(run_case(replace_keys(dtext, nx=m, ny=m), name=name + "d")[0])
+            text = replace_keys(with_scheme(REGULAR, keys), nx=m, ny=m)
+            c, d = pair(text, driven_wire(text), name)
             ef, em, ew, eu, pred = split(c, d, ref)
             per_d = 4.0 * m / 20.0
-            rows.append([name, f"{per_d:.1f}", fmt(ef), fmt(em), fmt(ew), fmt(eu), fmt(pred)])
-            csv_rows.append(["wire", per_d, "stokes.ring_shift", shift, ef, em, ew, eu])
-        report += [f"### `stokes.ring_shift = {shift}`\n", markdown_table(head, rows), ""]
+            hs.append(20.0 / m)
+            for k, e in (("F", ef), ("M", em), ("U", eu)):
+                errs[k].append(e)
+            rows.append([name, f"{per_d:.1f}", fmt(ef), fmt(em), fmt(ew), fmt(eu), fmt(pred),
+                         f"{100 * c['deviation']:.2f} %"])
+            csv_rows.append(["wire", per_d, "scheme", scheme, ef, em, ew, eu])
+        orders = ", ".join(f"{k} {slope(hs, e):.2f}" for k, e in errs.items())
+        report += [f"### {scheme} scheme\n", markdown_table(head, rows), "",
+                   f"Least-squares order of |error| over M1-M6: {orders}.\n"]
 
 
 def main():
     os.makedirs(OUT, exist_ok=True)
     report = ["# Fixed-mesh accuracy: the error of U split into force and mobility\n",
               f"`scripts/verify-accuracy`; 2 ranks, load average at start {load_average()}. For one "
-              "particle U = M F, so 1 + e_U = (1 + e_F)(1 + e_M): the last column checks the split.\n"]
+              "particle U = M F, so 1 + e_U = (1 + e_F)(1 + e_M): the column 'U error from F "
+              "and M' checks the split. The paper's scheme is the default; the new one is "
+              "`stokes.constraint = \"area\"` (a filled particle, retracted 0.07 h), "
+              "`stokes.magnetic_load = \"rigid\"` and `mesh.permeability = \"smoothed\"` "
+              "(docs/method.md, \"Fixed-mesh accuracy\").\n"]
     csv_rows = []
-    exact_part(report, csv_rows)
+    exact_levels(report, csv_rows)
+    exact_sweeps(report, csv_rows)
     wire_part(report, csv_rows)
     write_csv(os.path.join(OUT, "errors.csv"),
               ["scene", "elements_per_diameter", "sweep", "value", "e_F", "e_M", "e_rotation", "e_U"],

@@ -18,7 +18,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 OUT = os.environ.get("VERIFY_WIRE_OUT") or os.path.join(ROOT, "verify", "wire")
+# The paper's scheme (§3, the default): the rigid ring, the body force of eq. (33), mu_r
+# sampled (eq. 6); NEW: the filled particle, the rigid magnetic load, mu_r smoothed.
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
+NEW = (REGULAR.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
+       .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n'))
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136}
 
@@ -56,19 +60,28 @@ def main():
               [(n, u, d) for n, u, d, _ in fitted])
     report += ["## Fitted reference under refinement (like Table 1)\n",
                markdown_table(["mesh", "U_bf", "|U - U_finest|/U_finest", "Stokes DOFs"], rows), ""]
-    # Regular meshes M1–M4 at the default two points per element length.
-    regular = []
-    for name, m in MESHES.items():
-        info, out = run_case(replace_keys(REGULAR, nx=m, ny=m), name=name)
-        u = info["particles"][0]["velocity"][0]
-        ncp = info["dofs"]["multipliers"] // 2
-        regular.append((name, m, ncp, u, (u - u_ref) / u_ref, info["phases"]["stokes_solve"], out))
-    write_csv(os.path.join(OUT, "regular_meshes.csv"), ["mesh", "n", "ncp", "U", "rel_error"],
-              [r[:5] for r in regular])
+    # Regular meshes M1–M4 at two points per element length: the paper's scheme and the new.
+    rows = {}
+    for scheme, case in (("paper", REGULAR), ("new", NEW)):
+        rows[scheme] = []
+        for name, m in MESHES.items():
+            info, out = run_case(replace_keys(case, nx=m, ny=m), name=name)
+            u = info["particles"][0]["velocity"][0]
+            points = info["dofs"]["multipliers"] // 2
+            rows[scheme].append((name, m, points, u, (u - u_ref) / u_ref,
+                                 info["phases"]["stokes_solve"], out))
+    regular, new = rows["paper"], rows["new"]
+    write_csv(os.path.join(OUT, "regular_meshes.csv"),
+              ["scheme", "mesh", "n", "points", "U", "rel_error"],
+              [(k, *r[:5]) for k, rs in rows.items() for r in rs])
     report += ["## Regular meshes against the finest fitted reference\n",
-               markdown_table(["mesh", "elements", "N_cp", "U", "relative error", "Stokes solve [s]"],
-                              [(r[0], f"{r[1]}²", r[2], f"{r[3]:.7e}", f"{r[4]:+.3e}", f"{r[5]:.2f}")
-                               for r in regular]), ""]
+               "`paper` (the default): the rigid ring, the body force of eq. (33), μ_r sampled; "
+               "`new`: the filled particle, the rigid magnetic load, the smoothed μ_r "
+               "(docs/method.md). Points: collocation points, all rings.\n",
+               markdown_table(["scheme", "mesh", "elements", "points", "U", "relative error",
+                               "Stokes solve [s]"],
+                              [(k, r[0], f"{r[1]}²", r[2], f"{r[3]:.7e}", f"{r[4]:+.3e}",
+                                f"{r[5]:.2f}") for k, rs in rows.items() for r in rs]), ""]
     # Fig. 4: error on M3 against N_cp.
     sweep = []
     for ncp in (32, 48, 64, 96, 128, 160, 192, 256):
@@ -110,10 +123,14 @@ def main():
     with open(os.path.join(OUT, "results.md"), "w") as f:
         f.write(text)
     print(text)
-    # Exit non-zero if the regular meshes do not converge toward the reference.
+    # Exit non-zero if the paper's scheme does not converge toward the reference, or the
+    # new scheme misses the bounds of docs/verification.md (M3 0.2 %, M4 0.12 %).
     errs = [abs(r[4]) for r in regular]
     if not all(b < a for a, b in zip(errs, errs[1:])) or errs[-1] > 0.01:
         sys.exit(f"regular-mesh errors do not converge: {errs}")
+    ours = [abs(r[4]) for r in new]
+    if ours[2] > 0.002 or ours[3] > 0.0012 or max(ours) > 0.005:
+        sys.exit(f"the new scheme misses its bounds on M1-M4: {ours}")
 
 
 main()

@@ -138,6 +138,22 @@ pub struct MeshSpec {
     /// jumps (1..=16, default 4; 1 samples μ_r at the 3×3 Gauss points only, as the paper).
     #[serde(default = "default_cut_subdivisions")]
     pub cut_subdivisions: usize,
+    /// μ_r across a particle boundary on a regular mesh: `"sampled"` (default, the paper: eq.
+    /// 6 at each quadrature point) or `"smoothed"` (an anisotropic average over a band one
+    /// element wide, `magnetics::permeability`).
+    #[serde(default)]
+    pub permeability: PermeabilitySampling,
+}
+
+/// `mesh.permeability`: how μ_r is evaluated near a particle boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PermeabilitySampling {
+    /// μ_r of eq. (6) at every quadrature point (the paper).
+    #[default]
+    Sampled,
+    /// The harmonic mean across and the arithmetic mean along the boundary, over ±h/2.
+    Smoothed,
 }
 
 fn default_cut_subdivisions() -> usize {
@@ -314,8 +330,56 @@ pub struct StokesSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub collocation_points: Option<usize>,
     /// The collocation ring's radius is a - `ring_shift` h (element lengths, |shift| ≤ 0.5).
-    /// Default 0: the paper's ring on the particle boundary (eq. 35).
-    pub ring_shift: f64,
+    /// Default: `RETRACTION_IN_H` with `constraint = "area"`, 0 (the paper's ring on the
+    /// boundary, eq. 35) with `constraint = "ring"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ring_shift: Option<f64>,
+    /// Where the rigid-body constraint is collocated: `"ring"` (default: the paper's rigid
+    /// ring on the boundary only, §2.3) or `"area"` (the ring and interior rings filling the
+    /// particle, the rigid-body description of Glowinski et al.).
+    pub constraint: ConstraintFill,
+    /// How the Maxwell stress loads the coupled system: `"volume"` (default: the paper's body
+    /// force -∫T:D(v) of eq. 33) or `"rigid"` (each particle's contour force and torque, eq.
+    /// 16, on its rigid-body rows; the fluid is non-magnetic, so div T vanishes outside the
+    /// particles).
+    pub magnetic_load: MagneticLoad,
+}
+
+/// `stokes.magnetic_load`: where the magnetic force enters the coupled system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MagneticLoad {
+    /// The body force -∫T:D(v) over every cell (eq. 33; the paper's scheme).
+    #[default]
+    Volume,
+    /// F_i and τ_i of eq. (16) on particle i's rigid-body rows; no body force on the fluid.
+    Rigid,
+}
+
+/// `stokes.constraint`: the points that carry the rigid-body constraint (eq. 35).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ConstraintFill {
+    /// The boundary ring only (Hwang et al.; the paper's choice).
+    #[default]
+    Ring,
+    /// The boundary ring and concentric rings over the interior, one element length apart.
+    Area,
+}
+
+/// The default retraction of a filled particle's outer ring [element lengths]: where the
+/// driven disk in a concentric cavity (`scripts/verify-accuracy`) has no first-order error,
+/// 0.075 h for its translation and 0.069 h for its rotation at 16 elements per diameter.
+pub const RETRACTION_IN_H: f64 = 0.07;
+
+impl StokesSpec {
+    /// The ring's retraction [element lengths]: `ring_shift`, or the default of `constraint`.
+    pub fn shift(&self) -> f64 {
+        self.ring_shift.unwrap_or(match self.constraint {
+            ConstraintFill::Area => RETRACTION_IN_H,
+            ConstraintFill::Ring => 0.0,
+        })
+    }
 }
 
 impl Default for StokesSpec {
@@ -324,7 +388,9 @@ impl Default for StokesSpec {
             enabled: true,
             collocation_density: 2.0,
             collocation_points: None,
-            ring_shift: 0.0,
+            ring_shift: None,
+            constraint: ConstraintFill::Ring,
+            magnetic_load: MagneticLoad::Volume,
         }
     }
 }

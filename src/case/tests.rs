@@ -66,6 +66,7 @@ fn full_case_parses_with_values() {
             nx: None,
             ny: None,
             cut_subdivisions: 4,
+            permeability: Default::default(),
         }
     );
     assert_eq!(

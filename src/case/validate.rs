@@ -81,13 +81,13 @@ fn check_stokes(case: &Case) -> Check {
         "stokes.collocation_density",
         "the number of collocation points per element length",
     )?;
-    finite(s.ring_shift, "stokes.ring_shift")?;
+    finite(s.shift(), "stokes.ring_shift")?;
     let fix = "set `stokes.ring_shift` between -0.5 and 0.5 element lengths";
     let shift = format!(
         "the ring may move at most half an element, found {}",
-        s.ring_shift
+        s.shift()
     );
-    require(s.ring_shift.abs() <= 0.5, "stokes.ring_shift", shift, fix)?;
+    require(s.shift().abs() <= 0.5, "stokes.ring_shift", shift, fix)?;
     if let Some(n) = s.collocation_points {
         if n < 3 {
             return Err(issue(

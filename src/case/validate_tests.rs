@@ -28,6 +28,7 @@ fn rect(w: f64, h: f64, nx: usize, ny: usize, particles: Vec<ParticleSpec>) -> C
             nx: Some(nx),
             ny: Some(ny),
             cut_subdivisions: 4,
+            permeability: Default::default(),
         },
         fluid: Fluid::default(),
         field: Field::single(SourceKind::Uniform { b0: [1.0, 0.0] }),
@@ -138,6 +139,7 @@ fn extreme_values_do_not_panic() {
         nx: None,
         ny: None,
         cut_subdivisions: 4,
+        permeability: Default::default(),
     };
     assert_eq!(key_of(&circle).as_deref(), Some("mesh.n"));
     let far = vec![
@@ -218,7 +220,7 @@ fn the_ring_moves_at_most_half_an_element() {
         (0.51, false),
         (f64::NAN, false),
     ] {
-        case.stokes.ring_shift = shift;
+        case.stokes.ring_shift = Some(shift);
         let want = (!ok).then(|| "stokes.ring_shift".to_string());
         assert_eq!(key_of(&case), want, "ring_shift = {shift}");
     }

@@ -31,6 +31,22 @@ impl ElementSystem {
         }
     }
 
+    /// Add one quadrature point's contribution with the symmetric diffusivity tensor `kappa`
+    /// (K_ab = ∫ ∇N_a · κ ∇N_b) and source `source`.
+    pub fn add_tensor_diffusion(&mut self, p: &Point, kappa: &[[f64; 2]; 2], source: f64) {
+        for a in 0..NN {
+            let ga = p.grad[a];
+            let kg = [
+                p.wdet * (kappa[0][0] * ga[0] + kappa[0][1] * ga[1]),
+                p.wdet * (kappa[1][0] * ga[0] + kappa[1][1] * ga[1]),
+            ];
+            for b in 0..NN {
+                self.k[a][b] += kg[0] * p.grad[b][0] + kg[1] * p.grad[b][1];
+            }
+            self.f[a] += p.wdet * source * p.n[a];
+        }
+    }
+
     /// Eliminate prescribed values `g` on the element's `fixed` nodes, keeping symmetry: the
     /// known columns move to the right-hand side, a fixed row keeps only its diagonal with
     /// F_a = K_aa g_a. Summed over elements this gives (Σ K_aa) A_a = (Σ K_aa) g_a, i.e. A_a = g_a
@@ -71,6 +87,31 @@ mod tests {
             e.add_diffusion(&map_point(coords, xi, w), 1.0, 1.0);
         }
         e
+    }
+
+    #[test]
+    fn tensor_kernel_gives_the_directional_energy() {
+        // u = 2x - y with κ = diag(3, 0.5): uᵀKu = ∫ ∇u·κ∇u = (3·4 + 0.5·1) · area.
+        let coords = q2::NODES.map(|[s, t]| [s + 0.3 * t, 0.8 * t]);
+        let mut e = ElementSystem::zero();
+        for &(xi, w) in gauss3x3().iter() {
+            e.add_tensor_diffusion(&map_point(&coords, xi, w), &[[3.0, 0.0], [0.0, 0.5]], 1.0);
+        }
+        let u = coords.map(|p| 2.0 * p[0] - p[1]);
+        let energy: f64 = (0..NN)
+            .map(|a| (0..NN).map(|b| u[a] * e.k[a][b] * u[b]).sum::<f64>())
+            .sum();
+        assert!((energy - 12.5 * 3.2).abs() < 1e-12, "{energy}");
+        // κ = c I is the scalar kernel.
+        let (mut iso, scalar) = (ElementSystem::zero(), stiffness(&coords));
+        for &(xi, w) in gauss3x3().iter() {
+            iso.add_tensor_diffusion(&map_point(&coords, xi, w), &[[1.0, 0.0], [0.0, 1.0]], 1.0);
+        }
+        for a in 0..NN {
+            for b in 0..NN {
+                assert!((iso.k[a][b] - scalar.k[a][b]).abs() < 1e-13);
+            }
+        }
     }
 
     #[test]

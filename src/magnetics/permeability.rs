@@ -61,19 +61,63 @@ impl Permeability<'_> {
     /// Quadrature sub-division for a cell with nodes `coords`: `sub` if a particle boundary
     /// may cross it, 1 otherwise.
     pub fn subdivisions(&self, coords: &[[f64; 2]; 9], sub: usize) -> usize {
+        self.subdivisions_within(coords, sub, 0.0)
+    }
+
+    /// The same for a cell that may hold points within `band` of a particle boundary.
+    pub fn subdivisions_within(&self, coords: &[[f64; 2]; 9], sub: usize, band: f64) -> usize {
         let (c, reach) = circumcircle(coords);
-        if self.boundary_near(c, reach) {
+        if self.boundary_near(c, reach + band) {
             sub
         } else {
             1
         }
     }
 
+    /// The reluctivity κ = 1/μ_r at x smoothed across a linear particle's boundary over a band
+    /// of half-width `w`: with f the part of the normal segment [φ - w, φ + w] inside the
+    /// particle, κ = κ_n n⊗n + κ_t t⊗t with the harmonic mean κ_n of 1/μ_r and 1 (κ ∂A/∂n is
+    /// continuous across the boundary) and the arithmetic mean κ_t (∂A/∂t is). This average
+    /// has no first-order error in w (subpixel smoothing, Kottke, Farjadpour & Johnson, PRE
+    /// 77, 2008). None outside the band, for saturating particles, and where the bands of two
+    /// particles overlap (a near contact: one boundary is no longer locally planar there).
+    pub fn smoothed_reluctivity(&self, x: [f64; 2], w: f64) -> Option<[[f64; 2]; 2]> {
+        let mut near = [None; 2];
+        self.bins.for_each_near(x, w, |j| {
+            if self.disks[j].signed_distance(x).abs() < w {
+                near = [near[0].or(Some(j)), near[0].and(Some(j))];
+            }
+        });
+        let (Some(i), None) = (near[0], near[1]) else {
+            return None;
+        };
+        let d = &self.disks[i];
+        let phi = d.signed_distance(x);
+        if d.law.is_nonlinear() {
+            return None;
+        }
+        let f = ((w - phi) / (2.0 * w)).clamp(0.0, 1.0);
+        let kp = 1.0 / d.mu_r;
+        let kt = f * kp + (1.0 - f);
+        let kn = 1.0 / (f / kp + (1.0 - f));
+        let r = [x[0] - d.center[0], x[1] - d.center[1]];
+        let len = r[0].hypot(r[1]).max(f64::MIN_POSITIVE);
+        let n = [r[0] / len, r[1] / len];
+        Some(std::array::from_fn(|a| {
+            std::array::from_fn(|b| (kn - kt) * n[a] * n[b] + if a == b { kt } else { 0.0 })
+        }))
+    }
+
     /// True if the cell with nodes `coords` lies wholly in the fluid (μ_r = 1 at all its
     /// points): no particle boundary crosses it and its centre is in no particle.
     pub fn fluid_only(&self, coords: &[[f64; 2]; 9]) -> bool {
+        self.fluid_beyond(coords, 0.0)
+    }
+
+    /// True if the cell lies wholly in the fluid, farther than `band` from every particle.
+    pub fn fluid_beyond(&self, coords: &[[f64; 2]; 9], band: f64) -> bool {
         let (c, reach) = circumcircle(coords);
-        !self.boundary_near(c, reach) && self.inside(c).is_none()
+        !self.boundary_near(c, reach + band) && self.inside(c).is_none()
     }
 }
 
@@ -136,5 +180,35 @@ mod tests {
         };
         assert!(m.fluid_only(&cell(1.5)));
         assert!(!m.fluid_only(&cell(1.0)) && !m.fluid_only(&cell(0.0)));
+    }
+
+    #[test]
+    fn smoothed_reluctivity_averages_across_and_along_the_boundary() {
+        let disk = |center, mu_r| Disk {
+            center,
+            radius: 1.0,
+            mu_r,
+            law: crate::particles::Law::Linear,
+        };
+        let disks = [disk([0.0, 0.0], 2.0), disk([2.05, 0.0], 2.0)];
+        let bins = DiskBins::new(&disks);
+        let m = Permeability {
+            disks: &disks,
+            bins: &bins,
+        };
+        // On the boundary, half the band is inside: κ_n = 1/(0.5·2 + 0.5) (harmonic mean of
+        // 1/2 and 1), κ_t = 0.5·0.5 + 0.5 (arithmetic); n = (0, 1) at the top.
+        let k = m.smoothed_reluctivity([0.0, 1.0], 0.1).unwrap();
+        let (kn, kt) = (1.0 / 1.5, 0.75);
+        assert!((k[1][1] - kn).abs() < 1e-14 && (k[0][0] - kt).abs() < 1e-14);
+        assert!(k[0][1].abs() < 1e-14 && k[1][0].abs() < 1e-14);
+        // At the band's edges it is the fluid's and the particle's own value.
+        let out = m.smoothed_reluctivity([0.0, 1.0999], 0.1).unwrap();
+        assert!((out[1][1] - 1.0).abs() < 1e-3 && (out[0][0] - 1.0).abs() < 1e-3);
+        let inside = m.smoothed_reluctivity([0.0, 0.9001], 0.1).unwrap();
+        assert!((inside[1][1] - 0.5).abs() < 1e-3 && (inside[0][0] - 0.5).abs() < 1e-3);
+        // Outside the band, and where two particles' bands overlap (gap 0.05): none.
+        assert!(m.smoothed_reluctivity([0.0, 1.2], 0.1).is_none());
+        assert!(m.smoothed_reluctivity([1.02, 0.0], 0.1).is_none());
     }
 }

@@ -44,6 +44,8 @@ struct MagneticCoefficients<'a> {
     /// permeability of saturating particles (Picard on eq. 31).
     iterate: Option<(&'a [f64], &'a Distribution)>,
     mu0: f64,
+    /// Half-width of the smoothed interface (None: μ_r sampled at the points, eq. 6).
+    smoothing: Option<f64>,
 }
 
 impl Coefficients for MagneticCoefficients<'_> {
@@ -63,13 +65,18 @@ impl Coefficients for MagneticCoefficients<'_> {
         };
         (1.0 / mu_r, 0.0)
     }
-    fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
-        self.perm.subdivisions(coords, self.sub)
+    fn tensor_at_cell(&self, _cell: usize, p: &Point) -> Option<[[f64; 2]; 2]> {
+        self.perm.smoothed_reluctivity(p.x, self.smoothing?)
     }
-    /// μ_r = 1 in a cell wholly in the fluid; only the cells a particle covers or leaves
-    /// are assembled again.
+    fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
+        let band = self.smoothing.unwrap_or(0.0);
+        self.perm.subdivisions_within(coords, self.sub, band)
+    }
+    /// μ_r = 1 in a cell wholly in the fluid (and beyond the smoothing band); only the cells
+    /// a particle covers or leaves are assembled again.
     fn background(&self, coords: &[[f64; 2]; NN]) -> bool {
-        self.perm.fluid_only(coords)
+        self.perm
+            .fluid_beyond(coords, self.smoothing.unwrap_or(0.0))
     }
 }
 
@@ -89,6 +96,8 @@ pub struct Magnetostatics<'p> {
     pub cut_subdivisions: usize,
     /// The Picard iteration for saturating particles (`picard`).
     pub picard: PicardOptions,
+    /// Half-width of the smoothed particle boundary [length] (`mesh.permeability`).
+    pub smoothing: Option<f64>,
 }
 
 impl<'p> Magnetostatics<'p> {
@@ -108,6 +117,7 @@ impl<'p> Magnetostatics<'p> {
             mu0,
             cut_subdivisions: CUT_CELL_SUBDIVISIONS,
             picard: PicardOptions::from_options(petsc)?,
+            smoothing: None,
         })
     }
 
@@ -131,6 +141,7 @@ impl<'p> Magnetostatics<'p> {
             sub: self.cut_subdivisions,
             iterate: nonlinear.then_some((last.as_slice(), dist)),
             mu0: self.mu0,
+            smoothing: self.smoothing,
         };
         let wall = &self.wall;
         self.system

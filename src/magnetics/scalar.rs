@@ -19,6 +19,11 @@ pub trait Coefficients {
     fn at_cell(&self, _cell: usize, p: &Point) -> (f64, f64) {
         self.at(p)
     }
+    /// An anisotropic κ at `p` in the local cell `cell`, where it replaces `at_cell`'s scalar
+    /// (the smoothed interface of `Permeability::smoothed_reluctivity`); None: isotropic.
+    fn tensor_at_cell(&self, _cell: usize, _p: &Point) -> Option<[[f64; 2]; 2]> {
+        None
+    }
     /// Sub-squares per direction for the cell with nodes `coords` (1 = plain 3×3 Gauss).
     fn subdivisions(&self, _coords: &[[f64; 2]; NN]) -> usize {
         1
@@ -264,7 +269,10 @@ impl<'p> ScalarSystem<'p> {
             let mut e = ElementSystem::zero();
             for_each_point(&coords, coef.subdivisions(&coords), |p| {
                 let (kappa, f) = coef.at_cell(lc, p);
-                e.add_diffusion(p, kappa, f);
+                match coef.tensor_at_cell(lc, p) {
+                    Some(tensor) => e.add_tensor_diffusion(p, &tensor, f),
+                    None => e.add_diffusion(p, kappa, f),
+                }
             });
             if walled {
                 let gv = std::array::from_fn(|a| if fixed[a] { g(coords[a]) } else { 0.0 });

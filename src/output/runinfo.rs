@@ -171,6 +171,9 @@ pub struct ParticleSummary {
     /// was in a cluster at the last solve (`magnetic_force` minus this acts as an external load).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resolved_magnetic_force: Option<[f64; 3]>,
+    /// The magnetic part of the load on the rigid-body rows: the whole magnetic force with
+    /// `stokes.magnetic_load = "rigid"`, else the near-contact replacement's difference.
+    pub magnetic_load: [f64; 3],
 }
 
 /// Contact model and what it did.

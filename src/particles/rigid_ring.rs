@@ -40,12 +40,56 @@ pub fn collocation_count(radius: f64, h: f64, density: f64) -> usize {
     ((density * 2.0 * std::f64::consts::PI * radius / h).round() as usize).max(8)
 }
 
-/// How many collocation points each particle's ring has, and how far inside the boundary it
-/// lies [element lengths].
+/// Spacing of the interior rings of a filled particle [element lengths]: one point per
+/// element each way puts about a quarter of the interior velocity nodes under a constraint,
+/// so the interior is held rigid without over-constraining the cells (paper §4.2).
+const FILL_SPACING_IN_H: f64 = 1.0;
+
+/// Where each particle's collocation points lie: on its boundary ring only (the paper's
+/// rigid ring, §2.3), or on that ring and concentric rings filling its interior (the
+/// rigid-body description, `stokes.constraint = "area"`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RingLayout {
+    /// Per particle, its rings as (radius [length], points), outermost first.
+    pub rings: Vec<Vec<(f64, usize)>>,
+    /// Points per particle, all rings together.
     pub counts: Vec<usize>,
-    pub shift: f64,
+}
+
+impl RingLayout {
+    /// The layout for particles of `radii` on a mesh of element length `h`: `outer` points
+    /// per boundary ring (`collocation_count` unless given), the ring `shift` element lengths
+    /// inside the boundary, and with `fill` the interior rings every `FILL_SPACING_IN_H`
+    /// element lengths, each with the same spacing along it, and a point at the centre.
+    pub fn new(radii: &[f64], h: f64, spec: &crate::case::StokesSpec) -> Self {
+        let fill = spec.constraint == crate::case::ConstraintFill::Area;
+        let rings: Vec<Vec<(f64, usize)>> = radii
+            .iter()
+            .map(|&a| {
+                let outer = spec
+                    .collocation_points
+                    .unwrap_or_else(|| collocation_count(a, h, spec.collocation_density));
+                let r0 = a - spec.shift() * h;
+                let mut rings = vec![(r0, outer)];
+                if fill {
+                    let step = FILL_SPACING_IN_H * h;
+                    let mut r = r0 - step;
+                    while r > 0.5 * step {
+                        let n = (2.0 * std::f64::consts::PI * r / step).round() as usize;
+                        rings.push((r, n.max(3)));
+                        r -= step;
+                    }
+                    rings.push((0.0, 1));
+                }
+                rings
+            })
+            .collect();
+        let counts = rings
+            .iter()
+            .map(|r| r.iter().map(|&(_, n)| n).sum())
+            .collect();
+        RingLayout { rings, counts }
+    }
 }
 
 /// The rigid-ring constraints of eq. (35) for all particles: N_cp[i] points evenly spaced on
@@ -62,51 +106,57 @@ pub fn rigid_ring_constraints(
     ring: &RingLayout,
     walls: &super::Walls,
 ) -> Result<Vec<RingPoint>, OutsideMesh> {
-    let counts = &ring.counts;
     let bins = super::DiskBins::new(disks);
     // A quarter element: closer than this, two rings constrain the same velocity twice.
     let shadow = 0.25 * mesh.h;
-    let mut points = Vec::with_capacity(counts.iter().sum());
-    for (i, d) in disks.iter().enumerate() {
-        for k in 0..counts[i] {
-            let phi = theta[i] + 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / counts[i] as f64;
-            let radius = d.radius - ring.shift * mesh.h;
-            let r = [radius * phi.cos(), radius * phi.sin()];
-            let x = [d.center[0] + r[0], d.center[1] + r[1]];
-            let Some((cell, xi)) = locator.locate(mesh, x) else {
-                if walls.beyond_open_side(x).is_none() {
-                    return Err(OutsideMesh {
-                        particle: i,
-                        k,
-                        x: x[0],
-                        y: x[1],
-                    });
-                }
-                points.push(RingPoint {
+    let mut points = Vec::with_capacity(ring.counts.iter().sum());
+    let places = ring.rings.iter().enumerate().flat_map(|(i, rings)| {
+        rings.iter().flat_map(move |&(radius, n)| {
+            (0..n).map(move |k| {
+                let phi = theta[i] + 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / n as f64;
+                (i, [radius * phi.cos(), radius * phi.sin()])
+            })
+        })
+    });
+    let place = |i: usize, k: usize, r: [f64; 2]| {
+        let d = &disks[i];
+        let x = [d.center[0] + r[0], d.center[1] + r[1]];
+        let Some((cell, xi)) = locator.locate(mesh, x) else {
+            return match walls.beyond_open_side(x) {
+                None => Err(OutsideMesh {
+                    particle: i,
+                    k,
+                    x: x[0],
+                    y: x[1],
+                }),
+                Some(_) => Ok(RingPoint {
                     particle: i,
                     k,
                     cell: 0,
                     n: [0.0; 9],
                     r,
                     active: false,
-                });
-                continue;
+                }),
             };
-            let coords = mesh.cells[cell].map(|n| mesh.nodes[n]);
-            let n = map_point(&coords, xi, 1.0).n;
-            let mut active = true;
-            bins.for_each_near(x, shadow, |j| {
-                active &= j == i || disks[j].signed_distance(x) > shadow;
-            });
-            points.push(RingPoint {
-                particle: i,
-                k,
-                cell,
-                n,
-                r,
-                active,
-            });
-        }
+        };
+        let coords = mesh.cells[cell].map(|n| mesh.nodes[n]);
+        let mut active = true;
+        bins.for_each_near(x, shadow, |j| {
+            active &= j == i || disks[j].signed_distance(x) > shadow;
+        });
+        Ok(RingPoint {
+            particle: i,
+            k,
+            cell,
+            n: map_point(&coords, xi, 1.0).n,
+            r,
+            active,
+        })
+    };
+    let mut next = vec![0; disks.len()];
+    for (i, r) in places {
+        points.push(place(i, next[i], r)?);
+        next[i] += 1;
     }
     Ok(points)
 }
@@ -161,9 +211,15 @@ mod tests {
         }];
         let n = collocation_count(0.3, mesh.h, 2.0);
         assert_eq!(n, 38); // 2 · 2π · 0.3 / 0.1 = 37.7
-        let layout = |counts: &[usize], shift| RingLayout {
-            counts: counts.to_vec(),
-            shift,
+                           // The paper's ring: `n` points per particle of radius 0.3, `shift` element lengths in.
+        let layout = |counts: &[usize], shift| {
+            let spec = crate::case::StokesSpec {
+                collocation_points: Some(counts[0]),
+                ring_shift: Some(shift),
+                constraint: crate::case::ConstraintFill::Ring,
+                ..Default::default()
+            };
+            RingLayout::new(&vec![0.3; counts.len()], mesh.h, &spec)
         };
         let pts = rigid_ring_constraints(&mesh, &loc, &disks, &[0.4], &layout(&[n], 0.0), &walls)
             .unwrap();
@@ -176,9 +232,24 @@ mod tests {
             assert!((x[0] - want[0]).abs() < 1e-12 && (x[1] - want[1]).abs() < 1e-12);
             assert!((p.r[0].hypot(p.r[1]) - 0.3).abs() < 1e-14);
         }
+        // A filled particle: the ring a - 0.07 h in, rings h apart inside it, and the centre.
+        let filled = crate::case::StokesSpec {
+            constraint: crate::case::ConstraintFill::Area,
+            ..Default::default()
+        };
+        let area = RingLayout::new(&[0.3], mesh.h, &filled);
+        let radii: Vec<f64> = area.rings[0].iter().map(|&(r, _)| r).collect();
+        let want = [0.293, 0.193, 0.093, 0.0];
+        assert!(
+            radii.iter().zip(want).all(|(r, w)| (r - w).abs() < 1e-12),
+            "{radii:?}"
+        );
+        let sizes: Vec<usize> = area.rings[0].iter().map(|&(_, n)| n).collect();
+        assert_eq!(sizes, [38, 12, 6, 1]); // the ring as before; 2π r / h inside
+        assert_eq!(area.counts, [57]);
         let far = [Disk {
             center: [0.95, 0.0],
-            radius: 0.1,
+            radius: 0.3,
             mu_r: 2.0,
             law: crate::particles::Law::Linear,
         }];

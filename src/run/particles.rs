@@ -111,16 +111,30 @@ impl Particles {
         self.kinematics.reindex(&kept);
     }
 
+    /// The magnetic part of particle i's load on its rigid-body rows: its whole magnetic force
+    /// with `rigid_magnetic`; else, where the near-contact forces replaced the mesh's (which
+    /// act through the body force of eq. 33), the difference; else nothing.
+    pub(super) fn magnetic_load(&self, i: usize, rigid_magnetic: bool) -> [f64; 3] {
+        let m = self.magnetic[i];
+        match (rigid_magnetic, &self.resolved_magnetic) {
+            (true, _) => m,
+            (false, Some(r)) => std::array::from_fn(|c| m[c] - r[i][c]),
+            (false, None) => [0.0; 3],
+        }
+    }
+
     /// The prescribed external loads plus the soft repulsion's forces. The repulsion is
     /// derived at the first solve from the magnetic forces, unless contacts are off or hard.
     /// The mesh's magnetic forces act through the body force of eq. (33): where the
-    /// near-contact forces replaced them, the loads carry the difference.
+    /// near-contact forces replaced them, the loads carry the difference. With
+    /// `rigid_magnetic` the loads carry the whole magnetic force and torque instead.
     pub(super) fn loads(
         &mut self,
         spec: &crate::case::ContactSpec,
         scales: &ContactScales,
         bins: &DiskBins,
         walls: &crate::particles::Walls,
+        rigid_magnetic: bool,
     ) -> Vec<[f64; 3]> {
         if self.contact.is_none() && !spec.disabled && self.unilateral.is_none() {
             let model = derive_contact(spec, &self.disks, &self.magnetic, scales);
@@ -134,11 +148,9 @@ impl Particles {
                 l[1] += c[1];
             }
         }
-        let resolved = self.resolved_magnetic.iter().flatten();
-        for (l, (m, r)) in loads.iter_mut().zip(self.magnetic.iter().zip(resolved)) {
-            for c in 0..3 {
-                l[c] += m[c] - r[c];
-            }
+        for (i, l) in loads.iter_mut().enumerate() {
+            let m = self.magnetic_load(i, rigid_magnetic);
+            (0..3).for_each(|c| l[c] += m[c]);
         }
         loads
     }

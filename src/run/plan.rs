@@ -2,7 +2,7 @@
 //! points, steps and an estimate of the memory. Printed by `magsim-mpi check` and `--dry-run`.
 use super::{build_mesh, step_count};
 use crate::case::{Case, StokesMethod};
-use crate::particles::rigid_ring::collocation_count;
+use crate::particles::rigid_ring::RingLayout;
 use std::fmt;
 
 /// Resident memory per coupled Stokes unknown (this step's matrix and its MUMPS LDLᵀ factors).
@@ -52,14 +52,10 @@ impl Plan {
         let flow = !case.particles.is_empty() && case.stokes.enabled;
         let counts: Vec<usize> = match &built.fitted {
             Some(f) => vec![f.boundary_nodes.len()],
-            None => case
-                .particles
-                .iter()
-                .map(|p| match case.stokes.collocation_points {
-                    Some(c) => c,
-                    None => collocation_count(p.radius, mesh.h, case.stokes.collocation_density),
-                })
-                .collect(),
+            None => {
+                let radii: Vec<f64> = case.particles.iter().map(|p| p.radius).collect();
+                RingLayout::new(&radii, mesh.h, &case.stokes).counts
+            }
         };
         // A fitted particle boundary carries a second pressure at each vertex (pressure jump).
         let twins = built.fitted.as_ref().map_or(0, |f| {

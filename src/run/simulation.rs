@@ -17,7 +17,7 @@ use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
 use crate::output::runinfo::{EventTally, PicardSummary};
 use crate::particles::contact::{count_chains, min_gap, remove_overlaps};
-use crate::particles::rigid_ring::{collocation_count, RingLayout};
+use crate::particles::rigid_ring::RingLayout;
 use crate::particles::stability::{check_displacement, BlowUpMonitor};
 use crate::particles::unilateral::{contact_slots, UnilateralContacts};
 use crate::particles::{Disk, DiskBins, Walls};
@@ -34,6 +34,8 @@ use crate::stokes::{StepContext, StokesDofs, StokesFlow};
 pub struct Simulation<'p> {
     pub walls: Walls,
     contact_spec: crate::case::ContactSpec,
+    /// The magnetic forces load the rigid-body rows instead of the fluid (`stokes.magnetic_load`).
+    pub rigid_magnetic_load: bool,
     pub mesh: Mesh,
     pub dist: Distribution,
     pub locator: CellLocator,
@@ -92,6 +94,8 @@ impl<'p> Simulation<'p> {
             Some(_) => 1,
             None => case.mesh.cut_subdivisions,
         };
+        let smoothed = case.mesh.permeability == crate::case::PermeabilitySampling::Smoothed;
+        magnetics.smoothing = (smoothed && built.fitted.is_none()).then_some(0.5 * mesh.h);
         let mut disks = super::disks(case);
         // The gap also holds for particles injected later.
         let injected = (case.injection.iter()).map(|j| super::disk(&j.particle([0.0; 2])));
@@ -119,6 +123,7 @@ impl<'p> Simulation<'p> {
         Ok(Simulation {
             walls,
             contact_spec: case.contact.clone(),
+            rigid_magnetic_load: case.stokes.magnetic_load == crate::case::MagneticLoad::Rigid,
             locator: CellLocator::new(&mesh),
             contact_scales: ContactScales {
                 h: mesh.h,
@@ -213,7 +218,14 @@ impl<'p> Simulation<'p> {
             tracing::debug!(?stats, "near-contact magnetic forces");
             p.resolved_magnetic = Some(resolved);
         }
-        Ok(p.loads(&self.contact_spec, &self.contact_scales, bins, &self.walls))
+        let rigid = self.rigid_magnetic_load;
+        Ok(p.loads(
+            &self.contact_spec,
+            &self.contact_scales,
+            bins,
+            &self.walls,
+            rigid,
+        ))
     }
 
     /// The coupled Stokes solve for the particles' rigid velocities under `loads` (from
@@ -253,7 +265,8 @@ impl<'p> Simulation<'p> {
         };
         let system = &mut flow.system;
         phases.time("stokes_assembly", || {
-            system.load(&ctx, &self.magnetics, loads)
+            let volume = (!self.rigid_magnetic_load).then_some(&self.magnetics);
+            system.load(&ctx, volume, loads)
         })?;
         let solved = (system.solve(petsc, phases, &ctx, p.unilateral.as_mut()))
             .map_err(|e| RunError::at_step(e, step, t))?;
@@ -398,16 +411,10 @@ fn new_flow<'p>(
 ) -> Result<StokesFlow<'p>, RunError> {
     let constraints = match &fitted {
         Some(f) => Constraints::Fitted(f.boundary_nodes.clone()),
-        None => Constraints::Rings(RingLayout {
-            counts: disks
-                .iter()
-                .map(|d| match case.stokes.collocation_points {
-                    Some(c) => c,
-                    None => collocation_count(d.radius, mesh.h, case.stokes.collocation_density),
-                })
-                .collect(),
-            shift: case.stokes.ring_shift,
-        }),
+        None => {
+            let radii: Vec<f64> = disks.iter().map(|d| d.radius).collect();
+            Constraints::Rings(RingLayout::new(&radii, mesh.h, &case.stokes))
+        }
     };
     let counts = constraints.counts();
     let split = fitted.as_ref().map(|f| PressureSplit {
@@ -431,12 +438,7 @@ fn new_flow<'p>(
         eta: case.fluid.viscosity,
         fluid_order: shared.fluid_order.clone(),
     };
-    Ok(StokesFlow::new(
-        petsc,
-        mesh,
-        dist,
-        dofs,
-        constraints,
-        &setup,
-    )?)
+    let mut flow = StokesFlow::new(petsc, mesh, dist, dofs, constraints, &setup)?;
+    flow.volume_load = case.stokes.magnetic_load == crate::case::MagneticLoad::Volume;
+    Ok(flow)
 }

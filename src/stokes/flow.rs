@@ -43,19 +43,21 @@ pub struct Solved {
 }
 
 impl<'p> CoupledSystem<'p> {
-    /// Set the right-hand side: -∫T:D(v) of this step's field, the external `loads`
-    /// (F_x, F_y, τ per particle) on the rigid rows and the prescribed boundary velocity
-    /// (collective).
+    /// Set the right-hand side: -∫T:D(v) of this step's field (unless `volume` is None, the
+    /// magnetic force then being in `loads`), the external `loads` (F_x, F_y, τ per particle)
+    /// on the rigid rows and the prescribed boundary velocity (collective).
     pub fn load(
         &mut self,
         ctx: &StepContext,
-        magnetics: &Magnetostatics,
+        volume: Option<&Magnetostatics>,
         loads: &[[f64; 3]],
     ) -> Result<()> {
         let rhs = &self.rhs;
         rhs.set_all(0.0)?;
-        let perm = ctx.permeability();
-        add_magnetic_load(rhs, ctx.mesh, ctx.dist, ctx.dofs, magnetics, &perm)?;
+        if let Some(magnetics) = volume {
+            let perm = ctx.permeability();
+            add_magnetic_load(rhs, ctx.mesh, ctx.dist, ctx.dofs, magnetics, &perm)?;
+        }
         add_external_loads(rhs, ctx.dofs, loads)?;
         add_boundary_ring_load(rhs, ctx)?;
         rhs.assemble()?;
@@ -146,6 +148,8 @@ pub struct StokesFlow<'p> {
     pub constraints: Constraints,
     /// Collocation points of the last solve.
     pub ring: Vec<RingPoint>,
+    /// The magnetic force loads the fluid as the body force of eq. (33) (`stokes.magnetic_load`).
+    pub volume_load: bool,
     ghosts: VelocityGhosts<'p>,
     eta: f64,
 }
@@ -179,6 +183,7 @@ impl<'p> StokesFlow<'p> {
             },
             constraints,
             ring: Vec::new(),
+            volume_load: true,
             ghosts,
             eta: setup.eta,
         })
@@ -220,6 +225,7 @@ impl<'p> StokesFlow<'p> {
         velocity: &[RigidVelocity],
     ) -> Result<FlowDiagnostics> {
         let state = SolvedState {
+            volume_load: self.volume_load,
             mesh,
             dist,
             dofs: &self.dofs,

@@ -19,7 +19,8 @@ use mpi::traits::*;
 pub struct FlowDiagnostics {
     /// ∫ 2η D(u):D(u) over the domain.
     pub dissipation: f64,
-    /// -∫ T:D(u), the power of the magnetic forcing.
+    /// -∫ T:D(u), the power of the magnetic body force (0 when the magnetic forces load the
+    /// rigid-body rows instead: their power is then Σ F·U + τ ω).
     pub magnetic_power: f64,
     /// Per particle (Σλ_x, Σλ_y, Σ r×λ).
     pub multiplier_sum: Vec<[f64; 3]>,
@@ -68,6 +69,8 @@ pub struct SolvedState<'a> {
     pub eta: f64,
     pub mu0: f64,
     pub sub: usize,
+    /// The magnetic force acted as the body force of eq. (33) (false: on the rigid rows).
+    pub volume_load: bool,
 }
 
 /// Raise `dev[i]` to the relative deviation from particle i's rigid motion of the velocity
@@ -114,12 +117,15 @@ pub fn diagnose<'p>(
             let uc: [[f64; 2]; NN] =
                 std::array::from_fn(|k| [u[2 * l[k] as usize], u[2 * l[k] as usize + 1]]);
             let a = l.map(|k| local_a[k as usize]);
-            for_each_point(&coords, s.perm.subdivisions(&coords, s.sub), |p| {
-                let g = velocity_gradient(p, &uc);
-                let d01 = 0.5 * (g[0][1] + g[1][0]);
-                let t = s.perm.stress(p.x, flux_density(p, &a), s.mu0);
-                sums[1] -= p.wdet * (t[0][0] * g[0][0] + t[1][1] * g[1][1] + 2.0 * t[0][1] * d01);
-            });
+            if s.volume_load {
+                for_each_point(&coords, s.perm.subdivisions(&coords, s.sub), |p| {
+                    let g = velocity_gradient(p, &uc);
+                    let d01 = 0.5 * (g[0][1] + g[1][0]);
+                    let t = s.perm.stress(p.x, flux_density(p, &a), s.mu0);
+                    sums[1] -=
+                        p.wdet * (t[0][0] * g[0][0] + t[1][1] * g[1][1] + 2.0 * t[0][1] * d01);
+                });
+            }
             for_each_point(&coords, 1, |p| {
                 let g = velocity_gradient(p, &uc);
                 let d01 = 0.5 * (g[0][1] + g[1][0]);

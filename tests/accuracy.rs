@@ -1,0 +1,123 @@
+//! The fixed-mesh scheme of issue 28 against closed forms and the fitted reference, on the
+//! coarse levels (docs/verification.md, "Fixed-mesh accuracy"): the filled particle retracted
+//! 0.07 h (`stokes.constraint = "area"`), the magnetic force on the rigid-body rows
+//! (`stokes.magnetic_load = "rigid"`) and the smoothed permeability (`mesh.permeability`).
+//! - the exact coupled benchmark: U within 0.4 % and 0.15 % at 8 and 16 elements per
+//!   diameter, the force second order, 1 and 2 ranks alike;
+//! - a driven disk in a cavity of another size (R = 5, the retraction was read at R = 4):
+//!   mobility within 0.1 % and rotation rate within 0.3 % at 16 elements per diameter;
+//! - the paper's wire case on M1–M3 against the fitted reference.
+//!
+//! Run: `cargo test --release --test accuracy`.
+mod common;
+use common::f64s;
+use common::reference::{reference, tol};
+use std::f64::consts::PI;
+
+/// `text` with the scheme's keys in its [stokes] and [mesh] tables (added if missing).
+fn new_scheme(text: &str) -> String {
+    let mut text = text.to_string();
+    for (head, keys) in [
+        (
+            "[stokes]\n",
+            "constraint = \"area\"\nmagnetic_load = \"rigid\"\n",
+        ),
+        ("[mesh]\n", "permeability = \"smoothed\"\n"),
+    ] {
+        text = match text.contains(head) {
+            true => text.replacen(head, &format!("{head}{keys}"), 1),
+            false => format!("{text}\n{head}{keys}"),
+        };
+    }
+    text
+}
+
+/// The first particle's entry of run.json for `text` on `ranks` ranks.
+fn particle(dir: &std::path::Path, name: &str, text: &str, ranks: usize) -> serde_json::Value {
+    let case = common::write_case(dir, &format!("{name}.toml"), text);
+    let out = dir.join(name);
+    common::run_ok(ranks, &case, &out, &[]);
+    common::run_json(&out)["particles"][0].clone()
+}
+
+#[test]
+fn exact_benchmark_velocity_meets_the_targets_and_the_force_is_second_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let (i, a, d, r) = (1.0f64, 1.0f64, 6.0f64, 4.0f64);
+    let force = (1.0 / 3.0) * i * i * a * a / (2.0 * PI * d * (d * d - a * a));
+    let speed = force * ((r / a).ln() - (r * r - a * a) / (r * r + a * a)) / (4.0 * PI);
+    let mut ef = Vec::new();
+    let levels = [
+        (32usize, tol("accuracy.benchmark_u_8")),
+        (64, tol("accuracy.benchmark_u_16")),
+    ];
+    for (n, bound) in levels {
+        let text = new_scheme(&common::exact_benchmark(2.0, n));
+        let p = particle(dir.path(), &format!("ex{n}"), &text, 2);
+        let (f, v) = (f64s(&p["magnetic_force"]), f64s(&p["velocity"]));
+        let (e_f, e_u) = ((f[0] - force) / force, (v[0] - speed) / speed);
+        println!(
+            "{} elements per diameter: F error {e_f:+.3e}, U error {e_u:+.3e}",
+            n / 4
+        );
+        assert!(e_u.abs() < bound, "U error {e_u:e} at n = {n}");
+        ef.push(e_f);
+        if n == 64 {
+            let one = f64s(&particle(dir.path(), "ex64r1", &text, 1)["velocity"]);
+            let spread = (one[0] - v[0]).abs() / speed;
+            assert!(
+                spread < tol("accuracy.ranks"),
+                "1 against 2 ranks: {spread:e}"
+            );
+        }
+    }
+    let order = (ef[0] / ef[1]).abs().log2();
+    println!("force order 8 -> 16 elements per diameter: {order:.2}");
+    assert!(order > tol("accuracy.force_order"), "force order {order}");
+}
+
+#[test]
+fn driven_disk_in_a_wider_cavity_moves_and_turns_at_the_exact_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let (r, a) = (5.0f64, 1.0f64);
+    let mobility = ((r / a).ln() - (r * r - a * a) / (r * r + a * a)) / (4.0 * PI);
+    let rotation = (r * r - a * a) / (4.0 * PI * a * a * r * r);
+    let text = new_scheme(&format!(
+        "[domain]\nkind = \"circle\"\ncenter = [0.0, 0.0]\nradius = {r}\n[mesh]\nn = 80\n\
+         [field]\nkind = \"uniform\"\nb0 = [0.0, 0.0]\n[[particles]]\ncenter = [0.0, 0.0]\n\
+         radius = {a}\nmu_r = 1.0\nforce = [1.0, 0.0]\ntorque = 1.0\n"
+    ));
+    let v = f64s(&particle(dir.path(), "disk", &text, 2)["velocity"]);
+    let (e_m, e_w) = ((v[0] - mobility) / mobility, (v[2] - rotation) / rotation);
+    println!("16 elements per diameter: mobility error {e_m:+.3e}, rotation error {e_w:+.3e}");
+    assert!(
+        e_m.abs() < tol("accuracy.disk_mobility_16"),
+        "mobility {e_m:e}"
+    );
+    assert!(
+        e_w.abs() < tol("accuracy.disk_rotation_16"),
+        "rotation {e_w:e}"
+    );
+}
+
+#[test]
+fn wire_case_on_m1_to_m3_is_within_the_targets_of_the_fitted_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let case = std::fs::read_to_string(format!("{root}/cases/wire-single.toml")).unwrap();
+    let u_ref = reference("accuracy.wire_fitted_u").value;
+    let meshes = [
+        ("M1", 34, tol("accuracy.wire_m1")),
+        ("M2", 68, tol("accuracy.wire_m2")),
+        ("M3", 102, tol("accuracy.wire_m3")),
+    ];
+    for (name, m, bound) in meshes {
+        let text = case
+            .replace("nx = 102", &format!("nx = {m}"))
+            .replace("ny = 102", &format!("ny = {m}"));
+        let v = f64s(&particle(dir.path(), name, &new_scheme(&text), 2)["velocity"]);
+        let e = (v[0] - u_ref) / u_ref;
+        println!("{name}: U = {:.9e}, error {e:+.3e}", v[0]);
+        assert!(e.abs() < bound, "{name}: {e:e}");
+    }
+}
