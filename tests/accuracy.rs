@@ -14,30 +14,56 @@ use common::f64s;
 use common::reference::{reference, tol};
 use std::f64::consts::PI;
 
-/// `text` with the scheme's keys in its [stokes] and [mesh] tables (added if missing).
+/// The new scheme's keys, spelled out whichever scheme is the default.
+const NEW: (&str, &str) = (
+    "constraint = \"area\"\nmagnetic_load = \"rigid\"\n",
+    "permeability = \"smoothed\"\n",
+);
+
 fn new_scheme(text: &str) -> String {
-    let mut text = text.to_string();
-    for (head, keys) in [
-        (
-            "[stokes]\n",
-            "constraint = \"area\"\nmagnetic_load = \"rigid\"\n",
-        ),
-        ("[mesh]\n", "permeability = \"smoothed\"\n"),
-    ] {
-        text = match text.contains(head) {
-            true => text.replacen(head, &format!("{head}{keys}"), 1),
-            false => format!("{text}\n{head}{keys}"),
-        };
-    }
-    text
+    common::with_scheme(text, NEW)
+}
+
+/// run.json for `text` on `ranks` ranks.
+fn run(dir: &std::path::Path, name: &str, text: &str, ranks: usize) -> serde_json::Value {
+    let case = common::write_case(dir, &format!("{name}.toml"), text);
+    let out = dir.join(name);
+    common::run_ok(ranks, &case, &out, &[]);
+    common::run_json(&out)
 }
 
 /// The first particle's entry of run.json for `text` on `ranks` ranks.
 fn particle(dir: &std::path::Path, name: &str, text: &str, ranks: usize) -> serde_json::Value {
-    let case = common::write_case(dir, &format!("{name}.toml"), text);
-    let out = dir.join(name);
-    common::run_ok(ranks, &case, &out, &[]);
-    common::run_json(&out)["particles"][0].clone()
+    run(dir, name, text, ranks)["particles"][0].clone()
+}
+
+/// The identities of a solve whose magnetic force loads the rigid rows: Σλ = -F_mag, the
+/// contour drag = -F_mag (relative to the force), dissipation = F_mag · U + τ ω (relative).
+fn assert_rigid_load_identities(info: &serde_json::Value) {
+    let (p, d) = (&info["particles"][0], &info["diagnostics"]);
+    let f = f64s(&p["magnetic_force"]);
+    let (sum, drag) = (
+        f64s(&d["multiplier_sum"][0]),
+        f64s(&d["hydrodynamic_force"][0]),
+    );
+    let size = f[0].hypot(f[1]);
+    let rows = (sum[0] + f[0]).hypot(sum[1] + f[1]) / size;
+    let contour = (drag[0] + f[0]).hypot(drag[1] + f[1]) / size;
+    let diss = d["dissipation"].as_f64().unwrap();
+    let power = (diss - common::magnetic_forcing_power(info)) / diss;
+    println!("|Σλ + F|/F {rows:.1e}, |F_h + F|/F {contour:.1e}, power balance {power:.1e}");
+    assert!(
+        rows < tol("accuracy.multiplier_sum"),
+        "Σλ {sum:?} against F {f:?}"
+    );
+    assert!(
+        contour < tol("accuracy.drag"),
+        "drag {drag:?} against F {f:?}"
+    );
+    assert!(
+        power.abs() < tol("accuracy.power_balance"),
+        "power balance {power:e}"
+    );
 }
 
 #[test]
@@ -53,7 +79,9 @@ fn exact_benchmark_velocity_meets_the_targets_and_the_force_is_second_order() {
     ];
     for (n, bound) in levels {
         let text = new_scheme(&common::exact_benchmark(2.0, n));
-        let p = particle(dir.path(), &format!("ex{n}"), &text, 2);
+        let info = run(dir.path(), &format!("ex{n}"), &text, 2);
+        assert_rigid_load_identities(&info);
+        let p = &info["particles"][0];
         let (f, v) = (f64s(&p["magnetic_force"]), f64s(&p["velocity"]));
         let (e_f, e_u) = ((f[0] - force) / force, (v[0] - speed) / speed);
         println!(

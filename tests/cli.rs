@@ -50,7 +50,8 @@ fn check_succeeds_on_every_shipped_case_and_prints_dofs() {
     let text = stdout(&common::magsim(1).arg("check").arg(&chain).output().unwrap());
     assert!(text.contains("55761 magnetic"), "{text}");
     assert!(text.contains("125531 Stokes"), "{text}");
-    assert!(text.contains("1462 multipliers"), "{text}");
+    // 17 filled particles of 43 boundary points and 15 + 8 + 1 inside (3.4 h radius), 2 each.
+    assert!(text.contains("2278 multipliers"), "{text}");
     assert!(text.contains("17"), "{text}");
 }
 

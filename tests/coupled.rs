@@ -60,6 +60,7 @@ fn assert_converges(what: &str, errors: &[f64]) {
     );
 }
 
+/// The paper's scheme converges at first order (the default's accuracy: tests/accuracy.rs).
 #[test]
 fn disk_mobility_and_rotation_rate_converge_to_the_exact_values() {
     let dir = tempfile::tempdir().unwrap();
@@ -73,7 +74,8 @@ fn disk_mobility_and_rotation_rate_converge_to_the_exact_values() {
         tol("coupled.disk_power_balance"),
     );
     for n in [40usize, 80, 160] {
-        let info = run(dir.path(), &format!("mob{n}"), &disk_in_cavity(n), 2);
+        let text = common::with_scheme(&disk_in_cavity(n), common::PAPER_SCHEME);
+        let info = run(dir.path(), &format!("mob{n}"), &text, 2);
         let v = f64s(&info["particles"][0]["velocity"]);
         let (e1, e2) = ((v[0] - mobility) / mobility, (v[2] - rotation) / rotation);
         println!("n = {n:3}: U = {:.6e} (exact {mobility:.6e}, error {e1:.3e}), ω = {:.6e} (exact {rotation:.6e}, error {e2:.3e})", v[0], v[2]);
@@ -126,6 +128,7 @@ fn fitted_mode_reproduces_mobility_and_rotation_rate_to_a_tenth_of_a_percent() {
     }
 }
 
+/// The paper's scheme converges at first order (the default's accuracy: tests/accuracy.rs).
 #[test]
 fn exact_coupled_benchmark_force_and_velocity_converge() {
     let dir = tempfile::tempdir().unwrap();
@@ -136,7 +139,8 @@ fn exact_coupled_benchmark_force_and_velocity_converge() {
     println!("exact F = {force:.6e}, U = {speed:.6e}");
     let (mut ef, mut eu, mut devs) = (Vec::new(), Vec::new(), Vec::new());
     for n in [32usize, 64, 128] {
-        let info = run(dir.path(), &format!("ex{n}"), &exact_benchmark(n), 2);
+        let text = common::with_scheme(&exact_benchmark(n), common::PAPER_SCHEME);
+        let info = run(dir.path(), &format!("ex{n}"), &text, 2);
         let p = &info["particles"][0];
         let (f, v) = (f64s(&p["magnetic_force"]), f64s(&p["velocity"]));
         let diag = &info["diagnostics"];

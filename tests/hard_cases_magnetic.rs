@@ -52,12 +52,16 @@ fn contrast_solve(info: &serde_json::Value, what: &str) -> f64 {
     );
     let f = f64s(&info["particles"][0]["magnetic_force"]);
     let d = &info["diagnostics"];
-    let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
+    let (diss, pow) = (num(&d["dissipation"]), common::magnetic_forcing_power(info));
     let drag = f64s(&d["hydrodynamic_force"][0]);
-    let sum = f64s(&d["multiplier_sum"][0]);
+    // Σλ = -(the magnetic load on the rigid rows): 0 with the body force of eq. (33).
+    let (sum, load) = (
+        f64s(&d["multiplier_sum"][0]),
+        f64s(&info["particles"][0]["magnetic_load"]),
+    );
     let power = ((diss - pow) / pow).abs();
     let balance = (drag[0] + f[0]).hypot(drag[1] + f[1]) / f[0].abs();
-    let mult = sum[0].hypot(sum[1]) / f[0].abs();
+    let mult = (sum[0] + load[0]).hypot(sum[1] + load[1]) / f[0].abs();
     println!(
         "{what}: magnetic iterations {its} (reason {reason}), F_x = {:.8e}, power balance {power:.1e}, |F_h + F_mag|/F {balance:.1e}, |Σλ|/F {mult:.1e}",
         f[0]
@@ -77,7 +81,7 @@ fn contrast_solve(info: &serde_json::Value, what: &str) -> f64 {
     );
     assert!(
         mult < tol("hard_cases_magnetic.contrast_multiplier_sum"),
-        "{what}: Σλ must vanish, {mult:e}"
+        "{what}: Σλ must balance the rigid rows' magnetic load, {mult:e}"
     );
     f[0]
 }
@@ -334,7 +338,10 @@ fn particle_across_the_partition_with_points_on_mesh_lines_is_rank_independent()
         let (rows, clearance, _) = assert_sane(&out, square, &[radius]);
         let info = common::run_json(&out);
         let d = &info["diagnostics"];
-        let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
+        let (diss, pow) = (
+            num(&d["dissipation"]),
+            common::magnetic_forcing_power(&info),
+        );
         println!(
             "{ranks} rank(s): U at step 0 = ({:.12e}, {:.12e}, {:.12e}), wall clearance {clearance:.3e}, power balance {:.1e}",
             rows[0][6],

@@ -3,7 +3,7 @@
 For regular meshes M1–M4 and finer (up to > 1M Stokes DOFs) and for the boundary-fitted
 reference: the wall time of the coupled solve (magnetics + Stokes, the first solve and a later
 time step, the monolithic LDLᵀ) against the relative error of U versus the finest fitted mesh,
-for the paper's fixed-mesh scheme (the default) and the new one side by side (docs/method.md, "Fixed-mesh
+for the paper's fixed-mesh scheme and the new one side by side (docs/method.md, "Fixed-mesh
 accuracy"). Writes bench/speed-error.csv, bench/speed-error.png (log–log) and prints a
 Markdown table."""
 import os
@@ -22,10 +22,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M6": 204, "M10": 340}
-# The paper's scheme (the default) and the new: the filled particle, the rigid magnetic load,
-# mu_r smoothed.
+# The paper's scheme and the new: the filled particle, the rigid magnetic load, mu_r smoothed.
 SCHEMES = {
-    "paper": lambda t: t,
+    "paper": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "ring"\nmagnetic_load = "volume"\n')
+                        .replace("[mesh]\n", '[mesh]\npermeability = "sampled"\n')),
     "new": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
                       .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n')),
 }

@@ -18,10 +18,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 OUT = os.environ.get("VERIFY_WIRE_OUT") or os.path.join(ROOT, "verify", "wire")
-# The paper's scheme (§3, the default): the rigid ring, the body force of eq. (33), mu_r
-# sampled (eq. 6); NEW: the filled particle, the rigid magnetic load, mu_r smoothed.
-REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
-NEW = (REGULAR.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
+# The paper's scheme (§3): the rigid ring, the body force of eq. (33), mu_r sampled (eq. 6);
+# NEW: the filled particle, the rigid magnetic load, mu_r smoothed. Both spelled out.
+CASE = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
+REGULAR = (CASE.replace("[stokes]\n", '[stokes]\nconstraint = "ring"\nmagnetic_load = "volume"\n')
+           .replace("[mesh]\n", '[mesh]\npermeability = "sampled"\n'))
+NEW = (CASE.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
        .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n'))
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136}
@@ -75,7 +77,7 @@ def main():
               ["scheme", "mesh", "n", "points", "U", "rel_error"],
               [(k, *r[:5]) for k, rs in rows.items() for r in rs])
     report += ["## Regular meshes against the finest fitted reference\n",
-               "`paper` (the default): the rigid ring, the body force of eq. (33), μ_r sampled; "
+               "`paper`: the rigid ring, the body force of eq. (33), μ_r sampled; "
                "`new`: the filled particle, the rigid magnetic load, the smoothed μ_r "
                "(docs/method.md). Points: collocation points, all rings.\n",
                markdown_table(["scheme", "mesh", "elements", "points", "U", "relative error",

@@ -334,14 +334,14 @@ pub struct StokesSpec {
     /// boundary, eq. 35) with `constraint = "ring"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ring_shift: Option<f64>,
-    /// Where the rigid-body constraint is collocated: `"ring"` (default: the paper's rigid
-    /// ring on the boundary only, §2.3) or `"area"` (the ring and interior rings filling the
-    /// particle, the rigid-body description of Glowinski et al.).
+    /// Where the rigid-body constraint is collocated: `"area"` (default: the ring and interior
+    /// rings filling the particle, the rigid-body description of Glowinski et al.) or
+    /// `"ring"` (the paper's rigid ring on the boundary only, §2.3).
     pub constraint: ConstraintFill,
-    /// How the Maxwell stress loads the coupled system: `"volume"` (default: the paper's body
-    /// force -∫T:D(v) of eq. 33) or `"rigid"` (each particle's contour force and torque, eq.
-    /// 16, on its rigid-body rows; the fluid is non-magnetic, so div T vanishes outside the
-    /// particles).
+    /// How the Maxwell stress loads the coupled system: `"rigid"` (default: each particle's
+    /// contour force and torque, eq. 16, on its rigid-body rows; the fluid is non-magnetic, so
+    /// div T vanishes outside the particles) or `"volume"` (the paper's body force -∫T:D(v)
+    /// of eq. 33).
     pub magnetic_load: MagneticLoad,
 }
 
@@ -350,9 +350,9 @@ pub struct StokesSpec {
 #[serde(rename_all = "kebab-case")]
 pub enum MagneticLoad {
     /// The body force -∫T:D(v) over every cell (eq. 33; the paper's scheme).
-    #[default]
     Volume,
     /// F_i and τ_i of eq. (16) on particle i's rigid-body rows; no body force on the fluid.
+    #[default]
     Rigid,
 }
 
@@ -361,9 +361,9 @@ pub enum MagneticLoad {
 #[serde(rename_all = "kebab-case")]
 pub enum ConstraintFill {
     /// The boundary ring only (Hwang et al.; the paper's choice).
-    #[default]
     Ring,
     /// The boundary ring and concentric rings over the interior, one element length apart.
+    #[default]
     Area,
 }
 
@@ -389,8 +389,8 @@ impl Default for StokesSpec {
             collocation_density: 2.0,
             collocation_points: None,
             ring_shift: None,
-            constraint: ConstraintFill::Ring,
-            magnetic_load: MagneticLoad::Volume,
+            constraint: ConstraintFill::Area,
+            magnetic_load: MagneticLoad::Rigid,
         }
     }
 }

@@ -211,7 +211,8 @@ impl<'p> Magnetostatics<'p> {
         // Per particle ∫B_x, ∫B_y, area; then the energy.
         let mut sums = vec![0.0; 3 * disks.len() + 1];
         self.system.local_values(|a| {
-            let sub = |c: &[[f64; 2]; NN]| perm.subdivisions(c, self.cut_subdivisions);
+            let band = self.smoothing.unwrap_or(0.0);
+            let sub = |c: &[[f64; 2]; NN]| perm.subdivisions_within(c, self.cut_subdivisions, band);
             for_each_local_point(mesh, dist, a, sub, |p, vals| {
                 let b = flux_density(p, vals);
                 if let Some(i) = perm.inside(p.x) {
@@ -219,13 +220,29 @@ impl<'p> Magnetostatics<'p> {
                     sums[3 * i + 1] += p.wdet * b[1];
                     sums[3 * i + 2] += p.wdet;
                 }
-                sums[3 * disks.len()] += p.wdet * perm.energy(p.x, b, self.mu0);
+                sums[3 * disks.len()] += p.wdet * self.energy_density(&perm, p.x, b);
             });
         })?;
         all_sum(comm, &mut sums);
         let energy = sums.pop().unwrap_or(0.0);
         let mean_b = sums.chunks(3).map(|s| [s[0] / s[2], s[1] / s[2]]).collect();
         Ok(FieldSummary { mean_b, energy })
+    }
+
+    /// ∫₀^B H·dB at x, with the smoothed reluctivity where the assembly used it (then
+    /// ½ ∇A·κ∇A/μ0 with ∇A = (−B_y, B_x)), so that W is the energy of the solved problem.
+    fn energy_density(&self, perm: &Permeability, x: [f64; 2], b: [f64; 2]) -> f64 {
+        match self.smoothing.and_then(|w| perm.smoothed_reluctivity(x, w)) {
+            Some(k) => {
+                let g = [-b[1], b[0]];
+                let kg = [
+                    k[0][0] * g[0] + k[0][1] * g[1],
+                    k[1][0] * g[0] + k[1][1] * g[1],
+                ];
+                0.5 * (g[0] * kg[0] + g[1] * kg[1]) / self.mu0
+            }
+            None => perm.energy(x, b, self.mu0),
+        }
     }
 
     /// Permeability μ0 of the fluid.

@@ -94,8 +94,9 @@ impl<'p> Simulation<'p> {
             Some(_) => 1,
             None => case.mesh.cut_subdivisions,
         };
+        let fitted_mesh = built.fitted.is_some();
         let smoothed = case.mesh.permeability == crate::case::PermeabilitySampling::Smoothed;
-        magnetics.smoothing = (smoothed && built.fitted.is_none()).then_some(0.5 * mesh.h);
+        magnetics.smoothing = (smoothed && !fitted_mesh).then_some(0.5 * mesh.h);
         let mut disks = super::disks(case);
         // The gap also holds for particles injected later.
         let injected = (case.injection.iter()).map(|j| super::disk(&j.particle([0.0; 2])));
@@ -123,7 +124,7 @@ impl<'p> Simulation<'p> {
         Ok(Simulation {
             walls,
             contact_spec: case.contact.clone(),
-            rigid_magnetic_load: case.stokes.magnetic_load == crate::case::MagneticLoad::Rigid,
+            rigid_magnetic_load: rigid_magnetic_load(case, fitted_mesh),
             locator: CellLocator::new(&mesh),
             contact_scales: ContactScales {
                 h: mesh.h,
@@ -391,6 +392,12 @@ fn near_contact(case: &Case, h: f64, wall: &WallPotential, fitted: bool) -> Opti
     ))
 }
 
+/// The magnetic forces load the rigid-body rows: asked for, on a regular mesh (the fitted
+/// reference keeps the paper's body force, exact there: T jumps on element edges).
+fn rigid_magnetic_load(case: &Case, fitted: bool) -> bool {
+    case.stokes.magnetic_load == crate::case::MagneticLoad::Rigid && !fitted
+}
+
 /// Hard contacts go into the coupled system: asked for, on a regular mesh (either Stokes
 /// method).
 fn hard_contacts(case: &Case, fitted: bool) -> bool {
@@ -409,6 +416,7 @@ fn new_flow<'p>(
     disks: &[Disk],
     shared: &FlowShared,
 ) -> Result<StokesFlow<'p>, RunError> {
+    let fitted_mesh = fitted.is_some();
     let constraints = match &fitted {
         Some(f) => Constraints::Fitted(f.boundary_nodes.clone()),
         None => {
@@ -439,6 +447,6 @@ fn new_flow<'p>(
         fluid_order: shared.fluid_order.clone(),
     };
     let mut flow = StokesFlow::new(petsc, mesh, dist, dofs, constraints, &setup)?;
-    flow.volume_load = case.stokes.magnetic_load == crate::case::MagneticLoad::Volume;
+    flow.volume_load = !rigid_magnetic_load(case, fitted_mesh);
     Ok(flow)
 }

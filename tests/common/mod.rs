@@ -117,6 +117,41 @@ pub fn read_dataset_i32(out: &Path, name: &str) -> Vec<i32> {
 }
 
 /// A JSON array of numbers (from `run.json`).
+/// The paper's fixed-mesh scheme (§3): the rigid ring, the body force of eq. (33), μ_r sampled
+/// at the quadrature points (eq. 6), as ([stokes] keys, [mesh] keys).
+pub const PAPER_SCHEME: (&str, &str) = (
+    "constraint = \"ring\"\nmagnetic_load = \"volume\"\n",
+    "permeability = \"sampled\"\n",
+);
+
+/// `text` with `scheme`'s keys in its [stokes] and [mesh] tables (added if missing).
+pub fn with_scheme(text: &str, scheme: (&str, &str)) -> String {
+    let mut text = text.to_string();
+    for (head, keys) in [("[stokes]\n", scheme.0), ("[mesh]\n", scheme.1)] {
+        text = match text.contains(head) {
+            true => text.replacen(head, &format!("{head}{keys}"), 1),
+            false => format!("{text}\n{head}{keys}"),
+        };
+    }
+    text
+}
+
+/// The power of the magnetic forcing in the last solve (run.json): the body force's
+/// `magnetic_power` (eq. 33 with v = u) plus each particle's rigid-row `magnetic_load` ·
+/// (U, V, ω). Either part may be zero, depending on `stokes.magnetic_load`.
+pub fn magnetic_forcing_power(info: &serde_json::Value) -> f64 {
+    let body = info["diagnostics"]["magnetic_power"].as_f64().unwrap();
+    let particles = info["particles"].as_array().unwrap();
+    let rigid: f64 = particles
+        .iter()
+        .map(|p| {
+            let (l, v) = (f64s(&p["magnetic_load"]), f64s(&p["velocity"]));
+            l[0] * v[0] + l[1] * v[1] + l[2] * v[2]
+        })
+        .sum();
+    body + rigid
+}
+
 pub fn f64s(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()
         .unwrap_or_else(|| panic!("not an array: {v}"))
