@@ -5,7 +5,8 @@ regime is wrong. Usage: verify_chain.py [--coarse] [--t-end T] [--min-gap G] [--
 --min-gap sets the held gap g* = contact.min_gap of every case run (the contact-range study);
 its runs go to verify/chain/g<G>/ and its tables to verify/chain/results-g<G>.md and
 regimes-g<G>.csv, so that they do not replace the shipped cases'. --stokes-method (e.g.
-ring-schur) likewise goes to verify/chain/<M>/ and results-<M>.md."""
+ring-schur) likewise goes to verify/chain/<M>/ and results-<M>.md, and --label L to
+verify/chain/L/ and results-L.md (a re-check that must not replace the committed table)."""
 import argparse
 import csv
 import json
@@ -24,6 +25,7 @@ ap.add_argument("--t-end", type=float, default=40.0)
 ap.add_argument("--min-gap", type=float, help="held gap g* for every case (default: the case's own)")
 ap.add_argument("--ranks", type=int, default=2)
 ap.add_argument("--stokes-method", help="solver.stokes_method of every case (default: the case's own)")
+ap.add_argument("--label", help="name of a re-check: runs in verify/chain/<L>/, tables results-<L>.md")
 ap.add_argument("--classify-only", action="store_true",
                 help="check the finished runs in verify/chain[/g<G>]/ma<MA>/ again instead of running them")
 ap.add_argument("mason", nargs="*", default=list(REGIMES))
@@ -32,6 +34,7 @@ args = ap.parse_args()
 # The runs of a --min-gap study go to verify/chain/g<G>/; the tables (kept in git) beside the others.
 tag = f"-g{args.min_gap:g}" if args.min_gap is not None else ""
 tag += f"-{args.stokes_method}" if args.stokes_method else ""
+tag += f"-{args.label}" if args.label else ""
 table_root = os.path.join(ROOT, "verify", "chain")
 out_root = os.path.join(table_root, tag[1:])
 os.makedirs(out_root, exist_ok=True)
