@@ -134,7 +134,7 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
         let (u, fm) = (f64s(&p["velocity"]), f64s(&p["magnetic_force"]));
         let fh = f64s(&d["hydrodynamic_force"][i]);
         // The near-contact magnetic forces act as a load beside the contact's.
-        let fx = near_contact_load(p);
+        let fx = rigid_row_magnetic_load(p);
         let err = (sum[0] + fc[i][0] + fx[0]).hypot(sum[1] + fc[i][1] + fx[1]) / strength;
         // Reported, not asserted: F_h + F_mag + F_ext = 0 holds only when the cut-off ψ_i
         // (reach 2.5 h, src/magnetics/force.rs) neither touches the wall nor splits a gap
@@ -183,7 +183,7 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
 /// The magnetic load on a particle's rigid-body rows (run.json `magnetic_load`): the
 /// near-contact replacement's difference with the paper's body force (zero outside a
 /// cluster), the whole magnetic force with `stokes.magnetic_load = "rigid"`.
-fn near_contact_load(p: &serde_json::Value) -> [f64; 3] {
+fn rigid_row_magnetic_load(p: &serde_json::Value) -> [f64; 3] {
     let m = f64s(&p["magnetic_load"]);
     [m[0], m[1], m[2]]
 }
@@ -246,7 +246,7 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
     for (i, p) in parts.iter().enumerate() {
         let (fc, u) = (f64s(&p["contact_force"]), f64s(&p["velocity"]));
         let sum = f64s(&d["multiplier_sum"][i]);
-        let fx = near_contact_load(p);
+        let fx = rigid_row_magnetic_load(p);
         let err = (sum[0] + fc[0] + fx[0]).hypot(sum[1] + fc[1] + fx[1]) / fc[0].hypot(fc[1]);
         println!(
             "particle {i}: F_contact = {}, Σλ = {}, |Σλ + F_contact|/|F_contact| = {err:.1e}",

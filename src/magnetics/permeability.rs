@@ -82,17 +82,18 @@ impl Permeability<'_> {
     /// 77, 2008). None outside the band, for saturating particles, and where the bands of two
     /// particles overlap (a near contact: one boundary is no longer locally planar there).
     pub fn smoothed_reluctivity(&self, x: [f64; 2], w: f64) -> Option<[[f64; 2]; 2]> {
+        // The (index, signed distance) of the first two particles whose band holds x.
         let mut near = [None; 2];
         self.bins.for_each_near(x, w, |j| {
-            if self.disks[j].signed_distance(x).abs() < w {
-                near = [near[0].or(Some(j)), near[0].and(Some(j))];
+            let phi = self.disks[j].signed_distance(x);
+            if phi.abs() < w {
+                near = [near[0].or(Some((j, phi))), near[0].and(Some((j, phi)))];
             }
         });
-        let (Some(i), None) = (near[0], near[1]) else {
+        let (Some((i, phi)), None) = (near[0], near[1]) else {
             return None;
         };
         let d = &self.disks[i];
-        let phi = d.signed_distance(x);
         if d.law.is_nonlinear() {
             return None;
         }

@@ -92,11 +92,11 @@ impl RingLayout {
     }
 }
 
-/// The rigid-ring constraints of eq. (35) for all particles: N_cp[i] points evenly spaced on
-/// particle i's boundary, at angles θ_i + (k + 1/2) 2π/N_cp, so the ring turns with the
+/// The rigid-body constraints of eq. (35) for all particles: on each ring of `ring` (radius
+/// r, n points) the points lie at angles θ_i + (k + 1/2) 2π/n, so the rings turn with the
 /// particle and two touching particles never put points at the same contact point (which would
-/// make two constraint rows equal). The ring lies `shift` element lengths inside the boundary
-/// (0: on it, as in the paper). A point beyond an open side of `walls` (a particle leaving
+/// make two constraint rows equal). Points are numbered k over all of a particle's rings,
+/// outermost first. A point beyond an open side of `walls` (a particle leaving
 /// through an outflow) constrains nothing. Deterministic and identical on every rank.
 pub fn rigid_ring_constraints(
     mesh: &Mesh,
@@ -109,14 +109,15 @@ pub fn rigid_ring_constraints(
     let bins = super::DiskBins::new(disks);
     // A quarter element: closer than this, two rings constrain the same velocity twice.
     let shadow = 0.25 * mesh.h;
-    let mut points = Vec::with_capacity(ring.counts.iter().sum());
+    // Particle i, point k over all its rings, lever arm r.
     let places = ring.rings.iter().enumerate().flat_map(|(i, rings)| {
-        rings.iter().flat_map(move |&(radius, n)| {
+        let arms = rings.iter().flat_map(move |&(radius, n)| {
             (0..n).map(move |k| {
                 let phi = theta[i] + 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / n as f64;
-                (i, [radius * phi.cos(), radius * phi.sin()])
+                [radius * phi.cos(), radius * phi.sin()]
             })
-        })
+        });
+        arms.enumerate().map(move |(k, r)| (i, k, r))
     });
     let place = |i: usize, k: usize, r: [f64; 2]| {
         let d = &disks[i];
@@ -153,12 +154,7 @@ pub fn rigid_ring_constraints(
             active,
         })
     };
-    let mut next = vec![0; disks.len()];
-    for (i, r) in places {
-        points.push(place(i, next[i], r)?);
-        next[i] += 1;
-    }
-    Ok(points)
+    places.map(|(i, k, r)| place(i, k, r)).collect()
 }
 
 /// The boundary-fitted reference (§4.1): the rigid-body constraint at every mesh node on the

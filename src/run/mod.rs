@@ -434,7 +434,7 @@ fn summary(
                 .as_ref()
                 .map(|r| r[id])
                 .filter(|&r| r != p.magnetic[id]),
-            magnetic_load: p.magnetic_load(id, sim.rigid_magnetic_load),
+            magnetic_load: p.magnetic_load(id, sim.rigid_magnetic_load()),
         })
         .collect();
     info.case = opts.case_path.display().to_string();

@@ -34,8 +34,6 @@ use crate::stokes::{StepContext, StokesDofs, StokesFlow};
 pub struct Simulation<'p> {
     pub walls: Walls,
     contact_spec: crate::case::ContactSpec,
-    /// The magnetic forces load the rigid-body rows instead of the fluid (`stokes.magnetic_load`).
-    pub rigid_magnetic_load: bool,
     pub mesh: Mesh,
     pub dist: Distribution,
     pub locator: CellLocator,
@@ -94,9 +92,8 @@ impl<'p> Simulation<'p> {
             Some(_) => 1,
             None => case.mesh.cut_subdivisions,
         };
-        let fitted_mesh = built.fitted.is_some();
         let smoothed = case.mesh.permeability == crate::case::PermeabilitySampling::Smoothed;
-        magnetics.smoothing = (smoothed && !fitted_mesh).then_some(0.5 * mesh.h);
+        magnetics.smoothing = (smoothed && built.fitted.is_none()).then_some(0.5 * mesh.h);
         let mut disks = super::disks(case);
         // The gap also holds for particles injected later.
         let injected = (case.injection.iter()).map(|j| super::disk(&j.particle([0.0; 2])));
@@ -124,7 +121,6 @@ impl<'p> Simulation<'p> {
         Ok(Simulation {
             walls,
             contact_spec: case.contact.clone(),
-            rigid_magnetic_load: rigid_magnetic_load(case, fitted_mesh),
             locator: CellLocator::new(&mesh),
             contact_scales: ContactScales {
                 h: mesh.h,
@@ -201,6 +197,7 @@ impl<'p> Simulation<'p> {
         if self.flow.is_none() {
             return Ok(Vec::new());
         }
+        let rigid = self.rigid_magnetic_load();
         let bins = &DiskBins::new(&self.particles.disks);
         let p = &mut self.particles;
         let (mesh, dist, mag) = (&self.mesh, &self.dist, &self.magnetics);
@@ -219,7 +216,6 @@ impl<'p> Simulation<'p> {
             tracing::debug!(?stats, "near-contact magnetic forces");
             p.resolved_magnetic = Some(resolved);
         }
-        let rigid = self.rigid_magnetic_load;
         Ok(p.loads(
             &self.contact_spec,
             &self.contact_scales,
@@ -227,6 +223,12 @@ impl<'p> Simulation<'p> {
             &self.walls,
             rigid,
         ))
+    }
+
+    /// The magnetic forces load the rigid-body rows instead of the fluid (`stokes.magnetic_load`,
+    /// set per flow by `new_flow`).
+    pub fn rigid_magnetic_load(&self) -> bool {
+        self.flow.as_ref().is_some_and(|f| !f.volume_load)
     }
 
     /// The coupled Stokes solve for the particles' rigid velocities under `loads` (from
@@ -264,11 +266,9 @@ impl<'p> Simulation<'p> {
             bins: &bins,
             points: &ring,
         };
+        let volume = flow.volume_load.then_some(&self.magnetics);
         let system = &mut flow.system;
-        phases.time("stokes_assembly", || {
-            let volume = (!self.rigid_magnetic_load).then_some(&self.magnetics);
-            system.load(&ctx, volume, loads)
-        })?;
+        phases.time("stokes_assembly", || system.load(&ctx, volume, loads))?;
         let solved = (system.solve(petsc, phases, &ctx, p.unilateral.as_mut()))
             .map_err(|e| RunError::at_step(e, step, t))?;
         p.velocity = solved.velocity;
