@@ -3,7 +3,7 @@
 //! 0.07 h (`stokes.constraint = "area"`), the magnetic force on the rigid-body rows
 //! (`stokes.magnetic_load = "rigid"`) and the smoothed permeability (`mesh.permeability`).
 //! - the exact coupled benchmark: U within 0.4 % and 0.15 % at 8 and 16 elements per
-//!   diameter, the force second order, 1 and 2 ranks alike;
+//!   diameter, the force within 0.05 %, 1 and 2 ranks alike;
 //! - a driven disk in a cavity of another size (R = 5, the retraction was read at R = 4):
 //!   mobility within 0.1 % and rotation rate within 0.3 % at 16 elements per diameter;
 //! - the paper's wire case on M1–M3 against the fitted reference.
@@ -67,7 +67,7 @@ fn assert_rigid_load_identities(info: &serde_json::Value) {
 }
 
 #[test]
-fn exact_benchmark_velocity_meets_the_targets_and_the_force_is_second_order() {
+fn exact_benchmark_velocity_and_force_meet_the_targets() {
     let dir = tempfile::tempdir().unwrap();
     let (i, a, d, r) = (1.0f64, 1.0f64, 6.0f64, 4.0f64);
     let force = (1.0 / 3.0) * i * i * a * a / (2.0 * PI * d * (d * d - a * a));
@@ -99,9 +99,13 @@ fn exact_benchmark_velocity_meets_the_targets_and_the_force_is_second_order() {
             );
         }
     }
-    let order = (ef[0] / ef[1]).abs().log2();
-    println!("force order 8 -> 16 elements per diameter: {order:.2}");
-    assert!(order > tol("accuracy.force_order"), "force order {order}");
+    // The area-keeping band leaves a force error at the level of the other discretisation
+    // errors already at 8 elements per diameter (its order shows at μ_r = 100,
+    // tests/hard_cases_magnetic.rs).
+    assert!(
+        ef.iter().all(|e| e.abs() < tol("accuracy.benchmark_force")),
+        "force errors {ef:?}"
+    );
 }
 
 #[test]

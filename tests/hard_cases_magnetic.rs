@@ -2,7 +2,8 @@
 //! values, particles inside the domain and the force balance satisfied to a stated tolerance:
 //! 1. permeability contrast mu_r = 10, 100, 1000: the magnetic solve converges in a bounded
 //!    number of iterations and the magnetic force converges under refinement (a single
-//!    particle beside a wire, and the exact wire benchmark);
+//!    particle beside a wire, and the exact wire benchmark), with μ_r sampled (the paper) and
+//!    smoothed (the default: second order, with a constant that grows with the contrast);
 //! 2. a particle straddling the METIS partition with its collocation points on mesh lines and
 //!    nodes: 1 and 2 ranks agree.
 //!
@@ -17,8 +18,9 @@ use std::path::Path;
 // ---------------------------------------------------------------------------------------------
 // 1. Permeability contrast
 
-/// cases/wire-single.toml (a = 2 in [-10, 10]², wire at (20, 0)) on an n × n mesh, one solve.
-fn wire_single(mu_r: f64, n: usize) -> String {
+/// cases/wire-single.toml (a = 2 in [-10, 10]², wire at (20, 0)) on an n × n mesh, one solve,
+/// with `mesh.permeability = how`.
+fn wire_single(mu_r: f64, n: usize, how: &str) -> String {
     format!(
         r#"
 [domain]
@@ -26,6 +28,7 @@ kind = "rectangle"
 x = [-10.0, 10.0]
 y = [-10.0, 10.0]
 [mesh]
+permeability = "{how}"
 nx = {n}
 ny = {n}
 [field]
@@ -86,25 +89,32 @@ fn contrast_solve(info: &serde_json::Value, what: &str) -> f64 {
     f[0]
 }
 
+/// The force beside the wire on 20², 40² and 80² (4, 8, 16 elements per diameter) with
+/// `mesh.permeability = how`, and its changes under refinement.
+fn wire_forces(dir: &Path, mu_r: f64, how: &str) -> (Vec<f64>, [f64; 2]) {
+    let f: Vec<f64> = [20usize, 40, 80]
+        .iter()
+        .map(|&n| {
+            let name = format!("wire-{how}-mu{mu_r}-n{n}");
+            let info = run(dir, &name, &wire_single(mu_r, n, how), 1, None);
+            contrast_solve(&info, &format!("{how} mu_r = {mu_r:6}, {n:2}×{n:2}"))
+        })
+        .collect();
+    let d = [f[1] - f[0], f[2] - f[1]];
+    println!(
+        "{how} mu_r = {mu_r}: F(20,40,80) = {}, differences {}, ratio {:.2}",
+        sci(&f, 6),
+        sci(&d, 2),
+        d[1] / d[0]
+    );
+    (f, d)
+}
+
 #[test]
-fn permeability_contrast_magnetic_force_converges_beside_a_wire() {
+fn permeability_contrast_magnetic_force_converges_beside_a_wire_when_sampled() {
     let dir = tempfile::tempdir().unwrap();
     for mu_r in [10.0, 100.0, 1000.0] {
-        let f: Vec<f64> = [20usize, 40, 80]
-            .iter()
-            .map(|&n| {
-                let name = format!("wire-mu{mu_r}-n{n}");
-                let info = run(dir.path(), &name, &wire_single(mu_r, n), 1, None);
-                contrast_solve(&info, &format!("mu_r = {mu_r:6}, {n:2}×{n:2}"))
-            })
-            .collect();
-        let d = [f[1] - f[0], f[2] - f[1]];
-        println!(
-            "mu_r = {mu_r}: F(20,40,80) = {}, differences {}, ratio {:.2}",
-            sci(&f, 6),
-            sci(&d, 2),
-            d[1] / d[0]
-        );
+        let (f, d) = wire_forces(dir.path(), mu_r, "sampled");
         assert!(
             d[1].abs() < d[0].abs(),
             "mu_r = {mu_r}: differences under refinement not decreasing {d:?}"
@@ -117,33 +127,75 @@ fn permeability_contrast_magnetic_force_converges_beside_a_wire() {
     }
 }
 
+/// The smoothed force's error is second order with a constant that grows with the contrast
+/// (docs/verification.md): at mu_r = 1000 it still changes by 2 % from 8 to 16 elements per
+/// diameter, so the test asserts the rate at which the changes fall.
 #[test]
-fn permeability_contrast_exact_benchmark_force_error_is_smallest_on_the_finest_mesh() {
-    // F = μ0 β I² a² / (2π d (d² - a²)), β = (μ_r - 1)/(μ_r + 1) (tests/coupled.rs).
+fn permeability_contrast_magnetic_force_converges_beside_a_wire_when_smoothed() {
     let dir = tempfile::tempdir().unwrap();
-    let (i, a, d) = (1.0f64, 1.0f64, 6.0f64);
     for mu_r in [10.0, 100.0, 1000.0] {
-        let beta = (mu_r - 1.0) / (mu_r + 1.0);
-        let exact = beta * i * i * a * a / (2.0 * std::f64::consts::PI * d * (d * d - a * a));
-        let e: Vec<f64> = [32usize, 64, 128]
-            .iter()
-            .map(|&n| {
-                let name = format!("exact-mu{mu_r}-n{n}");
-                let info = run(
-                    dir.path(),
-                    &name,
-                    &common::exact_benchmark(mu_r, n),
-                    1,
-                    None,
-                );
-                let f = contrast_solve(&info, &format!("exact mu_r = {mu_r:6}, n = {n:3}"));
-                (f - exact) / exact
-            })
-            .collect();
-        println!(
-            "exact mu_r = {mu_r}: F = {exact:.6e}, errors at n = 32, 64, 128: {}",
-            sci(&e, 3)
+        let (_, d) = wire_forces(dir.path(), mu_r, "smoothed");
+        assert!(
+            (d[1] / d[0]).abs() < tol("hard_cases_magnetic.wire_smoothed_ratio"),
+            "mu_r = {mu_r}: changes {d:?} do not fall fast enough"
         );
+    }
+}
+
+/// The exact benchmark's relative force errors at n = 32, 64, 128 (8, 16, 32 elements per
+/// diameter) with `mesh.permeability = how`.
+fn exact_errors(dir: &Path, mu_r: f64, how: &str) -> Vec<f64> {
+    // F = μ0 β I² a² / (2π d (d² - a²)), β = (μ_r - 1)/(μ_r + 1) (tests/coupled.rs).
+    let (i, a, d) = (1.0f64, 1.0f64, 6.0f64);
+    let beta = (mu_r - 1.0) / (mu_r + 1.0);
+    let exact = beta * i * i * a * a / (2.0 * std::f64::consts::PI * d * (d * d - a * a));
+    let e: Vec<f64> = [32usize, 64, 128]
+        .iter()
+        .map(|&n| {
+            let name = format!("exact-{how}-mu{mu_r}-n{n}");
+            let text = common::exact_benchmark(mu_r, n)
+                .replace("[mesh]\n", &format!("[mesh]\npermeability = \"{how}\"\n"));
+            let info = run(dir, &name, &text, 1, None);
+            let f = contrast_solve(&info, &format!("exact {how} mu_r = {mu_r:6}, n = {n:3}"));
+            (f - exact) / exact
+        })
+        .collect();
+    println!(
+        "exact {how} mu_r = {mu_r}: F = {exact:.6e}, errors at n = 32, 64, 128: {}",
+        sci(&e, 3)
+    );
+    e
+}
+
+#[test]
+fn permeability_contrast_exact_benchmark_force_error_falls_at_second_order_when_smoothed() {
+    let dir = tempfile::tempdir().unwrap();
+    let (order, floor) = (
+        tol("hard_cases_magnetic.smoothed_order"),
+        tol("hard_cases_magnetic.smoothed_floor"),
+    );
+    for mu_r in [10.0, 100.0, 1000.0] {
+        let e = exact_errors(dir.path(), mu_r, "smoothed");
+        // Each halving of h divides the error by 2^order, until the other discretisation
+        // errors (about 1e-4 at mu_r = 2..10) take over.
+        for k in 0..2 {
+            assert!(
+                e[k + 1].abs() <= (e[k].abs() / order.exp2()).max(floor),
+                "mu_r = {mu_r}: errors {e:?} do not fall at order {order}"
+            );
+        }
+        assert!(
+            e[2].abs() < tol("hard_cases_magnetic.exact_finest_error"),
+            "mu_r = {mu_r}: errors {e:?} (finest must be < 0.5 %)"
+        );
+    }
+}
+
+#[test]
+fn permeability_contrast_exact_benchmark_force_error_is_smallest_on_the_finest_mesh_when_sampled() {
+    let dir = tempfile::tempdir().unwrap();
+    for mu_r in [10.0, 100.0, 1000.0] {
+        let e = exact_errors(dir.path(), mu_r, "sampled");
         // Not asymptotic yet: at mu_r = 100 the error changes sign between n = 32 and 64
         // (measured +2.1e-4, -8.6e-4, -1.1e-4), so the finest mesh must be the best, not
         // every refinement better.

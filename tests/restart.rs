@@ -57,7 +57,24 @@ fn rows(out: &Path) -> Vec<(String, Vec<f64>)> {
         .collect()
 }
 
-/// Largest difference relative to each column's largest magnitude; panics if the rows differ.
+/// The smallest particle radius of [`case`]: the length that puts a rotation rate on the
+/// scale of a velocity and a torque on the scale of a force.
+const RADIUS: f64 = 1.5;
+
+/// Each column's scale: its largest magnitude, and for ω and the torque (columns 5 and 8)
+/// at least |U|/a and |F| a. A circular linear particle feels no torque, so both are round-off
+/// and discretisation residue, and their own largest magnitude would turn a difference at the
+/// solver tolerance into an apparent relative difference of 1e-8.
+fn column_scales(a: &[(String, Vec<f64>)]) -> Vec<f64> {
+    let max = |c: usize| a.iter().map(|r| r.1[c].abs()).fold(1e-300, f64::max);
+    let mut scales: Vec<f64> = (0..a[0].1.len()).map(max).collect();
+    scales[5] = scales[5].max(scales[3].max(scales[4]) / RADIUS);
+    scales[8] = scales[8].max(scales[6].max(scales[7]) * RADIUS);
+    scales
+}
+
+/// Largest difference relative to each column's scale ([`column_scales`]); panics if the rows
+/// differ.
 fn max_difference(a: &[(String, Vec<f64>)], b: &[(String, Vec<f64>)]) -> f64 {
     assert_eq!(
         a.len(),
@@ -67,8 +84,7 @@ fn max_difference(a: &[(String, Vec<f64>)], b: &[(String, Vec<f64>)]) -> f64 {
     let keys = |r: &[(String, Vec<f64>)]| r.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
     assert_eq!(keys(a), keys(b), "(step, id) sequence differs");
     let mut worst = 0.0f64;
-    for c in 0..a[0].1.len() {
-        let scale = a.iter().map(|r| r.1[c].abs()).fold(1e-300, f64::max);
+    for (c, scale) in column_scales(a).into_iter().enumerate() {
         for (ra, rb) in a.iter().zip(b) {
             worst = worst.max((ra.1[c] - rb.1[c]).abs() / scale);
         }

@@ -3,7 +3,7 @@
 For regular meshes M1–M4 and finer (up to > 1M Stokes DOFs) and for the boundary-fitted
 reference: the wall time of the coupled solve (magnetics + Stokes, the first solve and a later
 time step, the monolithic LDLᵀ) against the relative error of U versus the finest fitted mesh,
-for the paper's fixed-mesh scheme and the new one side by side (docs/method.md, "Fixed-mesh
+for the paper's fixed-mesh scheme and the default one side by side (docs/method.md, "Fixed-mesh
 accuracy"). Writes bench/speed-error.csv, bench/speed-error.png (log–log) and prints a
 Markdown table."""
 import os
@@ -22,11 +22,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M6": 204, "M10": 340}
-# The paper's scheme and the new: the filled particle, the rigid magnetic load, mu_r smoothed.
+# The paper's scheme and the default: the filled particle, the rigid magnetic load, mu_r smoothed.
 SCHEMES = {
     "paper": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "ring"\nmagnetic_load = "volume"\n')
                         .replace("[mesh]\n", '[mesh]\npermeability = "sampled"\n')),
-    "new": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
+    "default": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
                       .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n')),
 }
 PHASES = ("magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes_solve")
@@ -74,7 +74,7 @@ def main():
                          [(r[0], r[1], r[2], f"{r[3]:,}", f"{r[5]:.2e}", f"{r[6]:.2f}",
                            "—" if r[7] != r[7] else f"{r[7]:.2f}") for r in rows]))
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for (mesh, scheme), style in {("regular", "paper"): "o-", ("regular", "new"): "s-",
+    for (mesh, scheme), style in {("regular", "paper"): "o-", ("regular", "default"): "s-",
                                   ("fitted", "fitted"): "^-"}.items():
         sel = [r for r in rows if r[0] == mesh and r[2] == scheme]
         label = "boundary-fitted" if mesh == "fitted" else f"regular, {scheme} scheme"

@@ -1,13 +1,13 @@
-"""Where the fixed-mesh particle velocity loses its accuracy, and what the default and the
-new scheme recover (scripts/verify-accuracy): the error of U split into the error of the
+"""Where the fixed-mesh particle velocity loses its accuracy, and what the default scheme
+recovers (scripts/verify-accuracy): the error of U split into the error of the
 magnetic force F and the error of the mobility M (the drag of a disk driven by a prescribed
 force, no field), since U = M F for one particle.
 
 (a) The exact coupled benchmark (circular cavity R = 4, disk a = 1, mu_r = 2, a wire with its
     images at d = 6: F and M in closed form) at 8, 16, 32 elements per diameter, for the
-    paper's scheme, the default and the new one; at 16, the paper scheme's collocation
-    density, cut-cell quadrature and ring placement, each part of the new scheme alone, and the
-    filled particle's retraction.
+    paper's scheme, the default and the default with mu_r sampled; at 16, the paper scheme's
+    collocation density, cut-cell quadrature and ring placement, each part of the default alone,
+    and the filled particle's retraction.
 (b) The wire case (cases/wire-single.toml) on M1-M6 against the boundary-fitted reference
     (n = 128), whose F and M come from the same two runs there, for the three schemes.
 Writes verify/accuracy/{results.md,errors.csv}."""
@@ -27,16 +27,16 @@ MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M5": 170, "M6": 204}
 # A scheme: ([stokes] keys, [mesh] keys), both spelled out whichever is the default.
 PAPER = ('constraint = "ring"\nmagnetic_load = "volume"\n', 'permeability = "sampled"\n')
 NEW = ('constraint = "area"\nmagnetic_load = "rigid"\n', 'permeability = "smoothed"\n')
-# The default: the filled particle and the rigid load, mu_r sampled.
-DEFAULT = ('constraint = "area"\nmagnetic_load = "rigid"\n', PAPER[1])
-SCHEMES = {"paper": PAPER, "default": DEFAULT, "new": NEW}
-# Each part of the new scheme on its own, on top of the paper's.
+# The default with the paper's sampled mu_r: what the smoothing adds.
+SAMPLED = (NEW[0], PAPER[1])
+SCHEMES = {"paper": PAPER, "default, μ_r sampled": SAMPLED, "default": NEW}
+# Each part of the default scheme on its own, on top of the paper's.
 PARTS = {
     "paper": PAPER,
     "+ filled particle, retracted 0.07 h": ('constraint = "area"\nmagnetic_load = "volume"\n', PAPER[1]),
     "+ rigid magnetic load": ('constraint = "ring"\nmagnetic_load = "rigid"\n', PAPER[1]),
     "+ smoothed permeability": (PAPER[0], NEW[1]),
-    "new (all three)": NEW,
+    "default (all three)": NEW,
 }
 
 
@@ -132,7 +132,7 @@ def exact_levels(report, csv_rows):
 
 
 def exact_sweeps(report, csv_rows):
-    """At 16 elements per diameter: the paper scheme's knobs, the new scheme's parts, and the
+    """At 16 elements per diameter: the paper scheme's knobs, the default scheme's parts, and the
     filled particle's retraction."""
     ref = exact_ref()
     sweeps = [
@@ -204,9 +204,10 @@ def main():
               "particle U = M F, so 1 + e_U = (1 + e_F)(1 + e_M): the column 'U error from F "
               "and M' checks the split. `paper`: `stokes.constraint = \"ring\"`, "
               "`stokes.magnetic_load = \"volume\"`, `mesh.permeability = \"sampled\"`; "
-              "`default`: `constraint = \"area\"` (a filled particle, retracted 0.07 h) and "
-              "`magnetic_load = \"rigid\"`; `new`: the default with `mesh.permeability = "
-              "\"smoothed\"` (docs/method.md, \"Fixed-mesh accuracy\").\n"]
+              "`default`: `constraint = \"area\"` (a filled particle, retracted 0.07 h), "
+              "`magnetic_load = \"rigid\"` and `mesh.permeability = \"smoothed\"`; "
+              "`default, μ_r sampled`: the default with the paper's `permeability = "
+              "\"sampled\"` (docs/method.md, \"Fixed-mesh accuracy\").\n"]
     csv_rows = []
     exact_levels(report, csv_rows)
     exact_sweeps(report, csv_rows)

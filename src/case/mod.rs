@@ -138,9 +138,9 @@ pub struct MeshSpec {
     /// jumps (1..=16, default 4; 1 samples μ_r at the 3×3 Gauss points only, as the paper).
     #[serde(default = "default_cut_subdivisions")]
     pub cut_subdivisions: usize,
-    /// μ_r across a particle boundary on a regular mesh: `"sampled"` (default, the paper: eq.
-    /// 6 at each quadrature point) or `"smoothed"` (an anisotropic average over a band one
-    /// element wide, `magnetics::permeability`).
+    /// μ_r across a particle boundary on a regular mesh: `"smoothed"` (default: an
+    /// anisotropic average over a band one element wide, `magnetics::permeability`) or
+    /// `"sampled"` (the paper: eq. 6 at each quadrature point).
     #[serde(default)]
     pub permeability: PermeabilitySampling,
 }
@@ -150,9 +150,9 @@ pub struct MeshSpec {
 #[serde(rename_all = "kebab-case")]
 pub enum PermeabilitySampling {
     /// μ_r of eq. (6) at every quadrature point (the paper).
-    #[default]
     Sampled,
     /// The harmonic mean across and the arithmetic mean along the boundary, over ±h/2.
+    #[default]
     Smoothed,
 }
 

@@ -64,10 +64,10 @@ impl Permeability<'_> {
         self.subdivisions_within(coords, sub, 0.0)
     }
 
-    /// The same for a cell that may hold points within `band` of a particle boundary.
+    /// The same for a cell that may hold points of a smoothing band of half-width `band`.
     pub fn subdivisions_within(&self, coords: &[[f64; 2]; 9], sub: usize, band: f64) -> usize {
         let (c, reach) = circumcircle(coords);
-        if self.boundary_near(c, reach + band) {
+        if self.boundary_near(c, reach + BAND_REACH * band) {
             sub
         } else {
             1
@@ -75,17 +75,19 @@ impl Permeability<'_> {
     }
 
     /// The reluctivity κ = 1/μ_r at x smoothed across a linear particle's boundary over a band
-    /// of half-width `w`: with f the part of the normal segment [φ - w, φ + w] inside the
+    /// of half-width `w`: with f the part of the normal segment [ψ - w, ψ + w] inside the
     /// particle, κ = κ_n n⊗n + κ_t t⊗t with the harmonic mean κ_n of 1/μ_r and 1 (κ ∂A/∂n is
     /// continuous across the boundary) and the arithmetic mean κ_t (∂A/∂t is). This average
     /// has no first-order error in w (subpixel smoothing, Kottke, Farjadpour & Johnson, PRE
-    /// 77, 2008). None outside the band, for saturating particles, and where the bands of two
-    /// particles overlap (a near contact: one boundary is no longer locally planar there).
+    /// 77, 2008). The band is centred at ψ = φ + w²/6a ([`area_shift`]), so that the particle
+    /// keeps its area. None outside the band, for saturating particles, and where the bands of
+    /// two particles overlap (a near contact: one boundary is no longer locally planar there).
     pub fn smoothed_reluctivity(&self, x: [f64; 2], w: f64) -> Option<[[f64; 2]; 2]> {
-        // The (index, signed distance) of the first two particles whose band holds x.
+        // The (index, shifted signed distance) of the first two particles whose band holds x.
         let mut near = [None; 2];
-        self.bins.for_each_near(x, w, |j| {
-            let phi = self.disks[j].signed_distance(x);
+        self.bins.for_each_near(x, BAND_REACH * w, |j| {
+            let d = &self.disks[j];
+            let phi = d.signed_distance(x) + area_shift(w, d.radius);
             if phi.abs() < w {
                 near = [near[0].or(Some((j, phi))), near[0].and(Some((j, phi)))];
             }
@@ -115,11 +117,26 @@ impl Permeability<'_> {
         self.fluid_beyond(coords, 0.0)
     }
 
-    /// True if the cell lies wholly in the fluid, farther than `band` from every particle.
+    /// True if the cell lies wholly in the fluid, beyond the smoothing band of half-width `band`
+    /// of every particle.
     pub fn fluid_beyond(&self, coords: &[[f64; 2]; 9], band: f64) -> bool {
         let (c, reach) = circumcircle(coords);
-        !self.boundary_near(c, reach + band) && self.inside(c).is_none()
+        !self.boundary_near(c, reach + BAND_REACH * band) && self.inside(c).is_none()
     }
+}
+
+/// How far from a boundary, in band half-widths, a smoothing band can reach (1 + the largest
+/// [`area_shift`], w/6).
+const BAND_REACH: f64 = 7.0 / 6.0;
+
+/// How far inside the boundary of a disk of radius `a` a smoothing band of half-width `w` is
+/// centred so that the disk keeps its area. With f falling linearly across the band, ∫f dA over a disk's band
+/// exceeds the area inside the boundary by πw²/3 (the band's outer half is the wider one), a
+/// radius error w²/6a: a second-order force error of +w²/3a² (0.5 % at 8 elements per
+/// diameter) that does not depend on the contrast. Centring the band at φ = -w²/6a removes
+/// it to O(w³/a²). Capped at w/6 for disks narrower than the band.
+fn area_shift(w: f64, a: f64) -> f64 {
+    (w * w / (6.0 * a)).min(w / 6.0)
 }
 
 /// A circle about a Q2 cell's centre node holding the whole cell (5 % beyond its farthest
@@ -197,19 +214,58 @@ mod tests {
             disks: &disks,
             bins: &bins,
         };
-        // On the boundary, half the band is inside: κ_n = 1/(0.5·2 + 0.5) (harmonic mean of
-        // 1/2 and 1), κ_t = 0.5·0.5 + 0.5 (arithmetic); n = (0, 1) at the top.
-        let k = m.smoothed_reluctivity([0.0, 1.0], 0.1).unwrap();
+        // At the band's centre, w²/6a = 0.01/6 inside the boundary, half the band is inside:
+        // κ_n = 1/(0.5·2 + 0.5) (harmonic mean of 1/2 and 1), κ_t = 0.5·0.5 + 0.5
+        // (arithmetic); n = (0, 1) at the top.
+        let (w, shift) = (0.1, 0.01 / 6.0);
+        let k = m.smoothed_reluctivity([0.0, 1.0 - shift], w).unwrap();
         let (kn, kt) = (1.0 / 1.5, 0.75);
         assert!((k[1][1] - kn).abs() < 1e-14 && (k[0][0] - kt).abs() < 1e-14);
         assert!(k[0][1].abs() < 1e-14 && k[1][0].abs() < 1e-14);
         // At the band's edges it is the fluid's and the particle's own value.
-        let out = m.smoothed_reluctivity([0.0, 1.0999], 0.1).unwrap();
+        let out = m.smoothed_reluctivity([0.0, 1.0999 - shift], w).unwrap();
         assert!((out[1][1] - 1.0).abs() < 1e-3 && (out[0][0] - 1.0).abs() < 1e-3);
-        let inside = m.smoothed_reluctivity([0.0, 0.9001], 0.1).unwrap();
+        let inside = m.smoothed_reluctivity([0.0, 0.9001 - shift], w).unwrap();
         assert!((inside[1][1] - 0.5).abs() < 1e-3 && (inside[0][0] - 0.5).abs() < 1e-3);
+        assert!(m.smoothed_reluctivity([0.0, 1.1001 - shift], w).is_none());
         // Outside the band, and where two particles' bands overlap (gap 0.05): none.
         assert!(m.smoothed_reluctivity([0.0, 1.2], 0.1).is_none());
         assert!(m.smoothed_reluctivity([1.02, 0.0], 0.1).is_none());
+    }
+
+    #[test]
+    fn smoothed_particle_keeps_its_area() {
+        // ∫f dA with f = (1 - κ_t)/(1 - 1/μ_r) the particle's share: πa² + πδ² for the
+        // centred band (δ = w²/6a), against πa² + πw²/3 without the shift.
+        let disks = [Disk {
+            center: [0.0, 0.0],
+            radius: 1.0,
+            mu_r: 2.0,
+            law: crate::particles::Law::Linear,
+        }];
+        let bins = DiskBins::new(&disks);
+        let m = Permeability {
+            disks: &disks,
+            bins: &bins,
+        };
+        let w = 0.25;
+        let n = 20_000;
+        let dr = 1.5 / n as f64;
+        let area: f64 = (0..n)
+            .map(|k| {
+                let r = (k as f64 + 0.5) * dr;
+                let f = match m.smoothed_reluctivity([r, 0.0], w) {
+                    Some(kappa) => (1.0 - kappa[1][1]) / 0.5,
+                    None => f64::from(u8::from(r < 1.0)),
+                };
+                f * 2.0 * std::f64::consts::PI * r * dr
+            })
+            .sum();
+        let delta = w * w / 6.0;
+        let expected = std::f64::consts::PI * (1.0 + delta * delta);
+        assert!(
+            (area - expected).abs() < 1e-6,
+            "area {area} against {expected}"
+        );
     }
 }
