@@ -1,6 +1,6 @@
 //! The fixed-mesh scheme of issue 28 against closed forms and the fitted reference, on the
 //! coarse levels (docs/verification.md, "Fixed-mesh accuracy"): the filled particle retracted
-//! 0.07 h (`stokes.constraint = "area"`), the magnetic force on the rigid-body rows
+//! 0.073 h (`stokes.constraint = "area"`), the magnetic force on the rigid-body rows
 //! (`stokes.magnetic_load = "rigid"`) and the smoothed permeability (`mesh.permeability`).
 //! - the exact coupled benchmark: U within 0.4 % and 0.15 % at 8 and 16 elements per
 //!   diameter, the force within 0.05 %, 1 and 2 ranks alike;
@@ -14,7 +14,7 @@ use common::f64s;
 use common::reference::{reference, tol};
 use std::f64::consts::PI;
 
-/// The new scheme's keys, spelled out whichever scheme is the default.
+/// The default scheme's keys, spelled out so that the test does not follow a later default.
 const NEW: (&str, &str) = (
     "constraint = \"area\"\nmagnetic_load = \"rigid\"\n",
     "permeability = \"smoothed\"\n",

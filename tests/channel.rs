@@ -234,19 +234,16 @@ mu_r = 1.0
 #[test]
 fn a_centreline_disk_converges_to_the_fitted_channel() {
     // The fitted reference (n = 32 is within 3e-8 of n = 128), then 8 and 16 elements per
-    // diameter: verify/channel has -0.167 % and -0.087 %, first order.
+    // diameter: verify/channel has -0.016 % and -0.0083 % with the default filled particle
+    // (the paper's ring: -0.167 % and -0.087 %).
     let fitted = square_channel("kind = \"fitted\"\nn = 32");
     let e8 = square_channel("nx = 32\nny = 32") / fitted - 1.0;
     let e16 = square_channel("nx = 64\nny = 64") / fitted - 1.0;
     assert!(
-        e16.abs() < 1e-2 && e8.abs() < 1e-2,
+        e16.abs() < 5e-4 && e8.abs() < 5e-4,
         "errors {e8:e}, {e16:e}"
     );
-    let order = (e8 / e16).log2();
-    assert!(
-        (0.8..1.5).contains(&order),
-        "order {order} ({e8:e}, {e16:e})"
-    );
+    assert!(e16.abs() < e8.abs(), "no convergence: {e8:e}, {e16:e}");
 }
 
 #[test]

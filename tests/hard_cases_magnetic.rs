@@ -177,7 +177,8 @@ fn permeability_contrast_exact_benchmark_force_error_falls_at_second_order_when_
     for mu_r in [10.0, 100.0, 1000.0] {
         let e = exact_errors(dir.path(), mu_r, "smoothed");
         // Each halving of h divides the error by 2^order, until the other discretisation
-        // errors (about 1e-4 at mu_r = 2..10) take over.
+        // errors (about 1e-4 at mu_r = 2..10) take over; at mu_r = 10 the second halving
+        // already meets that floor (the band's area shift is asserted in tests/accuracy.rs).
         for k in 0..2 {
             assert!(
                 e[k + 1].abs() <= (e[k].abs() / order.exp2()).max(floor),

@@ -62,7 +62,7 @@ fn rows(out: &Path) -> Vec<(String, Vec<f64>)> {
 const RADIUS: f64 = 1.5;
 
 /// Each column's scale: its largest magnitude, and for ω and the torque (columns 5 and 8)
-/// at least |U|/a and |F| a. A circular linear particle feels no torque, so both are round-off
+/// at least |U|/a and |F| a, for θ (column 2) at least that ω scale times the run's length. A circular linear particle feels no torque, so both are round-off
 /// and discretisation residue, and their own largest magnitude would turn a difference at the
 /// solver tolerance into an apparent relative difference of 1e-8.
 fn column_scales(a: &[(String, Vec<f64>)]) -> Vec<f64> {
@@ -70,6 +70,7 @@ fn column_scales(a: &[(String, Vec<f64>)]) -> Vec<f64> {
     let mut scales: Vec<f64> = (0..a[0].1.len()).map(max).collect();
     scales[5] = scales[5].max(scales[3].max(scales[4]) / RADIUS);
     scales[8] = scales[8].max(scales[6].max(scales[7]) * RADIUS);
+    scales[2] = scales[2].max(scales[5] * STEPS as f64);
     scales
 }
 

@@ -19,11 +19,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 OUT = os.environ.get("VERIFY_WIRE_OUT") or os.path.join(ROOT, "verify", "wire")
 # The paper's scheme (§3): the rigid ring, the body force of eq. (33), mu_r sampled (eq. 6);
-# NEW: the filled particle, the rigid magnetic load, mu_r smoothed. Both spelled out.
+# DEFAULT: the filled particle, the rigid magnetic load, mu_r smoothed. Both spelled out.
 CASE = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 REGULAR = (CASE.replace("[stokes]\n", '[stokes]\nconstraint = "ring"\nmagnetic_load = "volume"\n')
            .replace("[mesh]\n", '[mesh]\npermeability = "sampled"\n'))
-NEW = (CASE.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
+DEFAULT = (CASE.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
        .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n'))
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136}
@@ -64,7 +64,7 @@ def main():
                markdown_table(["mesh", "U_bf", "|U - U_finest|/U_finest", "Stokes DOFs"], rows), ""]
     # Regular meshes M1–M4 at two points per element length: the paper's scheme and the default.
     rows = {}
-    for scheme, case in (("paper", REGULAR), ("default", NEW)):
+    for scheme, case in (("paper", REGULAR), ("default", DEFAULT)):
         rows[scheme] = []
         for name, m in MESHES.items():
             info, out = run_case(replace_keys(case, nx=m, ny=m), name=name)

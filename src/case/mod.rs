@@ -367,10 +367,11 @@ pub enum ConstraintFill {
     Area,
 }
 
-/// The default retraction of a filled particle's outer ring [element lengths]: where the
-/// driven disk in a concentric cavity (`scripts/verify-accuracy`) has no first-order error,
-/// 0.075 h for its translation and 0.069 h for its rotation at 16 elements per diameter.
-pub const RETRACTION_IN_H: f64 = 0.07;
+/// The default retraction of a filled particle's outer ring [element lengths]. The driven
+/// disk in a concentric cavity (R = 4a, 16 elements per diameter, `scripts/verify-accuracy`)
+/// has no translational error at 0.076 h and no rotational error at 0.069 h; 0.073 h makes
+/// the larger of the two smallest (both 0.06 %).
+pub const RETRACTION_IN_H: f64 = 0.073;
 
 impl StokesSpec {
     /// The ring's retraction [element lengths]: `ring_shift`, or the default of `constraint`.

@@ -130,11 +130,11 @@ impl Permeability<'_> {
 const BAND_REACH: f64 = 7.0 / 6.0;
 
 /// How far inside the boundary of a disk of radius `a` a smoothing band of half-width `w` is
-/// centred so that the disk keeps its area. With f falling linearly across the band, ∫f dA over a disk's band
-/// exceeds the area inside the boundary by πw²/3 (the band's outer half is the wider one), a
-/// radius error w²/6a: a second-order force error of +w²/3a² (0.5 % at 8 elements per
-/// diameter) that does not depend on the contrast. Centring the band at φ = -w²/6a removes
-/// it to O(w³/a²). Capped at w/6 for disks narrower than the band.
+/// centred so that the disk keeps its area. With f falling linearly across the band, ∫f dA
+/// over a disk's band exceeds the area inside the boundary by πw²/3 (the band's outer half is
+/// the wider one), a radius error w²/6a: a second-order force error of +w²/3a² (0.5 % at 8
+/// elements per diameter) that does not depend on the contrast. Centred at φ = -w²/6a, the
+/// disk's area is π(a² + δ²), exact to O(w⁴). Capped at w/6 for disks narrower than the band.
 fn area_shift(w: f64, a: f64) -> f64 {
     (w * w / (6.0 * a)).min(w / 6.0)
 }
