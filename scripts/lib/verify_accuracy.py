@@ -10,6 +10,7 @@ force, no field), since U = M F for one particle.
     and the filled particle's retraction.
 (b) The wire case (cases/wire-single.toml) on M1-M6 against the boundary-fitted reference
     (n = 128), whose F and M come from the same two runs there, for the three schemes.
+(c) The same particle off the centre line, where it turns: M1-M6 against the default's M10.
 Writes verify/accuracy/{results.md,errors.csv}."""
 import math
 import os
@@ -197,6 +198,32 @@ def wire_part(report, csv_rows):
                    f"Least-squares order of |error| over M1-M6: {orders}.\n"]
 
 
+def off_centre(report, csv_rows):
+    """The wire case's particle moved off the centre line, where the cavity makes it turn: no
+    closed form and no fitted mesh (that one is built around the centre), so each scheme's
+    M1-M6 against the default on M10."""
+    text = REGULAR.replace("center = [0.0, 0.0]", "center = [3.3, 4.1]")
+    runs = [("default", m) for m in ("M1", "M2", "M3", "M4", "M6")] + [("paper", "M3"), ("paper", "M10")]
+    meshes = dict(MESHES, M10=340)
+    ref = None
+    rows = []
+    for scheme, mesh in [("default", "M10")] + runs:
+        keys = NEW if scheme == "default" else PAPER
+        case = replace_keys(with_scheme(text, keys), nx=meshes[mesh], ny=meshes[mesh])
+        u = run_case(case, name=f"off{scheme}{mesh}")[0]["particles"][0]["velocity"]
+        if ref is None:
+            ref = u
+            continue
+        e = [u[k] / ref[k] - 1 for k in range(3)]
+        rows.append([scheme, mesh, fmt(e[0]), fmt(e[1]), fmt(e[2])])
+        csv_rows.append(["off-centre", 4.0 * meshes[mesh] / 20.0, "scheme", scheme, "", "", e[2], e[0]])
+    report += ["## An off-centre particle (self-convergence)\n",
+               "The wire case's particle at (3.3, 4.1), where the cavity turns it "
+               f"(default on M10: U = ({ref[0]:.6e}, {ref[1]:.6e}), ω = {ref[2]:.6e}); "
+               "errors against the default on M10 (340², 68 elements per diameter).\n",
+               markdown_table(["scheme", "mesh", "U_x error", "U_y error", "ω error"], rows), ""]
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     report = ["# Fixed-mesh accuracy: the error of U split into force and mobility\n",
@@ -212,6 +239,7 @@ def main():
     exact_levels(report, csv_rows)
     exact_sweeps(report, csv_rows)
     wire_part(report, csv_rows)
+    off_centre(report, csv_rows)
     write_csv(os.path.join(OUT, "errors.csv"),
               ["scene", "elements_per_diameter", "sweep", "value", "e_F", "e_M", "e_rotation", "e_U"],
               csv_rows)
