@@ -192,6 +192,44 @@ fn permeability_contrast_exact_benchmark_force_error_falls_at_second_order_when_
     }
 }
 
+/// The default `mesh.permeability = "auto"` smooths a particle of μ_r = 10 and samples one of
+/// μ_r = 1000 (above `AUTO_SMOOTHED_MU_R` = 20): the same force as the explicit choice, to
+/// round-off (auto still subdivides the fluid cells of the band, which integrates the same
+/// polynomials in another order: 1e-12).
+#[test]
+fn auto_permeability_smooths_moderate_contrast_and_samples_high_contrast() {
+    let dir = tempfile::tempdir().unwrap();
+    let force = |mu_r: f64, how: Option<&str>| {
+        let text = common::exact_benchmark(mu_r, 32);
+        let text = match how {
+            Some(h) => text.replace("[mesh]\n", &format!("[mesh]\npermeability = \"{h}\"\n")),
+            None => text,
+        };
+        let name = format!("auto-{mu_r}-{}", how.unwrap_or("default"));
+        let info = run(dir.path(), &name, &text, 1, None);
+        f64s(&info["particles"][0]["magnetic_force"])[0]
+    };
+    for (mu_r, like, other) in [
+        (10.0, "smoothed", "sampled"),
+        (1000.0, "sampled", "smoothed"),
+    ] {
+        let (auto, same, not) = (
+            force(mu_r, None),
+            force(mu_r, Some(like)),
+            force(mu_r, Some(other)),
+        );
+        println!("mu_r = {mu_r}: auto {auto:.9e}, {like} {same:.9e}, {other} {not:.9e}");
+        assert!(
+            ((auto - same) / same).abs() < 1e-10,
+            "mu_r = {mu_r}: auto {auto:e} is not the {like} {same:e}"
+        );
+        assert!(
+            ((auto - not) / not).abs() > 1e-4,
+            "mu_r = {mu_r}: the two schemes agree ({auto:e}, {not:e}): the test cannot tell"
+        );
+    }
+}
+
 #[test]
 fn permeability_contrast_exact_benchmark_force_error_is_smallest_on_the_finest_mesh_when_sampled() {
     let dir = tempfile::tempdir().unwrap();

@@ -138,9 +138,10 @@ pub struct MeshSpec {
     /// jumps (1..=16, default 4; 1 samples μ_r at the 3×3 Gauss points only, as the paper).
     #[serde(default = "default_cut_subdivisions")]
     pub cut_subdivisions: usize,
-    /// μ_r across a particle boundary on a regular mesh: `"smoothed"` (default: an
-    /// anisotropic average over a band one element wide, `magnetics::permeability`) or
-    /// `"sampled"` (the paper: eq. 6 at each quadrature point).
+    /// μ_r across a particle boundary on a regular mesh: `"auto"` (default: smoothed for
+    /// particles up to `AUTO_SMOOTHED_MU_R`, sampled above), `"smoothed"` (an anisotropic
+    /// average over a band one element wide, `magnetics::permeability`) or `"sampled"` (the
+    /// paper: eq. 6 at each quadrature point).
     #[serde(default)]
     pub permeability: PermeabilitySampling,
 }
@@ -149,11 +150,31 @@ pub struct MeshSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PermeabilitySampling {
+    /// Smoothed for linear particles up to `AUTO_SMOOTHED_MU_R`, sampled for the others.
+    #[default]
+    Auto,
     /// μ_r of eq. (6) at every quadrature point (the paper).
     Sampled,
     /// The harmonic mean across and the arithmetic mean along the boundary, over ±h/2.
-    #[default]
     Smoothed,
+}
+
+/// The largest μ_r that `mesh.permeability = "auto"` smooths. The smoothed force's error is
+/// second order with a constant that grows with the contrast; at 8 elements per diameter it
+/// matches the sampled force's near μ_r = 20 (exact benchmark: 0.23 % against 0.24 %) and is
+/// 3-40x larger from μ_r = 50 on, while at 16 both stay within 0.2 % up to μ_r = 100
+/// (docs/verification.md, "Fixed-mesh accuracy").
+pub const AUTO_SMOOTHED_MU_R: f64 = 20.0;
+
+impl PermeabilitySampling {
+    /// The largest μ_r smoothed (None: every particle sampled).
+    pub fn smoothed_up_to(self) -> Option<f64> {
+        match self {
+            PermeabilitySampling::Auto => Some(AUTO_SMOOTHED_MU_R),
+            PermeabilitySampling::Sampled => None,
+            PermeabilitySampling::Smoothed => Some(f64::INFINITY),
+        }
+    }
 }
 
 fn default_cut_subdivisions() -> usize {

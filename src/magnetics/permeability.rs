@@ -81,8 +81,10 @@ impl Permeability<'_> {
     /// has no first-order error in w (subpixel smoothing, Kottke, Farjadpour & Johnson, PRE
     /// 77, 2008). The band is centred at ψ = φ + w²/6a ([`area_shift`]), so that the particle
     /// keeps its area. None outside the band, for saturating particles, and where the bands of
-    /// two particles overlap (a near contact: one boundary is no longer locally planar there).
-    pub fn smoothed_reluctivity(&self, x: [f64; 2], w: f64) -> Option<[[f64; 2]; 2]> {
+    /// two particles overlap (a near contact: one boundary is no longer locally planar there),
+    /// and for particles above `s.max_mu_r`.
+    pub fn smoothed_reluctivity(&self, x: [f64; 2], s: Smoothing) -> Option<[[f64; 2]; 2]> {
+        let w = s.half_width;
         // The (index, shifted signed distance) of the first two particles whose band holds x.
         let mut near = [None; 2];
         self.bins.for_each_near(x, BAND_REACH * w, |j| {
@@ -96,7 +98,7 @@ impl Permeability<'_> {
             return None;
         };
         let d = &self.disks[i];
-        if d.law.is_nonlinear() {
+        if d.law.is_nonlinear() || d.mu_r > s.max_mu_r {
             return None;
         }
         let f = ((w - phi) / (2.0 * w)).clamp(0.0, 1.0);
@@ -122,6 +124,23 @@ impl Permeability<'_> {
     pub fn fluid_beyond(&self, coords: &[[f64; 2]; 9], band: f64) -> bool {
         let (c, reach) = circumcircle(coords);
         !self.boundary_near(c, reach + BAND_REACH * band) && self.inside(c).is_none()
+    }
+}
+
+/// The smoothed permeability's band: half-width [length] and the largest μ_r it smooths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Smoothing {
+    pub half_width: f64,
+    pub max_mu_r: f64,
+}
+
+impl Smoothing {
+    /// A band of half-width `w` about every linear particle.
+    pub fn all(w: f64) -> Self {
+        Smoothing {
+            half_width: w,
+            max_mu_r: f64::INFINITY,
+        }
     }
 }
 
@@ -218,19 +237,22 @@ mod tests {
         // κ_n = 1/(0.5·2 + 0.5) (harmonic mean of 1/2 and 1), κ_t = 0.5·0.5 + 0.5
         // (arithmetic); n = (0, 1) at the top.
         let (w, shift) = (0.1, 0.01 / 6.0);
-        let k = m.smoothed_reluctivity([0.0, 1.0 - shift], w).unwrap();
+        let band = Smoothing::all(w);
+        let k = m.smoothed_reluctivity([0.0, 1.0 - shift], band).unwrap();
         let (kn, kt) = (1.0 / 1.5, 0.75);
         assert!((k[1][1] - kn).abs() < 1e-14 && (k[0][0] - kt).abs() < 1e-14);
         assert!(k[0][1].abs() < 1e-14 && k[1][0].abs() < 1e-14);
         // At the band's edges it is the fluid's and the particle's own value.
-        let out = m.smoothed_reluctivity([0.0, 1.0999 - shift], w).unwrap();
+        let out = m.smoothed_reluctivity([0.0, 1.0999 - shift], band).unwrap();
         assert!((out[1][1] - 1.0).abs() < 1e-3 && (out[0][0] - 1.0).abs() < 1e-3);
-        let inside = m.smoothed_reluctivity([0.0, 0.9001 - shift], w).unwrap();
+        let inside = m.smoothed_reluctivity([0.0, 0.9001 - shift], band).unwrap();
         assert!((inside[1][1] - 0.5).abs() < 1e-3 && (inside[0][0] - 0.5).abs() < 1e-3);
-        assert!(m.smoothed_reluctivity([0.0, 1.1001 - shift], w).is_none());
+        assert!(m
+            .smoothed_reluctivity([0.0, 1.1001 - shift], band)
+            .is_none());
         // Outside the band, and where two particles' bands overlap (gap 0.05): none.
-        assert!(m.smoothed_reluctivity([0.0, 1.2], 0.1).is_none());
-        assert!(m.smoothed_reluctivity([1.02, 0.0], 0.1).is_none());
+        assert!(m.smoothed_reluctivity([0.0, 1.2], band).is_none());
+        assert!(m.smoothed_reluctivity([1.02, 0.0], band).is_none());
     }
 
     #[test]
@@ -254,7 +276,7 @@ mod tests {
         let area: f64 = (0..n)
             .map(|k| {
                 let r = (k as f64 + 0.5) * dr;
-                let f = match m.smoothed_reluctivity([r, 0.0], w) {
+                let f = match m.smoothed_reluctivity([r, 0.0], Smoothing::all(w)) {
                     Some(kappa) => (1.0 - kappa[1][1]) / 0.5,
                     None => f64::from(u8::from(r < 1.0)),
                 };

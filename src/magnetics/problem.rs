@@ -3,7 +3,7 @@
 //! two-level preconditioner (BoomerAMG on the Q1 vertex space; overridable with `-magnetic_*`),
 //! and derive B, H and the Maxwell stress.
 use super::field::{all_sum, flux_density, for_each_local_point};
-use super::permeability::Permeability;
+use super::permeability::{Permeability, Smoothing};
 use super::picard::PicardOptions;
 use super::scalar::{Coefficients, ScalarSystem};
 use super::wall::WallPotential;
@@ -45,7 +45,7 @@ struct MagneticCoefficients<'a> {
     iterate: Option<(&'a [f64], &'a Distribution)>,
     mu0: f64,
     /// Half-width of the smoothed interface (None: μ_r sampled at the points, eq. 6).
-    smoothing: Option<f64>,
+    smoothing: Option<Smoothing>,
 }
 
 impl Coefficients for MagneticCoefficients<'_> {
@@ -69,14 +69,14 @@ impl Coefficients for MagneticCoefficients<'_> {
         self.perm.smoothed_reluctivity(p.x, self.smoothing?)
     }
     fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
-        let band = self.smoothing.unwrap_or(0.0);
+        let band = self.smoothing.map_or(0.0, |s| s.half_width);
         self.perm.subdivisions_within(coords, self.sub, band)
     }
     /// μ_r = 1 in a cell wholly in the fluid (and beyond the smoothing band); only the cells
     /// a particle covers or leaves are assembled again.
     fn background(&self, coords: &[[f64; 2]; NN]) -> bool {
         self.perm
-            .fluid_beyond(coords, self.smoothing.unwrap_or(0.0))
+            .fluid_beyond(coords, self.smoothing.map_or(0.0, |s| s.half_width))
     }
 }
 
@@ -96,8 +96,8 @@ pub struct Magnetostatics<'p> {
     pub cut_subdivisions: usize,
     /// The Picard iteration for saturating particles (`picard`).
     pub picard: PicardOptions,
-    /// Half-width of the smoothed particle boundary [length] (`mesh.permeability`).
-    pub smoothing: Option<f64>,
+    /// The smoothed particle boundary (`mesh.permeability`); None: μ_r sampled (eq. 6).
+    pub smoothing: Option<Smoothing>,
 }
 
 impl<'p> Magnetostatics<'p> {
@@ -211,7 +211,7 @@ impl<'p> Magnetostatics<'p> {
         // Per particle ∫B_x, ∫B_y, area; then the energy.
         let mut sums = vec![0.0; 3 * disks.len() + 1];
         self.system.local_values(|a| {
-            let band = self.smoothing.unwrap_or(0.0);
+            let band = self.smoothing.map_or(0.0, |s| s.half_width);
             let sub = |c: &[[f64; 2]; NN]| perm.subdivisions_within(c, self.cut_subdivisions, band);
             for_each_local_point(mesh, dist, a, sub, |p, vals| {
                 let b = flux_density(p, vals);

@@ -11,7 +11,7 @@ use super::RunError;
 use crate::case::{Case, ContactKind, StokesMethod};
 use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::near_contact::{NearContact, DEFAULT_RANGE_IN_H};
-use crate::magnetics::permeability::Permeability;
+use crate::magnetics::permeability::{Permeability, Smoothing};
 use crate::magnetics::picard::MagneticScene;
 use crate::magnetics::{Magnetostatics, WallPotential};
 use crate::mesh::{locate::CellLocator, numbering::Distribution, Mesh};
@@ -92,8 +92,14 @@ impl<'p> Simulation<'p> {
             Some(_) => 1,
             None => case.mesh.cut_subdivisions,
         };
-        let smoothed = case.mesh.permeability == crate::case::PermeabilitySampling::Smoothed;
-        magnetics.smoothing = (smoothed && built.fitted.is_none()).then_some(0.5 * mesh.h);
+        let smoothed = case.mesh.permeability.smoothed_up_to();
+        magnetics.smoothing =
+            smoothed
+                .filter(|_| built.fitted.is_none())
+                .map(|max_mu_r| Smoothing {
+                    half_width: 0.5 * mesh.h,
+                    max_mu_r,
+                });
         let mut disks = super::disks(case);
         // The gap also holds for particles injected later.
         let injected = (case.injection.iter()).map(|j| super::disk(&j.particle([0.0; 2])));
