@@ -15,13 +15,13 @@ use common::reference::{reference, tol};
 use std::f64::consts::PI;
 
 /// The default scheme's keys, spelled out so that the test does not follow a later default.
-const NEW: (&str, &str) = (
+const DEFAULT: (&str, &str) = (
     "constraint = \"area\"\nmagnetic_load = \"rigid\"\n",
     "permeability = \"smoothed\"\n",
 );
 
-fn new_scheme(text: &str) -> String {
-    common::with_scheme(text, NEW)
+fn default_scheme(text: &str) -> String {
+    common::with_scheme(text, DEFAULT)
 }
 
 /// run.json for `text` on `ranks` ranks.
@@ -78,7 +78,7 @@ fn exact_benchmark_velocity_and_force_meet_the_targets() {
         (64, tol("accuracy.benchmark_u_16")),
     ];
     for (n, bound) in levels {
-        let text = new_scheme(&common::exact_benchmark(2.0, n));
+        let text = default_scheme(&common::exact_benchmark(2.0, n));
         let info = run(dir.path(), &format!("ex{n}"), &text, 2);
         assert_rigid_load_identities(&info);
         let p = &info["particles"][0];
@@ -114,7 +114,7 @@ fn driven_disk_in_a_wider_cavity_moves_and_turns_at_the_exact_rates() {
     let (r, a) = (5.0f64, 1.0f64);
     let mobility = ((r / a).ln() - (r * r - a * a) / (r * r + a * a)) / (4.0 * PI);
     let rotation = (r * r - a * a) / (4.0 * PI * a * a * r * r);
-    let text = new_scheme(&format!(
+    let text = default_scheme(&format!(
         "[domain]\nkind = \"circle\"\ncenter = [0.0, 0.0]\nradius = {r}\n[mesh]\nn = 80\n\
          [field]\nkind = \"uniform\"\nb0 = [0.0, 0.0]\n[[particles]]\ncenter = [0.0, 0.0]\n\
          radius = {a}\nmu_r = 1.0\nforce = [1.0, 0.0]\ntorque = 1.0\n"
@@ -147,7 +147,7 @@ fn wire_case_on_m1_to_m3_is_within_the_targets_of_the_fitted_reference() {
         let text = case
             .replace("nx = 102", &format!("nx = {m}"))
             .replace("ny = 102", &format!("ny = {m}"));
-        let v = f64s(&particle(dir.path(), name, &new_scheme(&text), 2)["velocity"]);
+        let v = f64s(&particle(dir.path(), name, &default_scheme(&text), 2)["velocity"]);
         let e = (v[0] - u_ref) / u_ref;
         println!("{name}: U = {:.9e}, error {e:+.3e}", v[0]);
         assert!(e.abs() < bound, "{name}: {e:e}");

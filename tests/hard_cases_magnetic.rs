@@ -142,6 +142,15 @@ fn permeability_contrast_magnetic_force_converges_beside_a_wire_when_smoothed() 
     }
 }
 
+/// The exact benchmark on an n-cell O-grid with `mesh.permeability = how` (None: the default).
+fn exact_case(mu_r: f64, n: usize, how: Option<&str>) -> String {
+    let text = common::exact_benchmark(mu_r, n);
+    match how {
+        Some(h) => text.replace("[mesh]\n", &format!("[mesh]\npermeability = \"{h}\"\n")),
+        None => text,
+    }
+}
+
 /// The exact benchmark's relative force errors at n = 32, 64, 128 (8, 16, 32 elements per
 /// diameter) with `mesh.permeability = how`.
 fn exact_errors(dir: &Path, mu_r: f64, how: &str) -> Vec<f64> {
@@ -153,9 +162,7 @@ fn exact_errors(dir: &Path, mu_r: f64, how: &str) -> Vec<f64> {
         .iter()
         .map(|&n| {
             let name = format!("exact-{how}-mu{mu_r}-n{n}");
-            let text = common::exact_benchmark(mu_r, n)
-                .replace("[mesh]\n", &format!("[mesh]\npermeability = \"{how}\"\n"));
-            let info = run(dir, &name, &text, 1, None);
+            let info = run(dir, &name, &exact_case(mu_r, n, Some(how)), 1, None);
             let f = contrast_solve(&info, &format!("exact {how} mu_r = {mu_r:6}, n = {n:3}"));
             (f - exact) / exact
         })
@@ -194,19 +201,13 @@ fn permeability_contrast_exact_benchmark_force_error_falls_at_second_order_when_
 
 /// The default `mesh.permeability = "auto"` smooths a particle of μ_r = 10 and samples one of
 /// μ_r = 1000 (above `AUTO_SMOOTHED_MU_R` = 20): the same force as the explicit choice, to
-/// round-off (auto still subdivides the fluid cells of the band, which integrates the same
-/// polynomials in another order: 1e-12).
+/// the last bit of a deterministic 1-rank run (with no particle to smooth, auto sets up no band).
 #[test]
 fn auto_permeability_smooths_moderate_contrast_and_samples_high_contrast() {
     let dir = tempfile::tempdir().unwrap();
     let force = |mu_r: f64, how: Option<&str>| {
-        let text = common::exact_benchmark(mu_r, 32);
-        let text = match how {
-            Some(h) => text.replace("[mesh]\n", &format!("[mesh]\npermeability = \"{h}\"\n")),
-            None => text,
-        };
         let name = format!("auto-{mu_r}-{}", how.unwrap_or("default"));
-        let info = run(dir.path(), &name, &text, 1, None);
+        let info = run(dir.path(), &name, &exact_case(mu_r, 32, how), 1, None);
         f64s(&info["particles"][0]["magnetic_force"])[0]
     };
     for (mu_r, like, other) in [
@@ -219,10 +220,7 @@ fn auto_permeability_smooths_moderate_contrast_and_samples_high_contrast() {
             force(mu_r, Some(other)),
         );
         println!("mu_r = {mu_r}: auto {auto:.9e}, {like} {same:.9e}, {other} {not:.9e}");
-        assert!(
-            ((auto - same) / same).abs() < 1e-10,
-            "mu_r = {mu_r}: auto {auto:e} is not the {like} {same:e}"
-        );
+        assert_eq!(auto, same, "mu_r = {mu_r}: auto is not the {like} scheme");
         assert!(
             ((auto - not) / not).abs() > 1e-4,
             "mu_r = {mu_r}: the two schemes agree ({auto:e}, {not:e}): the test cannot tell"

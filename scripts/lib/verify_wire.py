@@ -72,7 +72,7 @@ def main():
             points = info["dofs"]["multipliers"] // 2
             rows[scheme].append((name, m, points, u, (u - u_ref) / u_ref,
                                  info["phases"]["stokes_solve"], out))
-    regular, new = rows["paper"], rows["default"]
+    regular, default = rows["paper"], rows["default"]
     write_csv(os.path.join(OUT, "regular_meshes.csv"),
               ["scheme", "mesh", "n", "points", "U", "rel_error"],
               [(k, *r[:5]) for k, rs in rows.items() for r in rs])
@@ -130,7 +130,7 @@ def main():
     errs = [abs(r[4]) for r in regular]
     if not all(b < a for a, b in zip(errs, errs[1:])) or errs[-1] > 0.01:
         sys.exit(f"regular-mesh errors do not converge: {errs}")
-    ours = [abs(r[4]) for r in new]
+    ours = [abs(r[4]) for r in default]
     if ours[2] > 0.002 or ours[3] > 0.0012 or max(ours) > 0.008:
         sys.exit(f"the default scheme misses its bounds on M1-M4: {ours}")
 

@@ -98,7 +98,7 @@ impl Permeability<'_> {
             return None;
         };
         let d = &self.disks[i];
-        if d.law.is_nonlinear() || d.mu_r > s.max_mu_r {
+        if !s.smooths(d) {
             return None;
         }
         let f = ((w - phi) / (2.0 * w)).clamp(0.0, 1.0);
@@ -135,12 +135,16 @@ pub struct Smoothing {
 }
 
 impl Smoothing {
-    /// A band of half-width `w` about every linear particle.
-    pub fn all(w: f64) -> Self {
-        Smoothing {
-            half_width: w,
-            max_mu_r: f64::INFINITY,
-        }
+    /// True if the band smooths particle `d`: linear, and μ_r at most `max_mu_r` (saturating
+    /// particles keep the sampled secant μ).
+    pub fn smooths(&self, d: &Disk) -> bool {
+        !d.law.is_nonlinear() && d.mu_r <= self.max_mu_r
+    }
+
+    /// The band's half-width, 0 without smoothing: how far beyond a boundary a cell may
+    /// hold smoothed points.
+    pub fn half_width_of(s: Option<Smoothing>) -> f64 {
+        s.map_or(0.0, |s| s.half_width)
     }
 }
 
@@ -174,21 +178,28 @@ fn circumcircle(coords: &[[f64; 2]; 9]) -> ([f64; 2], f64) {
 mod tests {
     use super::*;
 
+    fn linear_disk(center: [f64; 2], radius: f64, mu_r: f64) -> Disk {
+        Disk {
+            center,
+            radius,
+            mu_r,
+            law: crate::particles::Law::Linear,
+        }
+    }
+
+    /// A band of half-width `w` about every linear particle.
+    fn everywhere(w: f64) -> Smoothing {
+        Smoothing {
+            half_width: w,
+            max_mu_r: f64::INFINITY,
+        }
+    }
+
     #[test]
     fn permeability_jumps_at_the_boundary() {
         let disks = [
-            Disk {
-                center: [0.0, 0.0],
-                radius: 1.0,
-                mu_r: 3.0,
-                law: crate::particles::Law::Linear,
-            },
-            Disk {
-                center: [2.5, 0.0],
-                radius: 0.5,
-                mu_r: 5.0,
-                law: crate::particles::Law::Linear,
-            },
+            linear_disk([0.0, 0.0], 1.0, 3.0),
+            linear_disk([2.5, 0.0], 0.5, 5.0),
         ];
         let bins = DiskBins::new(&disks);
         let m = Permeability {
@@ -221,13 +232,10 @@ mod tests {
 
     #[test]
     fn smoothed_reluctivity_averages_across_and_along_the_boundary() {
-        let disk = |center, mu_r| Disk {
-            center,
-            radius: 1.0,
-            mu_r,
-            law: crate::particles::Law::Linear,
-        };
-        let disks = [disk([0.0, 0.0], 2.0), disk([2.05, 0.0], 2.0)];
+        let disks = [
+            linear_disk([0.0, 0.0], 1.0, 2.0),
+            linear_disk([2.05, 0.0], 1.0, 2.0),
+        ];
         let bins = DiskBins::new(&disks);
         let m = Permeability {
             disks: &disks,
@@ -237,7 +245,7 @@ mod tests {
         // κ_n = 1/(0.5·2 + 0.5) (harmonic mean of 1/2 and 1), κ_t = 0.5·0.5 + 0.5
         // (arithmetic); n = (0, 1) at the top.
         let (w, shift) = (0.1, 0.01 / 6.0);
-        let band = Smoothing::all(w);
+        let band = everywhere(w);
         let k = m.smoothed_reluctivity([0.0, 1.0 - shift], band).unwrap();
         let (kn, kt) = (1.0 / 1.5, 0.75);
         assert!((k[1][1] - kn).abs() < 1e-14 && (k[0][0] - kt).abs() < 1e-14);
@@ -259,12 +267,7 @@ mod tests {
     fn smoothed_particle_keeps_its_area() {
         // ∫f dA with f = (1 - κ_t)/(1 - 1/μ_r) the particle's share: πa² + πδ² for the
         // centred band (δ = w²/6a), against πa² + πw²/3 without the shift.
-        let disks = [Disk {
-            center: [0.0, 0.0],
-            radius: 1.0,
-            mu_r: 2.0,
-            law: crate::particles::Law::Linear,
-        }];
+        let disks = [linear_disk([0.0, 0.0], 1.0, 2.0)];
         let bins = DiskBins::new(&disks);
         let m = Permeability {
             disks: &disks,
@@ -276,7 +279,7 @@ mod tests {
         let area: f64 = (0..n)
             .map(|k| {
                 let r = (k as f64 + 0.5) * dr;
-                let f = match m.smoothed_reluctivity([r, 0.0], Smoothing::all(w)) {
+                let f = match m.smoothed_reluctivity([r, 0.0], everywhere(w)) {
                     Some(kappa) => (1.0 - kappa[1][1]) / 0.5,
                     None => f64::from(u8::from(r < 1.0)),
                 };

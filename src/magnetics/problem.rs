@@ -44,7 +44,7 @@ struct MagneticCoefficients<'a> {
     /// permeability of saturating particles (Picard on eq. 31).
     iterate: Option<(&'a [f64], &'a Distribution)>,
     mu0: f64,
-    /// Half-width of the smoothed interface (None: μ_r sampled at the points, eq. 6).
+    /// The smoothed interface (None: μ_r sampled at the points, eq. 6).
     smoothing: Option<Smoothing>,
 }
 
@@ -69,14 +69,14 @@ impl Coefficients for MagneticCoefficients<'_> {
         self.perm.smoothed_reluctivity(p.x, self.smoothing?)
     }
     fn subdivisions(&self, coords: &[[f64; 2]; NN]) -> usize {
-        let band = self.smoothing.map_or(0.0, |s| s.half_width);
+        let band = Smoothing::half_width_of(self.smoothing);
         self.perm.subdivisions_within(coords, self.sub, band)
     }
     /// μ_r = 1 in a cell wholly in the fluid (and beyond the smoothing band); only the cells
     /// a particle covers or leaves are assembled again.
     fn background(&self, coords: &[[f64; 2]; NN]) -> bool {
         self.perm
-            .fluid_beyond(coords, self.smoothing.map_or(0.0, |s| s.half_width))
+            .fluid_beyond(coords, Smoothing::half_width_of(self.smoothing))
     }
 }
 
@@ -211,7 +211,7 @@ impl<'p> Magnetostatics<'p> {
         // Per particle ∫B_x, ∫B_y, area; then the energy.
         let mut sums = vec![0.0; 3 * disks.len() + 1];
         self.system.local_values(|a| {
-            let band = self.smoothing.map_or(0.0, |s| s.half_width);
+            let band = Smoothing::half_width_of(self.smoothing);
             let sub = |c: &[[f64; 2]; NN]| perm.subdivisions_within(c, self.cut_subdivisions, band);
             for_each_local_point(mesh, dist, a, sub, |p, vals| {
                 let b = flux_density(p, vals);

@@ -92,18 +92,13 @@ impl<'p> Simulation<'p> {
             Some(_) => 1,
             None => case.mesh.cut_subdivisions,
         };
-        let smoothed = case.mesh.permeability.smoothed_up_to();
-        magnetics.smoothing =
-            smoothed
-                .filter(|_| built.fitted.is_none())
-                .map(|max_mu_r| Smoothing {
-                    half_width: 0.5 * mesh.h,
-                    max_mu_r,
-                });
         let mut disks = super::disks(case);
         // The gap also holds for particles injected later.
         let injected = (case.injection.iter()).map(|j| super::disk(&j.particle([0.0; 2])));
         let sized: Vec<Disk> = disks.iter().copied().chain(injected).collect();
+        if built.fitted.is_none() {
+            magnetics.smoothing = smoothing(case, mesh.h, &sized);
+        }
         let hard_gap = hard_gap(&case.contact, mesh.h, &sized);
         // Touching particles (a chain) start `hard_gap` apart; round-off overlaps go too.
         let walls = Walls::new(&case.domain, &case.flow);
@@ -400,6 +395,17 @@ fn near_contact(case: &Case, h: f64, wall: &WallPotential, fitted: bool) -> Opti
 
 /// The magnetic forces load the rigid-body rows: asked for, on a regular mesh (the fitted
 /// reference keeps the paper's body force, exact there: T jumps on element edges).
+/// The smoothed permeability of a regular mesh with element length `h` (`mesh.permeability`):
+/// None where it would smooth none of `disks` (all particles sampled, as with `"sampled"`).
+fn smoothing(case: &Case, h: f64, disks: &[Disk]) -> Option<Smoothing> {
+    let max_mu_r = case.mesh.permeability.smoothed_up_to()?;
+    let s = Smoothing {
+        half_width: 0.5 * h,
+        max_mu_r,
+    };
+    disks.iter().any(|d| s.smooths(d)).then_some(s)
+}
+
 fn rigid_magnetic_load(case: &Case, fitted: bool) -> bool {
     case.stokes.magnetic_load == crate::case::MagneticLoad::Rigid && !fitted
 }
