@@ -78,10 +78,12 @@ pub struct RunInfo {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub factor_flops: Option<f64>,
     /// Coupled solves, their outer Krylov iterations, and the fixed fluid operator's solves
-    /// (ring-schur) over the run.
+    /// (ring-schur) over the run, with the Krylov iterations of those fluid solves (0 when
+    /// the fluid is factorised).
     pub stokes_solves: usize,
     pub stokes_iterations: usize,
     pub fluid_solves: usize,
+    pub fluid_iterations: usize,
     pub ranks: i32,
     pub steps: usize,
     pub wall_s: f64,

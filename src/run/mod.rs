@@ -266,6 +266,7 @@ fn simulate(
     info.stokes_solves = solver.solves;
     info.stokes_iterations = solver.iterations;
     info.fluid_solves = solver.fluid_solves;
+    info.fluid_iterations = solver.fluid_iterations;
     info.diagnostics = sim.diagnostics(petsc)?;
     if petsc.rank() == 0 {
         writer.finish(out_dir, &info, &opts.case_path)?;

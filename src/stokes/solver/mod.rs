@@ -38,6 +38,8 @@ pub struct SolverStats {
     pub iterations: usize,
     /// Solves with the fixed fluid operator (ring-schur: one per CG iteration, plus two).
     pub fluid_solves: usize,
+    /// Krylov iterations summed over those fluid solves (0 when the fluid is factorised).
+    pub fluid_iterations: usize,
 }
 
 impl SolverStats {
@@ -51,6 +53,7 @@ impl SolverStats {
             solves: self.solves + later.solves,
             iterations: self.iterations + later.iterations,
             fluid_solves: self.fluid_solves + later.fluid_solves,
+            fluid_iterations: self.fluid_iterations + later.fluid_iterations,
         }
     }
 }

@@ -77,8 +77,9 @@ pub struct RingSchur<'p> {
     patches: RingPatches<'p>,
     /// Work of the last step.
     stats: RingStats,
-    /// Fluid solves over the run.
+    /// Fluid solves and their Krylov iterations over the run.
     fluid_solves: usize,
+    fluid_iterations: usize,
 }
 
 impl<'p> RingSchur<'p> {
@@ -120,6 +121,7 @@ impl<'p> RingSchur<'p> {
             patches,
             stats: RingStats::default(),
             fluid_solves: 0,
+            fluid_iterations: 0,
         })
     }
 }
@@ -215,6 +217,7 @@ impl<'p> RingSchur<'p> {
         self.store_solution(ctx.dofs, space.rigid(), &z, &s, solution)?;
         self.keep(z, nl);
         self.fluid_solves += self.stats.fluid_solves;
+        self.fluid_iterations += self.stats.fluid_iterations as usize;
         tracing::debug!(stats = ?self.stats, "ring-Schur step");
         Ok(stats)
     }
@@ -459,6 +462,7 @@ impl<'p> CoupledSolver<'p> for RingSchur<'p> {
     fn stats(&self) -> SolverStats {
         SolverStats {
             fluid_solves: self.fluid_solves,
+            fluid_iterations: self.fluid_iterations,
             ..SolverStats::default()
         }
     }
