@@ -1,9 +1,11 @@
 //! The fixed-mesh scheme of issue 28 against closed forms and the fitted reference, on the
 //! coarse levels (docs/verification.md, "Fixed-mesh accuracy"): the filled particle retracted
-//! 0.073 h (`stokes.constraint = "area"`), the magnetic force on the rigid-body rows
-//! (`stokes.magnetic_load = "rigid"`) and the smoothed permeability (`mesh.permeability`).
+//! 0.074 h with its force spread over the disk (`stokes.constraint = "area"`), the magnetic
+//! force as a particle load (`stokes.magnetic_load = "rigid"`) and the smoothed permeability
+//! (`mesh.permeability`).
 //! - the exact coupled benchmark: U within 0.4 % and 0.15 % at 8 and 16 elements per
-//!   diameter, the force within 0.05 %, 1 and 2 ranks alike;
+//!   diameter, the force within 0.05 %, 1 and 2 ranks alike, the fluid inside the particle
+//!   within 0.5 % of rigid motion at 16;
 //! - a driven disk in a cavity of another size (R = 5, the retraction was read at R = 4):
 //!   mobility within 0.1 % and rotation rate within 0.3 % at 16 elements per diameter;
 //! - the paper's wire case on M1–M3 against the fitted reference.
@@ -91,6 +93,14 @@ fn exact_benchmark_velocity_and_force_meet_the_targets() {
         assert!(e_u.abs() < bound, "U error {e_u:e} at n = {n}");
         ef.push(e_f);
         if n == 64 {
+            let dev = info["diagnostics"]["interior_deviation"][0]
+                .as_f64()
+                .unwrap();
+            println!("interior deviation {dev:.3e}");
+            assert!(
+                dev < tol("accuracy.interior_deviation_16"),
+                "interior deviation {dev:e} at 16 elements per diameter"
+            );
             let one = f64s(&particle(dir.path(), "ex64r1", &text, 1)["velocity"]);
             let spread = (one[0] - v[0]).abs() / speed;
             assert!(

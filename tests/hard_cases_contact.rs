@@ -169,7 +169,10 @@ fn near_contact(name: &str, centers: &[[f64; 2]], gap0: f64) {
         "{name}: the contact force must act in the last solve (largest {largest:e})"
     );
     // ∫2ηD:D = -∫T:D(u) + Σ F_ext·U (eq. 33 tested with v = u).
-    let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
+    let (diss, pow) = (
+        num(&d["dissipation"]),
+        num(&d["magnetic_power"]) + num(&d["spread_power"]),
+    );
     let balance = (diss - pow - ext_power) / diss;
     println!(
         "{name}: dissipation {diss:.10e} = magnetic power {pow:.10e} + contact power {ext_power:.4e}, relative residual {balance:.1e}"
@@ -262,7 +265,10 @@ fn hard_contact_holds_a_closing_pair_at_the_target_gap_and_balances() {
         assert!(sign * fc[0] > 0.0, "compressive contact force {fc:?}");
         contact_power += (fc[0] + fx[0]) * u[0] + (fc[1] + fx[1]) * u[1] + fx[2] * u[2];
     }
-    let (diss, pow) = (num(&d["dissipation"]), num(&d["magnetic_power"]));
+    let (diss, pow) = (
+        num(&d["dissipation"]),
+        num(&d["magnetic_power"]) + num(&d["spread_power"]),
+    );
     let balance = (diss - pow - contact_power) / diss;
     println!("dissipation {diss:.10e} = magnetic power {pow:.10e} + contact power {contact_power:.3e} ({balance:.1e})");
     assert!(

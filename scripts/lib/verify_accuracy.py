@@ -34,7 +34,7 @@ SCHEMES = {"paper": PAPER, "default, μ_r sampled": SAMPLED, "default": NEW}
 # Each part of the default scheme on its own, on top of the paper's.
 PARTS = {
     "paper": PAPER,
-    "+ filled particle, retracted 0.073 h": ('constraint = "area"\nmagnetic_load = "volume"\n', PAPER[1]),
+    "+ filled particle, retracted 0.074 h": ('constraint = "area"\nmagnetic_load = "volume"\n', PAPER[1]),
     "+ rigid magnetic load": ('constraint = "ring"\nmagnetic_load = "rigid"\n', PAPER[1]),
     "+ smoothed permeability": (PAPER[0], NEW[1]),
     "default (all three)": NEW,
@@ -144,7 +144,7 @@ def exact_sweeps(report, csv_rows):
         ("stokes.ring_shift", [0.0, 0.025, 0.05, 0.1],
          lambda v: dict(scheme=PAPER, stokes_extra=f"ring_shift = {v}\n")),
         ("scheme", list(PARTS), lambda v: dict(scheme=PARTS[v])),
-        ("stokes.ring_shift (filled particle)", [0.0, 0.05, 0.07, 0.073, 0.076, 0.1],
+        ("stokes.ring_shift (filled particle)", [0.0, 0.05, 0.07, 0.074, 0.078, 0.1],
          lambda v: dict(scheme=NEW, stokes_extra=f"ring_shift = {v}\n")),
     ]
     for key, values, keys in sweeps:
@@ -231,7 +231,7 @@ def main():
               "particle U = M F, so 1 + e_U = (1 + e_F)(1 + e_M): the column 'U error from F "
               "and M' checks the split. `paper`: `stokes.constraint = \"ring\"`, "
               "`stokes.magnetic_load = \"volume\"`, `mesh.permeability = \"sampled\"`; "
-              "`default`: `constraint = \"area\"` (a filled particle, retracted 0.073 h), "
+              "`default`: `constraint = \"area\"` (a filled particle, retracted 0.074 h, its force spread over the disk), "
               "`magnetic_load = \"rigid\"` and `mesh.permeability = \"smoothed\"`; "
               "`default, μ_r sampled`: the default with the paper's `permeability = "
               "\"sampled\"` (docs/method.md, \"Fixed-mesh accuracy\").\n"]

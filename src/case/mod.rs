@@ -389,10 +389,10 @@ pub enum ConstraintFill {
 }
 
 /// The default retraction of a filled particle's outer ring [element lengths]. The driven
-/// disk in a concentric cavity (R = 4a, 16 elements per diameter, `scripts/verify-accuracy`)
-/// has no translational error at 0.076 h and no rotational error at 0.069 h; 0.073 h makes
-/// the larger of the two smallest (both 0.06 %).
-pub const RETRACTION_IN_H: f64 = 0.073;
+/// disk in a concentric cavity (R = 4a, 16 elements per diameter, `scripts/verify-accuracy`),
+/// its force spread over the disk, has no translational error at 0.078 h and no rotational
+/// error at 0.069 h; 0.074 h makes the larger of the two smallest (0.08 %).
+pub const RETRACTION_IN_H: f64 = 0.074;
 
 impl StokesSpec {
     /// The ring's retraction [element lengths]: `ring_shift`, or the default of `constraint`.

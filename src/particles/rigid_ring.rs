@@ -228,14 +228,14 @@ mod tests {
             assert!((x[0] - want[0]).abs() < 1e-12 && (x[1] - want[1]).abs() < 1e-12);
             assert!((p.r[0].hypot(p.r[1]) - 0.3).abs() < 1e-14);
         }
-        // A filled particle: the ring a - 0.073 h in, rings h apart inside it, and the centre.
+        // A filled particle: the ring a - 0.074 h in, rings h apart inside it, and the centre.
         let filled = crate::case::StokesSpec {
             constraint: crate::case::ConstraintFill::Area,
             ..Default::default()
         };
         let area = RingLayout::new(&[0.3], mesh.h, &filled);
         let radii: Vec<f64> = area.rings[0].iter().map(|&(r, _)| r).collect();
-        let want = [0.2927, 0.1927, 0.0927, 0.0];
+        let want = [0.2926, 0.1926, 0.0926, 0.0];
         assert!(
             radii.iter().zip(want).all(|(r, w)| (r - w).abs() < 1e-12),
             "{radii:?}"

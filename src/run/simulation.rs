@@ -8,7 +8,7 @@ pub use population::{Event, EventKind, PopulationUpdate};
 
 use super::particles::{contact_range, domain_extent, hard_gap, ContactScales, Particles};
 use super::RunError;
-use crate::case::{Case, ContactKind, StokesMethod};
+use crate::case::{Case, ConstraintFill, ContactKind, StokesMethod};
 use crate::magnetics::force::magnetic_forces;
 use crate::magnetics::near_contact::{NearContact, DEFAULT_RANGE_IN_H};
 use crate::magnetics::permeability::{Permeability, Smoothing};
@@ -269,7 +269,9 @@ impl<'p> Simulation<'p> {
         };
         let volume = flow.volume_load.then_some(&self.magnetics);
         let system = &mut flow.system;
-        phases.time("stokes_assembly", || system.load(&ctx, volume, loads))?;
+        phases.time("stokes_assembly", || {
+            system.load(petsc, &ctx, volume, loads)
+        })?;
         let solved = (system.solve(petsc, phases, &ctx, p.unilateral.as_mut()))
             .map_err(|e| RunError::at_step(e, step, t))?;
         p.velocity = solved.velocity;
@@ -460,5 +462,6 @@ fn new_flow<'p>(
     };
     let mut flow = StokesFlow::new(petsc, mesh, dist, dofs, constraints, &setup)?;
     flow.volume_load = !rigid_magnetic_load(case, fitted_mesh);
+    flow.system.spread_load = case.stokes.constraint == ConstraintFill::Area && !fitted_mesh;
     Ok(flow)
 }

@@ -1,5 +1,6 @@
 //! The Stokes part of a time step (paper §3.2): this step's collocation points, the
-//! right-hand side (the magnetic load -∫T:D(v), eq. 33, and the particles' external loads),
+//! right-hand side (the magnetic load -∫T:D(v), eq. 33, and the particles' loads, on their
+//! rigid rows or spread over the filled particles),
 //! the coupled solve by the chosen strategy, again while the hard contacts' active set
 //! changes, and the rigid velocities read from the solution.
 use super::discrete::contact_rows::{contact_forces, set_contact_rhs, SlottedContacts};
@@ -9,6 +10,7 @@ use super::discrete::dofs::StokesDofs;
 use super::discrete::fluid::{boundary_lift, FluidBlocks};
 use super::discrete::load::{add_boundary_ring_load, add_external_loads, add_magnetic_load};
 use super::discrete::readout::rigid_velocities;
+use super::discrete::spread::SpreadLoad;
 use super::solver::select;
 use super::solver::{CoupledSolver, SolverSetup, SolverStats};
 use crate::magnetics::permeability::Permeability;
@@ -34,6 +36,11 @@ pub struct CoupledSystem<'p> {
     /// Solves and their outer iterations over the run.
     solves: usize,
     iterations: usize,
+    /// Spread the particles' forces over their disks (the filled particle); else all on the
+    /// rigid rows.
+    pub spread_load: bool,
+    /// This step's spread load (empty when not spread).
+    pub spread: SpreadLoad,
 }
 
 /// What a coupled solve gives the particles.
@@ -44,10 +51,12 @@ pub struct Solved {
 
 impl<'p> CoupledSystem<'p> {
     /// Set the right-hand side: -∫T:D(v) of this step's field (unless `volume` is None, the
-    /// magnetic force then being in `loads`), the external `loads` (F_x, F_y, τ per particle)
-    /// on the rigid rows and the prescribed boundary velocity (collective).
+    /// magnetic force then being in `loads`), the `loads` (F_x, F_y, τ per particle) on the
+    /// rigid rows or with their forces spread over the disks (`spread_load`), and the
+    /// prescribed boundary velocity (collective).
     pub fn load(
         &mut self,
+        petsc: &Petsc<'_>,
         ctx: &StepContext,
         volume: Option<&Magnetostatics>,
         loads: &[[f64; 3]],
@@ -58,7 +67,13 @@ impl<'p> CoupledSystem<'p> {
             let perm = ctx.permeability();
             add_magnetic_load(rhs, ctx.mesh, ctx.dist, ctx.dofs, magnetics, &perm)?;
         }
-        add_external_loads(rhs, ctx.dofs, loads)?;
+        if self.spread_load {
+            let (spread, rest) = SpreadLoad::apply(rhs, ctx, loads, petsc.world())?;
+            self.spread = spread;
+            add_external_loads(rhs, ctx.dofs, &rest)?;
+        } else {
+            add_external_loads(rhs, ctx.dofs, loads)?;
+        }
         add_boundary_ring_load(rhs, ctx)?;
         rhs.assemble()?;
         match &self.lift {
@@ -180,6 +195,8 @@ impl<'p> StokesFlow<'p> {
                 lift,
                 solves: 0,
                 iterations: 0,
+                spread_load: false,
+                spread: SpreadLoad::default(),
             },
             constraints,
             ring: Vec::new(),
@@ -226,6 +243,7 @@ impl<'p> StokesFlow<'p> {
     ) -> Result<FlowDiagnostics> {
         let state = SolvedState {
             volume_load: self.volume_load,
+            spread: &self.system.spread,
             mesh,
             dist,
             dofs: &self.dofs,

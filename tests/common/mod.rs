@@ -138,9 +138,13 @@ pub fn with_scheme(text: &str, scheme: (&str, &str)) -> String {
 
 /// The power of the magnetic forcing in the last solve (run.json): the body force's
 /// `magnetic_power` (eq. 33 with v = u) plus each particle's rigid-row `magnetic_load` ·
-/// (U, V, ω). Either part may be zero, depending on `stokes.magnetic_load`.
+/// (U, V, ω), plus what the nodes of filled particles take of the spread load beyond that.
+/// Either part may be zero, depending on `stokes.magnetic_load` and `stokes.constraint`.
 pub fn magnetic_forcing_power(info: &serde_json::Value) -> f64 {
-    let body = info["diagnostics"]["magnetic_power"].as_f64().unwrap();
+    let d = &info["diagnostics"];
+    // The body force's power, and the part of the load spread over filled particles that
+    // their non-rigid nodes take beyond F·U + τω.
+    let body = d["magnetic_power"].as_f64().unwrap() + d["spread_power"].as_f64().unwrap();
     let particles = info["particles"].as_array().unwrap();
     let rigid: f64 = particles
         .iter()

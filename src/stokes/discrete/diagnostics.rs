@@ -1,10 +1,12 @@
 //! Checks of a coupled solve that hold by construction and so expose bugs and loose
 //! tolerances: the power balance ∫ 2η D(u):D(u) = -∫ T:D(u) (test eq. 33 with v = u; the
 //! ring term vanishes because u = U + ω×r at the points and Σλ = 0), the multiplier sums
-//! -Σλ = F_ext, -Σ r×λ = T_ext, and rigid motion of the fluid inside each particle.
+//! -Σλ = F_ext, -Σ r×λ = T_ext (with the part of the load spread over the disk added back),
+//! and rigid motion of the fluid inside each particle.
 use super::dofs::StokesDofs;
 use super::gradient::velocity_gradient;
 use super::sides::{side_flows, CellState, SideFlow};
+use super::spread::SpreadLoad;
 use crate::fem::geometry::for_each_point;
 use crate::fem::NN;
 use crate::magnetics::field::{all_sum, flux_density};
@@ -22,8 +24,13 @@ pub struct FlowDiagnostics {
     /// -∫ T:D(u), the power of the magnetic body force (0 when the magnetic forces load the
     /// rigid-body rows instead: their power is then Σ F·U + τ ω).
     pub magnetic_power: f64,
-    /// Per particle (Σλ_x, Σλ_y, Σ r×λ).
+    /// Per particle (Σλ_x, Σλ_y, Σ r×λ) less the load spread over its disk, so that
+    /// -multiplier_sum = (F_ext, T_ext) however the load enters.
     pub multiplier_sum: Vec<[f64; 3]>,
+    /// ∫ f·u of the force spread over the filled particles less its rigid power F·U + τω
+    /// (0 when the loads are on the rigid rows): the power balance reads ∫ 2ηD:D =
+    /// magnetic_power + Σ (F·U + τω) + spread_power.
+    pub spread_power: f64,
     /// Per particle: max over nodes within a/2 of the centre of |u - (U + ω×r)| / |U + ω a|.
     pub interior_deviation: Vec<f64>,
     /// Per particle: (F_x, F_y, τ) of the fluid on it (weak residual over the cut-off).
@@ -71,6 +78,8 @@ pub struct SolvedState<'a> {
     pub sub: usize,
     /// The magnetic force acted as the body force of eq. (33) (false: on the rigid rows).
     pub volume_load: bool,
+    /// The load spread over the particles' disks in the last solve.
+    pub spread: &'a SpreadLoad,
 }
 
 /// Raise `dev[i]` to the relative deviation from particle i's rigid motion of the velocity
@@ -107,9 +116,13 @@ pub fn diagnose<'p>(
 ) -> Result<FlowDiagnostics> {
     ghosts.gather.update(solution)?;
     let n = s.velocity.len();
-    let mut sums = vec![0.0; 2];
+    let mut sums = vec![0.0; 3];
     let mut dev = vec![0.0; n];
     ghosts.gather.local.read(|u| {
+        sums[2] = s.spread.local_power(|lc| {
+            let l = s.dist.local_cells[lc];
+            std::array::from_fn(|k| [u[2 * l[k] as usize], u[2 * l[k] as usize + 1]])
+        });
         for (lc, &c) in s.dist.my_cells.iter().enumerate() {
             let cell = s.mesh.cells[c];
             let coords = cell.map(|k| s.mesh.nodes[k]);
@@ -173,7 +186,12 @@ pub fn diagnose<'p>(
         hydrodynamic_force,
         dissipation: sums[0],
         magnetic_power: sums[1],
-        multiplier_sum: multiplier_sums(petsc, s.dofs, solution, s.ring, n)?,
+        multiplier_sum: multiplier_sums(petsc, s.dofs, solution, s.ring, n)?
+            .into_iter()
+            .zip(s.spread.totals.iter().chain(std::iter::repeat(&[0.0; 3])))
+            .map(|(m, t)| [m[0] - t[0], m[1] - t[1], m[2] - t[2]])
+            .collect(),
+        spread_power: sums[2] - s.spread.rigid_power(s.velocity),
         interior_deviation: dev_max,
     })
 }

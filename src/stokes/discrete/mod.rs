@@ -13,4 +13,5 @@ pub mod pressure_mass;
 pub mod readout;
 pub mod ring;
 pub mod sides;
+pub mod spread;
 pub mod traction;
