@@ -23,8 +23,8 @@ FIELDSPLIT = ["-stokes_fluid_pc_type", "fieldsplit"]
 
 def scenes():
     """(name, case text, steps S, particles, cells)."""
-    refine = [(f"10 particles, {c}²", suspension(10, c), 1, 10, c) for c in (128, 256, 384)]
-    count = [(f"{n} particles, 360²", suspension(n, 360), 1, n, 360) for n in (10, 100, 1000)]
+    refine = [(f"10 particles, {c}²", suspension(10, c), 2, 10, c) for c in (128, 256, 384)]
+    count = [(f"{n} particles, 360²", suspension(n, 360), 2, n, 360) for n in (10, 100, 1000)]
     return refine + count
 
 
