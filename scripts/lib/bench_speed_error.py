@@ -4,7 +4,7 @@ For regular meshes M1–M4 and finer (up to > 1M Stokes DOFs) and for the bounda
 reference: the wall time of the coupled solve (magnetics + Stokes, the first solve and a later
 time step, the monolithic LDLᵀ) against the relative error of U versus the finest fitted mesh,
 for the paper's fixed-mesh scheme and the default one side by side (docs/method.md, "Fixed-mesh
-accuracy"). Writes bench/speed-error.csv, bench/speed-error.png (log–log) and prints a
+accuracy"). Writes bench/speed-error.{md,csv}, bench/speed-error.png (log–log) and prints a
 Markdown table."""
 import os
 import sys
@@ -68,11 +68,14 @@ def main():
                   f"first {first:.2f} s, later step {later:.2f} s", flush=True)
     header = ["mesh", "name", "scheme", "dofs", "U", "rel_error", "first_solve_s", "later_step_s"]
     write_csv(os.path.join(ROOT, "bench", "speed-error.csv"), header, rows)
-    print(f"\nSpeed against error, wire case, 2 ranks, reference U = {u_ref:.9e} (fitted n = 128), "
-          f"load average {load}\n")
-    print(markdown_table(["mesh", "", "scheme", "DOFs", "error of U", "first solve [s]", "later step [s]"],
-                         [(r[0], r[1], r[2], f"{r[3]:,}", f"{r[5]:.2e}", f"{r[6]:.2f}",
-                           "—" if r[7] != r[7] else f"{r[7]:.2f}") for r in rows]))
+    title = (f"Speed against error, wire case, 2 ranks, reference U = {u_ref:.9e} (fitted n = 128), "
+             f"load average {load}")
+    table = markdown_table(["mesh", "", "scheme", "DOFs", "error of U", "first solve [s]", "later step [s]"],
+                           [(r[0], r[1], r[2], f"{r[3]:,}", f"{r[5]:.2e}", f"{r[6]:.2f}",
+                             "—" if r[7] != r[7] else f"{r[7]:.2f}") for r in rows])
+    print(f"\n{title}\n\n{table}")
+    with open(os.path.join(ROOT, "bench", "speed-error.md"), "w") as f:
+        f.write(f"# scripts/bench-speed-error\n\n{title}\n\n{table}\n")
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for (mesh, scheme), style in {("regular", "paper"): "o-", ("regular", "default"): "s-",
                                   ("fitted", "fitted"): "^-"}.items():
