@@ -3,7 +3,8 @@ in the same run: the 10-particle suspension of bench-scaling refined from 128² 
 and 10, 100 and 1000 particles on 360² cells; on the 1000-particle scene also ring-schur with
 the iterative fluid solve (`-stokes_fluid_pc_type fieldsplit`).
 
-Per scene and method: seconds per step ((wall of 1 + S steps) - (wall of 1 step)) / S, outer
+Per scene and method: seconds per step ((wall of 1 + S steps) - (wall of 1 step)) / S (the
+iterative fluid solve: the phases of one 1-step run, its set-up included), outer
 iterations per coupled solve (CG on the constraints for ring-schur, FGMRES for monolithic),
 fluid solves and inner fluid iterations per step, and the peak RSS per rank of the longer run.
 Writes bench/solver-iterations.{md,csv}."""
@@ -19,6 +20,8 @@ from bench_solvers import suspension
 
 WORK = os.path.join(ROOT, "out", "bench-iterations")
 FIELDSPLIT = ["-stokes_fluid_pc_type", "fieldsplit"]
+# The phases of a time step (run.json), without the run's set-up and output.
+STEP_PHASES = ("magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes_solve", "particles")
 
 
 def scenes():
@@ -42,11 +45,11 @@ def run(text, name, steps, petsc):
     return json.load(open(os.path.join(out, "run.json"))), rss
 
 
-def measure(name, text, method, steps, petsc=()):
+def measure(name, text, method, steps):
     text = text.rstrip() + f'\n[solver]\nstokes_method = "{method}"\n'
-    tag = re.sub(r"\W+", "-", name)[:24] + "-" + method + ("-fs" if petsc else "")
-    one, _ = run(text, tag, 1, list(petsc))
-    some, rss = run(text, tag, 1 + steps, list(petsc))
+    tag = re.sub(r"\W+", "-", name)[:24] + "-" + method
+    one, _ = run(text, tag, 1, [])
+    some, rss = run(text, tag, 1 + steps, [])
     per = lambda key: (some[key] - one[key]) / steps
     solves = some["stokes_solves"] - one["stokes_solves"]
     return {
@@ -56,6 +59,25 @@ def measure(name, text, method, steps, petsc=()):
         "iterations_per_solve": (some["stokes_iterations"] - one["stokes_iterations"]) / max(solves, 1),
         "fluid_solves_per_step": per("fluid_solves"),
         "fluid_iterations_per_step": per("fluid_iterations"),
+        "peak_rss_mb": max(rss) if rss else float("nan"),
+        "rss_kb_per_dof": sum(rss) * 1024 / sum(one["dofs"].values()) if rss else float("nan"),
+    }
+
+
+def measure_first_step(name, text, method, petsc):
+    """One 1-step run (for the slow iterative fluid solve): its step's phases, which include
+    the fluid preconditioner's set-up, so an upper bound of a later step."""
+    text = text.rstrip() + f'\n[solver]\nstokes_method = "{method}"\n'
+    tag = re.sub(r"\W+", "-", name)[:24] + "-" + method + "-fs"
+    one, rss = run(text, tag, 1, list(petsc))
+    step = sum(one["phases"].get(k, 0.0) for k in STEP_PHASES)
+    return {
+        "dofs": sum(one["dofs"].get(k, 0) for k in ("magnetic", "stokes", "multipliers")),
+        "multipliers": one["dofs"].get("multipliers", 0),
+        "s_per_step": step,
+        "iterations_per_solve": one["stokes_iterations"] / max(one["stokes_solves"], 1),
+        "fluid_solves_per_step": one["fluid_solves"],
+        "fluid_iterations_per_step": one["fluid_iterations"],
         "peak_rss_mb": max(rss) if rss else float("nan"),
         "rss_kb_per_dof": sum(rss) * 1024 / sum(one["dofs"].values()) if rss else float("nan"),
     }
@@ -73,9 +95,10 @@ def main():
             variants.append(("ring-schur", FIELDSPLIT))
         base = None
         for method, petsc in variants:
-            m = measure(name, text, method, steps, petsc)
+            m = (measure_first_step(name, text, method, petsc) if petsc else
+                 measure(name, text, method, steps))
             base = base or m["s_per_step"]
-            label = method + (" + fieldsplit fluid" if petsc else "")
+            label = method + (" + fieldsplit fluid (first step)" if petsc else "")
             row = (name, label, f"{m['dofs']:,}", f"{m['multipliers']:,}", f"{m['s_per_step']:.2f}",
                    f"{m['s_per_step'] / base:.2f}", f"{m['iterations_per_solve']:.1f}",
                    f"{m['fluid_solves_per_step']:.1f}", f"{m['fluid_iterations_per_step']:.0f}",
