@@ -30,7 +30,7 @@ from petsc4py import PETSc  # noqa: E402
 import scipy.sparse as sp  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BINARY, ENV, MPIRUN, ROOT, load_average, markdown_table, write_csv  # noqa: E402
+from common import BINARY, ENV, MPIRUN, ROOT, git_commit, load_average, markdown_table, write_csv  # noqa: E402
 
 WORK = os.path.join(ROOT, "out", "bench-lag-patch")
 CASE = os.path.join(ROOT, "cases", "chain-ma0.002.toml")
@@ -206,8 +206,7 @@ def study(steps):
 def main():
     os.makedirs(WORK, exist_ok=True)
     os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
+    commit = git_commit()
     load = load_average()
     header = ["step", "drift [h]", "preconditioner", "patch unknowns", "FGMRES its", "converged",
               "global numeric factor [s]", "global solve [s]", "patch factor [s]", "patch solve [s]",

@@ -9,16 +9,14 @@
 Time per step = (wall(1 + S steps) - wall(1 step)) / S, so set-up, the first solve and the
 fixed pivot order's one nested dissection are excluded. Writes
 bench/scaling.csv, bench/scaling.png and prints Markdown tables."""
-import json
 import math
 import os
-import re
-import subprocess
 import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BINARY, ENV, MPIRUN, ROOT, ensure_python_packages, load_average, markdown_table, write_csv
+from common import (ROOT, ensure_python_packages, git_commit, load_average, markdown_table,
+                    run_with_rss, suspension, write_csv)
 
 ensure_python_packages("matplotlib")
 import matplotlib  # noqa: E402
@@ -33,39 +31,13 @@ STEPS = 2
 CHAIN_STEPS = 10
 
 
-def suspension(n, phi, cells):
-    """A seeded random suspension of n particles on a cells x cells mesh (text)."""
-    out = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "lib", "make_suspension.py"),
-                          str(n), str(phi), "2008", "4"], capture_output=True, text=True, check=True).stdout
-    out = re.sub(r"nx = \d+\nny = \d+", f"nx = {cells}\nny = {cells}", out)
-    return out.replace("t_end = 1.0", "t_end = 100.0")
-
-
-def run(text, ranks, steps, name):
-    """(run.json, peak RSS per rank [MB]) of `steps` steps."""
-    case = os.path.join(WORK, name + ".toml")
-    out = os.path.join(WORK, f"{name}-{ranks}-{steps}")
-    open(case, "w").write(text)
-    cmd = MPIRUN + ["-n", str(ranks), "/usr/bin/time", "-f", "RSS %M", BINARY, case,
-                    "--output", out, "--force", "--steps", str(steps)]
-    # Once in a long run mpirun's stderr came back without /usr/bin/time's lines: run again.
-    for _ in range(3):
-        r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
-        if r.returncode != 0:
-            sys.exit(f"{name} failed:\n{r.stderr[-3000:]}")
-        rss = [int(m) / 1024 for m in re.findall(r"RSS (\d+)", r.stderr)]
-        if rss:
-            return json.load(open(os.path.join(out, "run.json"))), rss
-    sys.exit(f"{name}: no peak RSS in the output of /usr/bin/time:\n{r.stderr[-3000:]}")
-
-
 def per_step(text, ranks, name, steps=STEPS):
     """(seconds per step, DOFs, peak RSS per rank [MB], velocities after step 1)."""
     # A run of 0 steps is a single solve (PETSc's own MUMPS ordering); a time-stepping run pays
     # the fixed pivot order's nested dissection once, at its first solve. So both runs step:
     # 1 + steps steps minus 1 step leaves `steps` steps without any one-time cost.
-    one, _ = run(text, ranks, 1, name)
-    some, rss = run(text, ranks, 1 + steps, name)
+    one, _ = run_with_rss(text, ranks, 1, name, WORK)
+    some, rss = run_with_rss(text, ranks, 1 + steps, name, WORK)
     dofs = sum(one["dofs"].get(k, 0) for k in ("magnetic", "stokes", "multipliers"))
     return (some["wall_s"] - one["wall_s"]) / steps, dofs, rss, [p["velocity"] for p in one["particles"]]
 
@@ -147,8 +119,7 @@ def main():
     """`--size-only RANKS` (e.g. `1` or `1,2`): only the size study, on those rank counts,
     into bench/scaling-size-r<RANKS>.{csv,png}; otherwise the whole bench on 2 ranks."""
     os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
+    commit = git_commit()
     print(f"bench-scaling, commit {commit}, load average {load_average()}")
     rows = []
     if len(sys.argv) == 3 and sys.argv[1] == "--size-only":

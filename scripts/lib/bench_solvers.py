@@ -8,28 +8,19 @@ hard-contact loop re-solves), outer Krylov iterations per solve, fluid solves pe
 largest velocity difference between the two after 1 + S steps. Writes bench/solvers.{md,csv}."""
 import os
 import re
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import ROOT, load_average, markdown_table, run_case, write_csv
+from common import ROOT, git_commit, load_average, run_case, suspension, write_bench_table
 
 WORK = os.path.join(ROOT, "out", "bench-solvers")
-
-
-def suspension(n, cells):
-    """The seeded random suspension of bench-scaling (area fraction 0.1) on cells x cells."""
-    text = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "lib", "make_suspension.py"),
-                           str(n), "0.1", "2008", "4"], capture_output=True, text=True, check=True).stdout
-    text = re.sub(r"nx = \d+\nny = \d+", f"nx = {cells}\nny = {cells}", text)
-    return text.replace("t_end = 1.0", "t_end = 100.0")
 
 
 def scenes():
     case = lambda name: open(os.path.join(ROOT, "cases", name)).read()
     return [
         ("chain-ma0.002 (17 touching, hard contacts)", case("chain-ma0.002.toml"), 10),
-        ("10 particles, 256²", suspension(10, 256), 2),
+        ("10 particles, 256²", suspension(10, 0.1, 256), 2),
         ("suspension-200", case("suspension-200.toml"), 2),
     ]
 
@@ -53,11 +44,9 @@ def measure(name, text, method, steps):
 
 
 def main():
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
-    header = f"bench-solvers, commit {commit}, load average {load_average()}"
+    header = f"bench-solvers, commit {git_commit()}, load average {load_average()}"
     print(header, flush=True)
-    rows, table = [], []
+    rows = []
     for name, text, steps in scenes():
         m = {method: measure(name, text, method, steps) for method in ("monolithic", "ring-schur")}
         vm, vr = m["monolithic"]["velocity"], m["ring-schur"]["velocity"]
@@ -68,19 +57,13 @@ def main():
             row = (name, method, f"{r['dofs']:,}", f"{r['s_per_step']:.3f}", f"{r['solves_per_step']:.2f}",
                    f"{r['iterations_per_solve']:.1f}", f"{r['fluid_solves_per_step']:.1f}",
                    f"{ratio:.2f}" if method == "ring-schur" else "1", f"{diff:.1e}")
-            table.append(row)
             rows.append(row)
             print(row, flush=True)
-    md = markdown_table(["scene", "method", "DOFs", "s/step", "solves/step", "outer iterations/solve",
-                         "fluid solves/step", "time vs monolithic", "max |ΔU|/max|U|"], table)
-    footer = f"load average at the end {load_average()}"
-    print("\n" + md + "\n\n" + footer)
-    os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
-    with open(os.path.join(ROOT, "bench", "solvers.md"), "w") as f:
-        f.write(f"{header}\n\n{md}\n\n{footer}\n")
-    write_csv(os.path.join(ROOT, "bench", "solvers.csv"),
-              ["scene", "method", "dofs", "s_per_step", "solves_per_step", "iterations_per_solve",
-               "fluid_solves_per_step", "time_vs_monolithic", "max_rel_velocity_difference"], rows)
+    write_bench_table("solvers", header,
+                      ["scene", "method", "DOFs", "s/step", "solves/step", "outer iterations/solve",
+                       "fluid solves/step", "time vs monolithic", "max |ΔU|/max|U|"],
+                      ["scene", "method", "dofs", "s_per_step", "solves_per_step", "iterations_per_solve",
+                       "fluid_solves_per_step", "time_vs_monolithic", "max_rel_velocity_difference"], rows)
 
 
 if __name__ == "__main__":

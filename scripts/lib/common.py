@@ -3,6 +3,7 @@ read run.json / fields.h5, write Markdown tables and CSV."""
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -70,3 +71,53 @@ def ensure_python_packages(*names):
 def load_average():
     with open("/proc/loadavg") as f:
         return " ".join(f.read().split()[:3])
+
+
+def git_commit():
+    """The checkout's short commit, for a bench's header."""
+    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                          text=True).stdout.strip()
+
+
+def suspension(n, phi, cells):
+    """A seeded random suspension of n particles at area fraction phi on a cells x cells mesh
+    (case text)."""
+    out = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "lib", "make_suspension.py"),
+                          str(n), str(phi), "2008", "4"], capture_output=True, text=True, check=True).stdout
+    out = re.sub(r"nx = \d+\nny = \d+", f"nx = {cells}\nny = {cells}", out)
+    return out.replace("t_end = 1.0", "t_end = 100.0")
+
+
+def run_with_rss(text, ranks, steps, name, workdir, petsc=()):
+    """(run.json, peak RSS per rank [MB]) of `steps` steps of a case given as text, with the
+    PETSc options `petsc`."""
+    os.makedirs(workdir, exist_ok=True)
+    case = os.path.join(workdir, name + ".toml")
+    out = os.path.join(workdir, f"{name}-{ranks}-{steps}")
+    with open(case, "w") as f:
+        f.write(text)
+    cmd = MPIRUN + ["-n", str(ranks), "/usr/bin/time", "-f", "RSS %M", BINARY, case,
+                    "--output", out, "--force", "--steps", str(steps)]
+    cmd += ["--"] + list(petsc) if petsc else []
+    # Once in a long run mpirun's stderr came back without /usr/bin/time's lines: run again.
+    for _ in range(3):
+        r = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.exit(f"{name} failed:\n{r.stderr[-3000:]}")
+        rss = [int(m) / 1024 for m in re.findall(r"RSS (\d+)", r.stderr)]
+        if rss:
+            with open(os.path.join(out, "run.json")) as f:
+                return json.load(f), rss
+    sys.exit(f"{name}: no peak RSS in the output of /usr/bin/time:\n{r.stderr[-3000:]}")
+
+
+def write_bench_table(stem, title, md_header, csv_header, rows):
+    """Print the Markdown table of `rows` and write it to bench/<stem>.md under `title`, with the
+    load at the end, and the rows to bench/<stem>.csv."""
+    md = markdown_table(md_header, rows)
+    footer = f"load average at the end {load_average()}"
+    print("\n" + md + "\n\n" + footer)
+    os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
+    with open(os.path.join(ROOT, "bench", stem + ".md"), "w") as f:
+        f.write(f"{title}\n\n{md}\n\n{footer}\n")
+    write_csv(os.path.join(ROOT, "bench", stem + ".csv"), csv_header, rows)
