@@ -164,7 +164,7 @@ fn area_shift(w: f64, a: f64) -> f64 {
 
 /// A circle about a Q2 cell's centre node holding the whole cell (5 % beyond its farthest
 /// corner, for curved edges of mapped cells).
-fn circumcircle(coords: &[[f64; 2]; 9]) -> ([f64; 2], f64) {
+pub(crate) fn circumcircle(coords: &[[f64; 2]; 9]) -> ([f64; 2], f64) {
     let c = coords[8];
     let reach = coords[..4]
         .iter()

@@ -395,8 +395,6 @@ fn near_contact(case: &Case, h: f64, wall: &WallPotential, fitted: bool) -> Opti
     ))
 }
 
-/// The magnetic forces load the rigid-body rows: asked for, on a regular mesh (the fitted
-/// reference keeps the paper's body force, exact there: T jumps on element edges).
 /// The smoothed permeability of a regular mesh with element length `h` (`mesh.permeability`):
 /// None where it would smooth none of `disks` (all particles sampled, as with `"sampled"`).
 fn smoothing(case: &Case, h: f64, disks: &[Disk]) -> Option<Smoothing> {
@@ -408,6 +406,8 @@ fn smoothing(case: &Case, h: f64, disks: &[Disk]) -> Option<Smoothing> {
     disks.iter().any(|d| s.smooths(d)).then_some(s)
 }
 
+/// The magnetic forces load the rigid-body rows: asked for, on a regular mesh (the fitted
+/// reference keeps the paper's body force, exact there: T jumps on element edges).
 fn rigid_magnetic_load(case: &Case, fitted: bool) -> bool {
     case.stokes.magnetic_load == crate::case::MagneticLoad::Rigid && !fitted
 }

@@ -4,7 +4,7 @@
 //! -Σλ = F_ext, -Σ r×λ = T_ext (with the part of the load spread over the disk added back),
 //! and rigid motion of the fluid inside each particle.
 use super::dofs::StokesDofs;
-use super::gradient::velocity_gradient;
+use super::gradient::{cell_velocity, velocity_gradient};
 use super::sides::{side_flows, CellState, SideFlow};
 use super::spread::SpreadLoad;
 use crate::fem::geometry::for_each_point;
@@ -119,16 +119,12 @@ pub fn diagnose<'p>(
     let mut sums = vec![0.0; 3];
     let mut dev = vec![0.0; n];
     ghosts.gather.local.read(|u| {
-        sums[2] = s.spread.local_power(|lc| {
-            let l = s.dist.local_cells[lc];
-            std::array::from_fn(|k| [u[2 * l[k] as usize], u[2 * l[k] as usize + 1]])
-        });
+        sums[2] = (s.spread).local_power(|lc| cell_velocity(u, &s.dist.local_cells[lc]));
         for (lc, &c) in s.dist.my_cells.iter().enumerate() {
             let cell = s.mesh.cells[c];
             let coords = cell.map(|k| s.mesh.nodes[k]);
             let l = s.dist.local_cells[lc];
-            let uc: [[f64; 2]; NN] =
-                std::array::from_fn(|k| [u[2 * l[k] as usize], u[2 * l[k] as usize + 1]]);
+            let uc = cell_velocity(u, &l);
             let a = l.map(|k| local_a[k as usize]);
             if s.volume_load {
                 for_each_point(&coords, s.perm.subdivisions(&coords, s.sub), |p| {
@@ -169,14 +165,9 @@ pub fn diagnose<'p>(
         petsc.world(),
     )?;
     let sides = ghosts.pressure.read(|pc| {
-        let state = |lc: usize| {
-            let l = s.dist.local_cells[lc];
-            CellState {
-                u: std::array::from_fn(|k| {
-                    [hydro[2 * l[k] as usize], hydro[2 * l[k] as usize + 1]]
-                }),
-                p: std::array::from_fn(|q| pc[4 * lc + q]),
-            }
+        let state = |lc: usize| CellState {
+            u: cell_velocity(&hydro, &s.dist.local_cells[lc]),
+            p: std::array::from_fn(|q| pc[4 * lc + q]),
         };
         side_flows(s.mesh, s.dist, s.dofs, s.eta, state, petsc.world())
     })?;

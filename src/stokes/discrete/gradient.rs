@@ -1,5 +1,5 @@
-//! The velocity gradient of a Q2 field at a quadrature point, shared by the traction, the
-//! diagnostics and the nodal shear rate.
+//! A cell's nodal velocities and the velocity gradient of a Q2 field at a quadrature point,
+//! shared by the traction, the diagnostics and the nodal shear rate.
 use crate::fem::NN;
 
 /// ∇u (g[i][j] = ∂u_i/∂x_j) at a point from the cell's nodal velocities.
@@ -13,4 +13,13 @@ pub fn velocity_gradient(p: &crate::fem::Point, uc: &[[f64; 2]; NN]) -> [[f64; 2
         }
     }
     g
+}
+
+/// The nodal velocities of a cell from the interleaved (u_x, u_y) values `u_local` at the
+/// rank's local nodes, `local` the cell's local node indices.
+pub fn cell_velocity(u_local: &[f64], local: &[u32; NN]) -> [[f64; 2]; NN] {
+    std::array::from_fn(|k| {
+        let n = 2 * local[k] as usize;
+        [u_local[n], u_local[n + 1]]
+    })
 }

@@ -12,6 +12,7 @@ use super::context::StepContext;
 use crate::fem::geometry::for_each_point;
 use crate::fem::NN;
 use crate::magnetics::field::all_sum;
+use crate::magnetics::permeability::circumcircle;
 use crate::petsc::{Result, Vector};
 use mpi::topology::Communicator;
 
@@ -131,11 +132,9 @@ fn cell_shares(ctx: &StepContext) -> Vec<CellShare> {
     let mut near = Vec::new();
     for (lc, &c) in ctx.dist.my_cells.iter().enumerate() {
         let coords = ctx.mesh.cells[c].map(|n| ctx.mesh.nodes[n]);
-        let reach = (coords[..4].iter())
-            .map(|p| (p[0] - coords[8][0]).hypot(p[1] - coords[8][1]))
-            .fold(0.0, f64::max);
+        let (centre, reach) = circumcircle(&coords);
         near.clear();
-        ctx.bins.for_each_near(coords[8], reach, |i| near.push(i));
+        ctx.bins.for_each_near(centre, reach, |i| near.push(i));
         for &i in &near {
             let d = &ctx.disks[i];
             let dist = |x: [f64; 2]| (x[0] - d.center[0]).hypot(x[1] - d.center[1]);
@@ -143,7 +142,7 @@ fn cell_shares(ctx: &StepContext) -> Vec<CellShare> {
             // Straight-sided cells: all corners inside a disk puts the whole cell inside.
             let (sub, all_in) = match corners {
                 4 => (1, true),
-                _ if dist(coords[8]) > d.radius + reach => continue,
+                _ if dist(centre) > d.radius + reach => continue,
                 _ => (CUT_SUBDIVISIONS, false),
             };
             let mut weights = [0.0; NN];

@@ -5,11 +5,10 @@
 //! Testing eq. (33) with v = ψ_i w shows F_h + F_mag + F_ext = 0 to solver tolerance (the ring
 //! term gives -Σλ = F_ext): the discrete statement that the drag balances the magnetic force.
 use super::dofs::StokesDofs;
-use super::gradient::velocity_gradient;
+use super::gradient::{cell_velocity, velocity_gradient};
 use crate::fem::geometry::for_each_point;
 use crate::fem::q2::shape_q1;
 use crate::fem::stokes::ViscousForm;
-use crate::fem::NN;
 use crate::magnetics::field::all_sum;
 use crate::magnetics::force::{for_each_cutoff_cell, rigid_test_gradients};
 use crate::magnetics::permeability::Permeability;
@@ -66,10 +65,7 @@ pub fn hydrodynamic_forces<'p, C: mpi::topology::Communicator>(
     let mut sums = vec![0.0; 3 * disks.len()];
     pressure.gather.local.read(|pc| {
         for_each_cutoff_cell(mesh, dist, perm, |lc, coords, i, psi| {
-            let l = dist.local_cells[lc];
-            let uc: [[f64; 2]; NN] = std::array::from_fn(|k| {
-                [u_local[2 * l[k] as usize], u_local[2 * l[k] as usize + 1]]
-            });
+            let uc = cell_velocity(u_local, &dist.local_cells[lc]);
             let p4 = &pc[4 * lc..4 * lc + 4];
             let xc = disks[i].center;
             for_each_point(coords, 1, |q| {
