@@ -111,13 +111,13 @@ def run_with_rss(text, ranks, steps, name, workdir, petsc=()):
     sys.exit(f"{name}: no peak RSS in the output of /usr/bin/time:\n{r.stderr[-3000:]}")
 
 
-def write_bench_table(stem, title, md_header, csv_header, rows):
+def write_bench_table(stem, title, md_header, csv_header, rows, csv_rows=None):
     """Print the Markdown table of `rows` and write it to bench/<stem>.md under `title`, with the
-    load at the end, and the rows to bench/<stem>.csv."""
+    load at the end, and `csv_rows` (default: the same rows) to bench/<stem>.csv."""
     md = markdown_table(md_header, rows)
     footer = f"load average at the end {load_average()}"
     print("\n" + md + "\n\n" + footer)
     os.makedirs(os.path.join(ROOT, "bench"), exist_ok=True)
     with open(os.path.join(ROOT, "bench", stem + ".md"), "w") as f:
         f.write(f"{title}\n\n{md}\n\n{footer}\n")
-    write_csv(os.path.join(ROOT, "bench", stem + ".csv"), csv_header, rows)
+    write_csv(os.path.join(ROOT, "bench", stem + ".csv"), csv_header, rows if csv_rows is None else csv_rows)
