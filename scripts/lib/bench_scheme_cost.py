@@ -14,23 +14,15 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import BINARY, ENV, MPIRUN, ROOT, git_commit, load_average, suspension, write_bench_table
+from common import (BINARY, DEFAULT_SCHEME, ENV, MPIRUN, PAPER_SCHEME, ROOT, git_commit, load_average, suspension,
+                    with_scheme, write_bench_table)
 
 WORK = os.path.join(ROOT, "out", "bench-scheme-cost")
 STEPS = 9
 REPS = 2
 CELLS = (128, 256, 384)
-# The paper's scheme and the default, as in bench_speed_error.py.
-SCHEMES = {
-    "paper": ('permeability = "sampled"', 'constraint = "ring"\nmagnetic_load = "volume"'),
-    "default": ('permeability = "smoothed"', 'constraint = "area"\nmagnetic_load = "rigid"'),
-}
+SCHEMES = {"paper": PAPER_SCHEME, "default": DEFAULT_SCHEME}
 PROGRESS = re.compile(r"step (\d+)/\d+ .*?([0-9.]+) s/step")
-
-
-def with_scheme(text, scheme):
-    mesh, stokes = SCHEMES[scheme]
-    return text.replace("[mesh]\n", f"[mesh]\n{mesh}\n").rstrip() + f"\n[stokes]\n{stokes}\n"
 
 
 def run(text, name):
@@ -51,19 +43,18 @@ def run(text, name):
 
 def main():
     print(f"bench-scheme-cost, commit {git_commit()}, 2 ranks, load average {load_average()}", flush=True)
-    runs = {}
+    runs, texts = {}, {cells: suspension(10, 0.1, cells) for cells in CELLS}
     for rep in range(REPS):
         for cells in CELLS:
-            text = suspension(10, 0.1, cells)
-            for scheme in SCHEMES:
-                info, steps = run(with_scheme(text, scheme), f"{cells}-{scheme}")
+            for scheme, keys in SCHEMES.items():
+                info, steps = run(with_scheme(texts[cells], keys), f"{cells}-{scheme}")
                 info_steps = runs.setdefault((cells, scheme), [info, []])
                 info_steps[0] = info
                 info_steps[1].extend(steps)
                 print(cells, scheme, rep, [f"{s:.2f}" for s in steps], flush=True)
     rows, csv_rows = [], []
     for cells in CELLS:
-        a = float(re.search(r"radius = ([0-9.]+)", suspension(10, 0.1, cells)).group(1))
+        a = float(re.search(r"radius = ([0-9.]+)", texts[cells]).group(1))
         (pi, ps), (di, ds) = runs[(cells, "paper")], runs[(cells, "default")]
         pt, dt = statistics.median(ps), statistics.median(ds)
         n = [cells, round(2 * a * cells), sum(di["dofs"].values()), pi["dofs"]["multipliers"],
@@ -82,6 +73,7 @@ def main():
         ["cells", "per_diameter", "dofs", "multipliers_paper", "multipliers_default", "gflop_paper",
          "gflop_default", "patterns_paper", "patterns_default", "paper_s", "default_s", "ratio"],
         rows, csv_rows)
+
 
 if __name__ == "__main__":
     main()

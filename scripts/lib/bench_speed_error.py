@@ -10,8 +10,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import (ROOT, ensure_python_packages, load_average, markdown_table, replace_keys,
-                    run_case, write_csv)
+from common import (DEFAULT_SCHEME, PAPER_SCHEME, ROOT, ensure_python_packages, load_average,
+                    markdown_table, replace_keys, run_case, with_scheme, write_csv)
 
 ensure_python_packages("matplotlib")
 import matplotlib  # noqa: E402
@@ -23,12 +23,7 @@ REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M6": 204, "M10": 340}
 # The paper's scheme and the default: the filled particle, the rigid magnetic load, mu_r smoothed.
-SCHEMES = {
-    "paper": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "ring"\nmagnetic_load = "volume"\n')
-                        .replace("[mesh]\n", '[mesh]\npermeability = "sampled"\n')),
-    "default": lambda t: (t.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
-                      .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n')),
-}
+SCHEMES = {"paper": PAPER_SCHEME, "default": DEFAULT_SCHEME}
 PHASES = ("magnetic_assembly", "magnetic_solve", "stokes_assembly", "stokes_solve")
 
 
@@ -62,7 +57,7 @@ def main():
                      abs(u - u_ref) / u_ref, solve_time(info), float("nan")))
     for name, m in MESHES.items():
         for scheme, keys in SCHEMES.items():
-            u, dofs, first, later = timed(keys(replace_keys(REGULAR, nx=m, ny=m)), f"{name}-{scheme}")
+            u, dofs, first, later = timed(with_scheme(replace_keys(REGULAR, nx=m, ny=m), keys), f"{name}-{scheme}")
             rows.append(("regular", name, scheme, dofs, u, abs(u - u_ref) / u_ref, first, later))
             print(f"{name} {scheme}: DOFs {dofs}, U {u:.6e}, error {abs(u - u_ref) / u_ref:.2e}, "
                   f"first {first:.2f} s, later step {later:.2f} s", flush=True)

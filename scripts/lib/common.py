@@ -34,6 +34,23 @@ def run_case(text, ranks=2, petsc=(), workdir=None, name="case", flags=()):
         return json.load(f), out
 
 
+# A fixed-mesh scheme: ([stokes] keys, [mesh] keys), both spelled out whichever is the default.
+PAPER_SCHEME = ('constraint = "ring"\nmagnetic_load = "volume"\n', 'permeability = "sampled"\n')
+DEFAULT_SCHEME = ('constraint = "area"\nmagnetic_load = "rigid"\n', 'permeability = "smoothed"\n')
+
+
+def with_scheme(text, scheme, stokes_extra=""):
+    """`text` with the scheme's [stokes] and [mesh] keys (sections added if missing)."""
+    stokes, mesh = scheme
+    stokes += stokes_extra
+    for section, keys in (("stokes", stokes), ("mesh", mesh)):
+        if not keys:
+            continue
+        head = f"[{section}]\n"
+        text = text.replace(head, head + keys, 1) if head in text else text + head + keys
+    return text
+
+
 def replace_keys(text, **keys):
     """Set `key = value` lines of a case text (first occurrence of each key)."""
     lines = text.splitlines()

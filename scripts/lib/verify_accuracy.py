@@ -18,16 +18,16 @@ import re
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import ROOT, load_average, markdown_table, replace_keys, run_case, write_csv
+from common import (DEFAULT_SCHEME, PAPER_SCHEME, ROOT, load_average, markdown_table, replace_keys,
+                    run_case, with_scheme, write_csv)
 
 OUT = os.path.join(ROOT, "verify", "accuracy")
 REGULAR = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136, "M5": 170, "M6": 204}
 
-# A scheme: ([stokes] keys, [mesh] keys), both spelled out whichever is the default.
-PAPER = ('constraint = "ring"\nmagnetic_load = "volume"\n', 'permeability = "sampled"\n')
-NEW = ('constraint = "area"\nmagnetic_load = "rigid"\n', 'permeability = "smoothed"\n')
+# The two schemes (common.py) under this script's short names.
+PAPER, NEW = PAPER_SCHEME, DEFAULT_SCHEME
 # The default with the paper's sampled mu_r: what the smoothing adds.
 SAMPLED = (NEW[0], PAPER[1])
 SCHEMES = {"paper": PAPER, "default, μ_r sampled": SAMPLED, "default": NEW}
@@ -39,18 +39,6 @@ PARTS = {
     "+ smoothed permeability": (PAPER[0], NEW[1]),
     "default (all three)": NEW,
 }
-
-
-def with_scheme(text, scheme, stokes_extra=""):
-    """`text` with the scheme's [stokes] and [mesh] keys (sections added if missing)."""
-    stokes, mesh = scheme
-    stokes += stokes_extra
-    for section, keys in (("stokes", stokes), ("mesh", mesh)):
-        if not keys:
-            continue
-        head = f"[{section}]\n"
-        text = text.replace(head, head + keys, 1) if head in text else text + head + keys
-    return text
 
 
 def benchmark(n, scheme=PAPER, driven=False, mesh_extra="", stokes_extra=""):

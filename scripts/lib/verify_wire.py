@@ -7,8 +7,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
-from common import (ROOT, ensure_python_packages, load_average, markdown_table, replace_keys,
-                    run_case, write_csv)
+from common import (DEFAULT_SCHEME, PAPER_SCHEME, ROOT, ensure_python_packages, load_average,
+                    markdown_table, replace_keys, run_case, with_scheme, write_csv)
 
 ensure_python_packages("h5py", "matplotlib")
 import h5py  # noqa: E402
@@ -21,10 +21,8 @@ OUT = os.environ.get("VERIFY_WIRE_OUT") or os.path.join(ROOT, "verify", "wire")
 # The paper's scheme (§3): the rigid ring, the body force of eq. (33), mu_r sampled (eq. 6);
 # DEFAULT: the filled particle, the rigid magnetic load, mu_r smoothed. Both spelled out.
 CASE = open(os.path.join(ROOT, "cases", "wire-single.toml")).read()
-REGULAR = (CASE.replace("[stokes]\n", '[stokes]\nconstraint = "ring"\nmagnetic_load = "volume"\n')
-           .replace("[mesh]\n", '[mesh]\npermeability = "sampled"\n'))
-DEFAULT = (CASE.replace("[stokes]\n", '[stokes]\nconstraint = "area"\nmagnetic_load = "rigid"\n')
-       .replace("[mesh]\n", '[mesh]\npermeability = "smoothed"\n'))
+REGULAR = with_scheme(CASE, PAPER_SCHEME)
+DEFAULT = with_scheme(CASE, DEFAULT_SCHEME)
 FITTED = open(os.path.join(ROOT, "cases", "wire-single-fitted.toml")).read()
 MESHES = {"M1": 34, "M2": 68, "M3": 102, "M4": 136}
 
